@@ -1,0 +1,3 @@
+"""sspm: modal-space decoupled design of symmetric spatial parallel mechanisms."""
+
+__version__ = "0.1.0"

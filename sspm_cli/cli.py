@@ -1,0 +1,120 @@
+"""The ``sspm`` command line: parse, call, render.  No physics here."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from enum import Enum
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+
+from . import __version__
+from .config import ConfigError, load_config
+from .output import OutputError, dumps, prepare_folder, write_json
+
+app = typer.Typer(
+    help="Design optimiser for symmetric spatial parallel mechanisms (Stewart-Gough platforms) with "
+         "passive-joint damping: mass, stiffness and damping matrices, the damping coupling angle theta, "
+         "and geometries that make the damping nearly proportional.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+EXIT_BAD_INPUT = 2
+
+stdout = Console()
+stderr = Console(stderr=True)
+
+
+class Normalization(str, Enum):
+    stiffness = "stiffness"
+    mass = "mass"
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"sspm {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="Print the version and exit."),
+):
+    """sspm: symmetric spatial parallel mechanism design."""
+
+
+def user_errors(function):
+    """Turn a bad-input exception into one line on stderr and exit code 2 (no traceback)."""
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except (ConfigError, OutputError) as exc:
+            stderr.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+
+    return wrapper
+
+
+ConfigArgument = typer.Argument(
+    None, metavar="[CONFIG]",
+    help="A config file, or the bare name of a bundled one (case_a, case_b, simona). Default: case_a.")
+SetOption = typer.Option(
+    [], "--set", metavar="KEY.PATH=VALUE",
+    help="Override a config key, e.g. --set geometry.h=-0.2 (repeatable; VALUE is YAML).")
+JsonOption = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
+OutOption = typer.Option(None, "--out", help="Folder to write result files into.")
+
+
+def emit(report: dict, as_json: bool, tables) -> None:
+    """Print ``report`` as JSON on stdout, or its rich tables."""
+    if as_json:
+        sys.stdout.write(dumps(report) + "\n")
+        return
+    for table in tables(report):
+        stdout.print(table)
+
+
+@app.command()
+@user_errors
+def evaluate(
+    config: Optional[str] = ConfigArgument,
+    set_: List[str] = SetOption,
+    normalization: Normalization = typer.Option(
+        Normalization.stiffness, "--normalization",
+        help="Mode normalisation for D: stiffness (the paper's eq. 14, default) or mass (symmetric D)."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = OutOption,
+):
+    """Everything about one design: resolved geometry, theta and delta, each joint part's theta,
+    the modes and the modal damping matrix D.
+
+    Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
+    """
+    from .report import evaluate_config
+    from .tables import evaluate_tables
+
+    cfg = load_config(config, set_)
+    report = evaluate_config(cfg, normalization.value)
+    if out is not None:
+        folder = prepare_folder(out)
+        path = write_json(folder / "evaluate.json", report)
+        report["files"] = [str(path)]
+        if not as_json:
+            stderr.print(f"wrote {path}")
+    emit(report, as_json, evaluate_tables)
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

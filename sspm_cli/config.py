@@ -1,0 +1,349 @@
+"""Design configs: YAML in, validated, resolved to a :class:`~sspm_cli.design.Design`.
+
+Every problem with a config raises :class:`ConfigError` with one line that names the file, the key
+and what is allowed; the CLI prints it and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .design import FIXED_H, FIXED_L, Design, horizontal_chord_sq, make_design
+from .limbs import LIMB_TYPES, effective_weights, free_from_weights, tie_violation
+
+DEFAULT_CONFIG = "case_a"
+
+
+class ConfigError(ValueError):
+    """A config problem, already phrased as the one line the user sees."""
+
+
+# ---------------------------------------------------------------------------------------------
+# YAML: YAML 1.2 numbers (PyYAML's 1.1 rules read 2.0e6 as a string)
+
+class _Loader(yaml.SafeLoader):
+    pass
+
+
+_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.X)
+_Loader.yaml_implicit_resolvers = {k: [r for r in v if r[0] != "tag:yaml.org,2002:float"]
+                                   for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Parse YAML text; a syntax error names the line."""
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ConfigError(f"{source}:{where}: YAML syntax error: {exc.problem or exc}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: YAML error: {exc}") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# schema
+
+_FIELD = ConfigDict(extra="forbid", strict=True)
+FiniteFloat = Field(allow_inf_nan=False)
+
+
+class Geometry(BaseModel):
+    model_config = _FIELD
+    r_b: float = Field(gt=0, allow_inf_nan=False, description="lower joint circle radius, m")
+    r_a: float | None = Field(None, gt=0, allow_inf_nan=False, description="upper joint circle radius, m")
+    n: float | None = Field(None, gt=0, allow_inf_nan=False, description="radius ratio r_a / r_b")
+    alpha: float = Field(ge=0, allow_inf_nan=False, description="half central angle of the upper joint pairs, rad")
+    beta: float = Field(ge=0, allow_inf_nan=False, description="half central angle of the lower joint pairs, rad")
+    h: float = Field(allow_inf_nan=False, description="payload COG height above the upper joint plane, m")
+    constraint: Literal["fixed_H", "fixed_L"] = Field(description="fixed_H (option a) or fixed_L (option b)")
+    L: float | None = Field(None, gt=0, allow_inf_nan=False, description="strut length, m (fixed_L)")
+    H: float | None = Field(None, gt=0, allow_inf_nan=False, description="joint-plane height, m (fixed_H)")
+
+    @model_validator(mode="after")
+    def _alternatives(self):
+        if (self.r_a is None) == (self.n is None):
+            raise _KeyError("geometry.r_a", "give exactly one of r_a or n (= r_a / r_b)"
+                            + (", not both" if self.r_a is not None else ""))
+        held, other = ("H", "L") if self.constraint == FIXED_H else ("L", "H")
+        if getattr(self, held) is None:
+            raise _KeyError(f"geometry.{held}", f"constraint {self.constraint} needs {held}")
+        if getattr(self, other) is not None:
+            raise _KeyError(f"geometry.{other}", f"constraint {self.constraint} holds {held}; remove {other} "
+                            f"or set constraint: {'fixed_' + other}")
+        return self
+
+    @property
+    def radius_a(self) -> float:
+        return self.r_a if self.r_a is not None else self.n * self.r_b
+
+
+class Payload(BaseModel):
+    model_config = _FIELD
+    mass: float = Field(gt=0, allow_inf_nan=False, description="payload mass, kg")
+    inertia: list[float] = Field(min_length=3, max_length=3, description="Ixx, Iyy, Izz about the COG, kg m^2")
+
+    @field_validator("inertia")
+    @classmethod
+    def _rigid_body(cls, value):
+        if not all(math.isfinite(v) and v > 0 for v in value):
+            raise ValueError("each moment of inertia must be a finite number > 0")
+        ixx, iyy, izz = value
+        if ixx + iyy < izz or iyy + izz < ixx or izz + ixx < iyy:
+            raise ValueError("principal moments of a rigid body obey the triangle inequality "
+                             "(Ixx + Iyy >= Izz and cyclic)")
+        return value
+
+
+class Damping(BaseModel):
+    model_config = _FIELD
+    weights: list[float | None] = Field(
+        min_length=5, max_length=5, description="w1..w5, N m s/rad: lower U axis 1, lower U axis 2, upper U axis 1, upper U axis 2, "
+                    "strut spin (SPS: w5 may be null, the series value)")
+
+    @field_validator("weights")
+    @classmethod
+    def _finite(cls, value):
+        for i, v in enumerate(value):
+            if v is not None and not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"w{i + 1} must be a finite number >= 0, got {v}")
+        return value
+
+
+class Legs(BaseModel):
+    model_config = _FIELD
+    stiffness: float | None = Field(None, gt=0, allow_inf_nan=False, description="axial leg stiffness k, N/m")
+
+
+class Config(BaseModel):
+    model_config = _FIELD
+    name: str | None = Field(None, description="a name for tables and titles")
+    limb: Literal["UCU", "UPS", "SPU", "SPS"] = Field(description="limb type")
+    struts: int = Field(description="strut count 2p, even, >= 6")
+    geometry: Geometry
+    payload: Payload
+    damping: Damping
+    legs: Legs = Field(default_factory=Legs)
+
+    @field_validator("struts")
+    @classmethod
+    def _struts(cls, value):
+        if value < 6 or value % 2:
+            raise ValueError(f"struts is 2p with p >= 3: give an even number >= 6, got {value}")
+        return value
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        p = self.p
+        g = self.geometry
+        for key in ("alpha", "beta"):
+            if getattr(g, key) >= math.pi / p:
+                raise _KeyError(f"geometry.{key}", f"must be < pi/p = {math.pi / p:.6g} rad so joint pairs "
+                                f"do not overlap, got {getattr(g, key)}")
+        chord = math.sqrt(float(horizontal_chord_sq(p, g.radius_a, g.r_b, g.alpha, g.beta)))
+        if g.constraint == FIXED_L and g.L <= chord:
+            raise _KeyError("geometry.L", f"strut length {g.L} is not longer than the strut's horizontal "
+                            f"chord {chord:.6g} m: no real H; use L > {chord:.6g}")
+        if chord <= 1e-9 * max(g.r_b, 1.0):
+            raise _KeyError("geometry.alpha", "the struts are vertical (r_a = r_b and alpha + beta = pi/p): "
+                            "the U-joint axes are undefined; change r_a, alpha or beta")
+        w = list(self.damping.weights)
+        for i, v in enumerate(w):
+            if v is None and not (self.limb == "SPS" and i == 4):
+                raise _KeyError("damping.weights", f"w{i + 1} is null; only SPS may leave w5 null")
+        problem = tie_violation(self.limb, w)
+        if problem:
+            raise _KeyError("damping.weights", problem)
+        if not any(self.effective_weights()):
+            raise _KeyError("damping.weights", "all weights are zero: nothing dissipates, theta is undefined; "
+                            "give at least one weight > 0")
+        return self
+
+    @property
+    def p(self) -> int:
+        return self.struts // 2
+
+    @property
+    def display_name(self) -> str:
+        return self.name or "design"
+
+    def effective_weights(self) -> list[float]:
+        """w1..w5 after the limb type's ties (SPS: w5 is the series value)."""
+        w = [0.0 if v is None else v for v in self.damping.weights]
+        return [float(x) for x in effective_weights(self.limb, free_from_weights(self.limb, w))]
+
+
+class _KeyError(ValueError):
+    """Raised inside validators to point at a key other than the one being validated."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key = key
+        self.message = message
+
+
+# ---------------------------------------------------------------------------------------------
+# finding, loading, overriding
+
+def bundled_configs() -> dict[str, Path]:
+    """The bundled configs by bare name."""
+    try:
+        folder = resources.files("sspm_cli.configs")
+    except ModuleNotFoundError:  # running from a source tree that is not installed
+        folder = Path(__file__).resolve().parent.parent / "configs"
+    return {Path(str(entry)).stem: Path(str(entry)) for entry in folder.iterdir()
+            if str(entry).endswith(".yaml")}
+
+
+def find_config(name: str | None) -> Path:
+    """A path as given, else a bundled config by bare name (``case_a`` or ``case_a.yaml``)."""
+    name = name or DEFAULT_CONFIG
+    path = Path(name)
+    if path.exists():
+        if path.is_dir():
+            raise ConfigError(f"{name}: is a folder, not a config file")
+        return path
+    bundled = bundled_configs()
+    stem = path.stem if path.suffix in (".yaml", ".yml") else path.name
+    if path.parent == Path(".") and stem in bundled:
+        return bundled[stem]
+    raise ConfigError(f"{name}: no such config file and no bundled config of that name "
+                      f"(bundled: {', '.join(sorted(bundled))})")
+
+
+_ALTERNATIVES = {("geometry", "r_a"): [("geometry", "n")], ("geometry", "n"): [("geometry", "r_a")],
+                 ("geometry", "H"): [("geometry", "L")], ("geometry", "L"): [("geometry", "H")]}
+
+
+def apply_overrides(raw: dict, overrides: list[str], source: str) -> dict:
+    """Apply ``key.path=value`` overrides (values parsed as YAML).
+
+    Setting one of ``r_a``/``n`` removes the other; setting ``H`` (``L``) removes ``L`` (``H``) and,
+    unless ``geometry.constraint`` is also set, makes the constraint ``fixed_H`` (``fixed_L``).
+    """
+    raw = copy.deepcopy(raw) if raw is not None else {}
+    keys_set = []
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(f"--set {item}: expected key.path=value, for example --set geometry.h=-0.2")
+        key, _, text = item.partition("=")
+        path = tuple(part for part in key.strip().split(".") if part)
+        if not path:
+            raise ConfigError(f"--set {item}: empty key; for example --set geometry.h=-0.2")
+        value = parse_yaml(text, f"--set {key}")
+        node = raw
+        for part in path[:-1]:
+            child = node.get(part) if isinstance(node, dict) else None
+            if child is None:
+                child = {}
+                node[part] = child
+            if not isinstance(child, dict):
+                raise ConfigError(f"--set {key}: {part} is not a section")
+            node = child
+        node[path[-1]] = value
+        for other in _ALTERNATIVES.get(path, []):
+            raw.get(other[0], {}).pop(other[1], None)
+        keys_set.append(path)
+    geometry = raw.get("geometry")
+    if isinstance(geometry, dict) and ("geometry", "constraint") not in keys_set:
+        for held in ("H", "L"):
+            if ("geometry", held) in keys_set:
+                geometry["constraint"] = f"fixed_{held}"
+    return raw
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
+    for part in loc[:-1]:
+        field = model.model_fields.get(part) if isinstance(part, str) else None
+        annotation = getattr(field, "annotation", None)
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            model = annotation
+        else:
+            return []
+    return list(model.model_fields)
+
+
+def _describe(error: dict, source: str) -> str:
+    loc = tuple(error["loc"])
+    kind = error["type"]
+    key = ".".join(str(part) for part in loc) or "(top level)"
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(Config, loc)
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1, cutoff=0.5)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        return f"{source}: {key}: unknown key{hint} (allowed here: {', '.join(allowed)})"
+    if kind == "missing":
+        return f"{source}: {key}: missing key"
+    ctx = error.get("ctx") or {}
+    inner = ctx.get("error")
+    if isinstance(inner, _KeyError):
+        return f"{source}: {inner.key}: {inner.message}"
+    message = error["msg"]
+    got = error.get("input")
+    shown = "" if isinstance(got, dict) else f", got {got!r}"
+    if kind == "value_error":
+        message, shown = message.removeprefix("Value error, "), ""
+    return f"{source}: {key}: {message}{shown}"
+
+
+def validate_config(raw: Any, source: str) -> Config:
+    """Validate raw YAML data; the first problem becomes a one-line :class:`ConfigError`."""
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source}: a config is a YAML mapping of keys (name, limb, struts, geometry, "
+                          f"payload, damping, legs), got {type(raw).__name__}")
+    try:
+        return Config.model_validate(raw)
+    except ValidationError as exc:
+        raise ConfigError(_describe(exc.errors()[0], source)) from None
+    except _KeyError as exc:  # raised outside pydantic's wrapping
+        raise ConfigError(f"{source}: {exc.key}: {exc.message}") from None
+
+
+def read_config_data(name: str | None) -> tuple[dict, str]:
+    """Raw YAML data of a config and the name to show in messages."""
+    path = find_config(name)
+    source = str(name or path.name)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{source}: cannot read the config: {exc.strerror or exc}") from None
+    return parse_yaml(text, source), source
+
+
+def load_config(name: str | None = None, overrides: list[str] | None = None) -> Config:
+    """Find, read, override (``--set``) and validate a config; ``None`` is the embedded default."""
+    raw, source = read_config_data(name)
+    if overrides:
+        if not isinstance(raw, dict):
+            validate_config(raw, source)
+        raw = apply_overrides(raw, overrides, source)
+    config = validate_config(raw, source)
+    if config.name is None:
+        config = config.model_copy(update={"name": Path(source).stem})
+    return config
+
+
+def design_from_config(config: Config) -> Design:
+    """The resolved design (a batch of one) of a validated config."""
+    g = config.geometry
+    ixx, iyy, izz = config.payload.inertia
+    return make_design(p=config.p, r_a=g.radius_a, r_b=g.r_b, alpha=g.alpha, beta=g.beta, h=g.h,
+                       mass=config.payload.mass, Ixx=ixx, Iyy=iyy, Izz=izz,
+                       weights=np.asarray(config.effective_weights()), constraint=g.constraint,
+                       H=g.H, L=g.L)

@@ -1,0 +1,67 @@
+"""The model pipeline: resolved design -> matrices -> modal result -> coupling indices.
+
+One code path for one design or a million: every array carries the batch axis first, and every
+step is elementwise over it (no per-design Python loop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import Design
+from .matrices import SymmetricTaskMatrix, damping_matrix, damping_parts, mass_diagonal, stiffness_unit
+from .modal import ModalBasis, ModalDamping, coupling_angle, coupling_ratio, modal_basis, modal_damping
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Everything the model says about a batch of designs (angles in radians)."""
+
+    design: Design
+    K_unit: SymmetricTaskMatrix       # J^T J, entries (N,)
+    parts: SymmetricTaskMatrix | None  # C_cd1 .. C_cr, entries (N, 5)
+    B: SymmetricTaskMatrix            # entries (N,)
+    basis: ModalBasis
+    D: ModalDamping
+    theta: np.ndarray                 # (N,)
+    delta: np.ndarray                 # (N,)
+    theta_parts: np.ndarray | None    # (N, 5): theta with B replaced by each part alone
+    valid: np.ndarray                 # (N,) geometry exists and K is positive definite
+
+    @property
+    def eigenvalues(self):
+        return self.basis.eigenvalues
+
+
+def evaluate(design: Design, normalization: str = "stiffness", parts: bool = True) -> Evaluation:
+    """Build K/k, the five damping parts, B (eq. 23), the modes (eq. 14), D (eq. 15), theta (eq. 17),
+    delta (eq. 4) and, with ``parts``, each part's theta alone.  Invalid designs (no geometry, a
+    vertical strut, a singular K) get NaN indices and ``valid = False``."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        K_unit = stiffness_unit(design)
+        C = damping_parts(design)
+        B = damping_matrix(C, design.weights)
+        basis = modal_basis(K_unit, mass_diagonal(design), normalization)
+        D = modal_damping(basis, B)
+        theta = coupling_angle(D)
+        delta = coupling_ratio(D)
+        theta_parts = coupling_angle(modal_damping(basis, C)) if parts else None
+    valid = design.exists & np.all(basis.eigenvalues > 0, axis=-1) & np.isfinite(theta)
+    return Evaluation(
+        design=design, K_unit=K_unit, parts=C if parts else None, B=B, basis=basis, D=D,
+        theta=np.where(valid, theta, np.nan), delta=np.where(valid, delta, np.nan),
+        theta_parts=None if theta_parts is None else np.where(valid[:, None], theta_parts, np.nan),
+        valid=valid)
+
+
+def natural_frequencies_hz(eigenvalues, leg_stiffness):
+    """Undamped natural frequencies ``sqrt(k lambda) / 2 pi`` in Hz (eq. 13)."""
+    return np.sqrt(leg_stiffness * np.asarray(eigenvalues)) / (2.0 * np.pi)
+
+
+def damping_ratios(D: ModalDamping, eigenvalues, leg_stiffness):
+    """Modal damping ratios ``D_ii / (2 omega_i)`` of the proportional approximation."""
+    omega = np.sqrt(leg_stiffness * np.asarray(eigenvalues))
+    return D.diagonal / (2.0 * omega)
