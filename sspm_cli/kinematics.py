@@ -151,7 +151,7 @@ def joint_rotations(design: Design, c, R):
     - ``Rrel_E`` (..., 2p, 3, 3): the platform relative to the strut body, ``E^T R_s^T R E``;
     - ``q1``, ``q2`` (..., 2p): the lower U angles, ``q2 = asin(n.e1)``, ``q1 = atan2(-n.e2, n.e3)``.
     """
-    n0, E = neutral_frames(design)
+    _, E = neutral_frames(design)
     n = _unit(strut_vectors_at(design, c, R))
     n_E = np.einsum("...ji,...j->...i", E, n)  # E^T n
     q2 = np.arcsin(np.clip(n_E[..., 0], -1.0, 1.0))

@@ -246,8 +246,8 @@ def test_spu_lower_spherical_joint(p, seed):
     assert_close(B, evaluate(design).B.dense())
     # the strut's angular velocity is w_s + (n.w) n: its spin component is n.w
     n0, _ = neutral_frames(design)
-    spin = s_rows[..., 2, 3:]  # e3 component of the strut's angular velocity, rotational columns
-    assert_close(spin, n0)
+    spin = s_rows[..., 2, :]  # e3 component of the strut's angular velocity: n.w
+    assert_close(spin, np.concatenate([np.zeros_like(n0), n0], axis=-1))
 
 
 @pytest.mark.parametrize("w_pair", [(1.0, 1.0), (0.3, 2.5), (4.0, 0.7), (1.5, 0.0)])
