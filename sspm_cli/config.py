@@ -279,6 +279,17 @@ def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
     return list(model.model_fields)
 
 
+def _field_description(model: type[BaseModel], loc: tuple) -> str | None:
+    for part in loc:
+        field = model.model_fields.get(part) if isinstance(part, str) else None
+        if field is None:
+            return None
+        annotation = field.annotation
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel) and part != loc[-1]:
+            model = annotation
+    return field.description
+
+
 def _describe(error: dict, source: str) -> str:
     loc = tuple(error["loc"])
     kind = error["type"]
@@ -289,7 +300,8 @@ def _describe(error: dict, source: str) -> str:
         hint = f"; did you mean '{close[0]}'?" if close else ""
         return f"{source}: {key}: unknown key{hint} (allowed here: {', '.join(allowed)})"
     if kind == "missing":
-        return f"{source}: {key}: missing key"
+        described = _field_description(Config, loc)
+        return f"{source}: {key}: missing key" + (f" ({described})" if described else "")
     ctx = error.get("ctx") or {}
     inner = ctx.get("error")
     if isinstance(inner, _KeyError):
@@ -310,7 +322,9 @@ def validate_config(raw: Any, source: str) -> Config:
     try:
         return Config.model_validate(raw)
     except ValidationError as exc:
-        raise ConfigError(_describe(exc.errors()[0], source)) from None
+        # a misspelt key also makes its correct spelling "missing": report the misspelling first
+        errors = sorted(exc.errors(), key=lambda error: error["type"] != "extra_forbidden")
+        raise ConfigError(_describe(errors[0], source)) from None
     except _KeyError as exc:  # raised outside pydantic's wrapping
         raise ConfigError(f"{source}: {exc.key}: {exc.message}") from None
 
