@@ -27,7 +27,10 @@ app = typer.Typer(
 EXIT_BAD_INPUT = 2
 
 stdout = Console()
-stderr = Console(stderr=True)
+stderr = Console(stderr=True)        # progress and messages; silenced by --quiet
+errors = Console(stderr=True)        # bad-input errors: never silenced
+
+GLOBAL_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--no-color": "no_color"}
 
 
 class Normalization(str, Enum):
@@ -41,12 +44,25 @@ def _version(value: bool):
         raise typer.Exit()
 
 
+def _configure_consoles(quiet: bool, no_color: bool) -> None:
+    stderr.quiet = stderr.quiet or quiet
+    for console in (stdout, stderr, errors):
+        console.no_color = console.no_color or no_color
+
+
 @app.callback()
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
                                  help="Print the version and exit."),
+    quiet: bool = typer.Option(False, "--quiet", "-q",
+                               help="No progress or messages on stderr (errors still show). "
+                                    "Accepted anywhere on the command line."),
+    no_color: bool = typer.Option(False, "--no-color",
+                                  help="No colour in tables and messages (also off when stdout is not a "
+                                       "terminal, or NO_COLOR is set). Accepted anywhere on the command line."),
 ):
     """sspm: symmetric spatial parallel mechanism design."""
+    _configure_consoles(quiet, no_color)
 
 
 def user_errors(function):
@@ -57,7 +73,7 @@ def user_errors(function):
         try:
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
-            stderr.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            errors.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
 
     return wrapper
@@ -112,8 +128,67 @@ def evaluate(
     emit(report, as_json, evaluate_tables)
 
 
+@app.command()
+@user_errors
+def init(
+    name: str = typer.Argument(..., help="Name of the new design; the file is NAME.yaml unless NAME ends in .yaml."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder to write the file into (default: here)."),
+):
+    """Write a commented starter config (the paper's Case A with every key explained).
+
+    Example: sspm init my_rig && sspm evaluate my_rig.yaml
+    """
+    from .config import starter_config_text
+    from .output import write_text
+
+    filename = name if name.endswith((".yaml", ".yml")) else f"{name}.yaml"
+    folder = prepare_folder(out) if out is not None else Path(".")
+    path = folder / Path(filename).name
+    if path.exists():
+        raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
+    write_text(path, starter_config_text(Path(filename).stem))
+    stderr.print(f"wrote {path}")
+
+
+@app.command()
+@user_errors
+def configs(as_json: bool = JsonOption):
+    """List the bundled configs (usable by bare name from any folder).
+
+    Example: sspm configs && sspm evaluate case_b
+    """
+    from .report import bundled_config_summaries
+    from .tables import configs_table
+
+    emit({"configs": bundled_config_summaries()}, as_json, lambda report: [configs_table(report)])
+
+
+@app.command()
+def schema():
+    """Print the JSON Schema of a config, for editors' YAML support.
+
+    Example: sspm schema > sspm.schema.json
+    """
+    from .config import config_schema
+
+    sys.stdout.write(dumps(config_schema()) + "\n")
+
+
 def main() -> None:
-    app()
+    # --quiet and --no-color are global: accept them after the command name too
+    argv = sys.argv[1:]
+    flags = {name: False for name in GLOBAL_FLAGS.values()}
+    kept = []
+    for position, arg in enumerate(argv):
+        if arg == "--":
+            kept.extend(argv[position:])
+            break
+        if arg in GLOBAL_FLAGS:
+            flags[GLOBAL_FLAGS[arg]] = True
+        else:
+            kept.append(arg)
+    _configure_consoles(**flags)
+    app(args=kept, prog_name="sspm")
 
 
 if __name__ == "__main__":

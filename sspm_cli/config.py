@@ -7,9 +7,11 @@ and what is allowed; the CLI prints it and exits with code 2.
 from __future__ import annotations
 
 import copy
+import json
 import difflib
 import math
 import re
+import typing
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -131,6 +133,63 @@ class Legs(BaseModel):
     stiffness: float | None = Field(None, gt=0, allow_inf_nan=False, description="axial leg stiffness k, N/m")
 
 
+class Perturbation(BaseModel):
+    """One random build or payload tolerance: uniform on +-amount, or normal with a standard deviation."""
+    model_config = _FIELD
+    uniform: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                  description="half-width a: the value is uniform on nominal +- a")
+    normal: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                 description="standard deviation of a normal perturbation")
+    relative: bool = Field(False, description="the amount is a fraction of the nominal value (r_a, r_b, H, L, "
+                                              "mass, inertia only)")
+
+    @model_validator(mode="after")
+    def _one_distribution(self):
+        if (self.uniform is None) == (self.normal is None):
+            raise ValueError("give exactly one of uniform: AMOUNT (+- AMOUNT) or normal: SIGMA, for example "
+                             "{uniform: 0.002}" + (", not both" if self.uniform is not None else ""))
+        return self
+
+    @property
+    def distribution(self) -> str:
+        return "uniform" if self.uniform is not None else "normal"
+
+    @property
+    def amount(self) -> float:
+        return self.uniform if self.uniform is not None else self.normal
+
+
+#: Tolerance keys that are angles or offsets and may be 0 at the nominal, so only absolute amounts make sense.
+ABSOLUTE_ONLY_TOLERANCES = ("alpha", "beta", "h")
+
+
+class Tolerance(BaseModel):
+    """Random perturbations of a design for ``sspm tolerance`` (absolute amounts in m, rad, kg, kg m^2)."""
+    model_config = _FIELD
+    r_a: Perturbation | None = Field(None, description="upper joint circle radius, m")
+    r_b: Perturbation | None = Field(None, description="lower joint circle radius, m")
+    alpha: Perturbation | None = Field(None, description="half central angle of the upper joint pairs, rad")
+    beta: Perturbation | None = Field(None, description="half central angle of the lower joint pairs, rad")
+    h: Perturbation | None = Field(None, description="payload COG height above the upper joint plane, m")
+    H: Perturbation | None = Field(None, description="joint-plane height, m (fixed_H designs)")
+    L: Perturbation | None = Field(None, description="strut length, m (fixed_L designs)")
+    mass: Perturbation | None = Field(None, description="payload mass, kg")
+    inertia: Perturbation | None = Field(None, description="each of Ixx, Iyy, Izz independently, kg m^2")
+
+    @model_validator(mode="after")
+    def _relative_only_for_positive_quantities(self):
+        for key in ABSOLUTE_ONLY_TOLERANCES:
+            if getattr(self, key) is not None and getattr(self, key).relative:
+                raise _KeyError(f"tolerance.{key}.relative", f"{key} may be 0 at the nominal, so a relative "
+                                f"amount means nothing: remove relative and give the amount in "
+                                f"{'m' if key == 'h' else 'rad'}")
+        return self
+
+    def items(self) -> list[tuple[str, Perturbation]]:
+        """The perturbations that are given, in the order of the fields."""
+        return [(key, getattr(self, key)) for key in type(self).model_fields if getattr(self, key) is not None]
+
+
 class Config(BaseModel):
     model_config = _FIELD
     name: str | None = Field(None, description="a name for tables and titles")
@@ -140,6 +199,7 @@ class Config(BaseModel):
     payload: Payload
     damping: Damping
     legs: Legs = Field(default_factory=Legs)
+    tolerance: Tolerance = Field(default_factory=Tolerance)
 
     @field_validator("struts")
     @classmethod
@@ -173,6 +233,17 @@ class Config(BaseModel):
         if not any(self.effective_weights()):
             raise _KeyError("damping.weights", "all weights are zero: nothing dissipates, theta is undefined; "
                             "give at least one weight > 0")
+        return self
+
+    @model_validator(mode="after")
+    def _tolerance_on_the_held_length(self):
+        g = self.geometry
+        other = "L" if g.constraint == FIXED_H else "H"
+        if getattr(self.tolerance, other) is not None:
+            held = "H" if other == "L" else "L"
+            raise _KeyError(f"tolerance.{other}", f"this design is {g.constraint}: {other} follows from the "
+                            f"geometry, so perturb tolerance.{held} instead (or set geometry.constraint: "
+                            f"fixed_{other})")
         return self
 
     @property
@@ -268,11 +339,19 @@ def apply_overrides(raw: dict, overrides: list[str], source: str) -> dict:
     return raw
 
 
+def _section_model(annotation):
+    """The model of a section field, also inside an optional one (``Perturbation | None``)."""
+    for candidate in typing.get_args(annotation) or (annotation,):
+        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+            return candidate
+    return None
+
+
 def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
     for part in loc[:-1]:
         field = model.model_fields.get(part) if isinstance(part, str) else None
-        annotation = getattr(field, "annotation", None)
-        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        annotation = _section_model(getattr(field, "annotation", None))
+        if annotation is not None:
             model = annotation
         else:
             return []
@@ -284,8 +363,8 @@ def _field_description(model: type[BaseModel], loc: tuple) -> str | None:
         field = model.model_fields.get(part) if isinstance(part, str) else None
         if field is None:
             return None
-        annotation = field.annotation
-        if isinstance(annotation, type) and issubclass(annotation, BaseModel) and part != loc[-1]:
+        annotation = _section_model(field.annotation)
+        if annotation is not None and part != loc[-1]:
             model = annotation
     return field.description
 
@@ -318,7 +397,7 @@ def validate_config(raw: Any, source: str) -> Config:
     """Validate raw YAML data; the first problem becomes a one-line :class:`ConfigError`."""
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: a config is a YAML mapping of keys (name, limb, struts, geometry, "
-                          f"payload, damping, legs), got {type(raw).__name__}")
+                          f"payload, damping, legs, tolerance), got {type(raw).__name__}")
     try:
         return Config.model_validate(raw)
     except ValidationError as exc:
@@ -379,3 +458,23 @@ def design_from_config(config: Config, **values) -> Design:
                        Iyy=values.get("Iyy", iyy), Izz=values.get("Izz", izz),
                        weights=np.asarray(values.get("weights", config.effective_weights())),
                        constraint=g.constraint, **{held: held_value})
+
+
+def starter_config_text(name: str) -> str:
+    """A commented starter config (the bundled Case A with every key explained), named ``name``."""
+    text = bundled_configs()[DEFAULT_CONFIG].read_text(encoding="utf-8")
+    lines = text.splitlines()
+    body = [line if not line.startswith("name:") else f"name: {json.dumps(name)}" for line in lines
+            if not line.startswith("# Case A")]
+    header = [f"# {name}: an sspm design config (started from the paper's Case A, Table II).",
+              "# Units SI, angles in rad.  Check it with:  sspm evaluate <this file>",
+              "# Editors with YAML language support can validate it against:  sspm schema"]
+    return "\n".join(header + body) + "\n"
+
+
+def config_schema() -> dict:
+    """The JSON Schema of a config, for editors' YAML support."""
+    schema = Config.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "sspm design config"
+    return schema

@@ -65,3 +65,17 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
 def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
     """Evaluate a config and return its report."""
     return evaluation_report(config, evaluate(design_from_config(config), normalization))
+
+
+def bundled_config_summaries() -> list[dict]:
+    """Name, title, limb, struts, constraint and theta of each bundled config."""
+    from .config import bundled_configs, load_config
+
+    rows = []
+    for name, path in sorted(bundled_configs().items()):
+        config = load_config(str(path))
+        report = evaluate_config(config)
+        rows.append({"config": name, "name": config.display_name, "limb": config.limb,
+                     "struts": config.struts, "constraint": config.geometry.constraint,
+                     "theta_deg": report["theta_deg"], "path": str(path)})
+    return rows

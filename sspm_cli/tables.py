@@ -70,3 +70,13 @@ def matrix_table(title: str, matrix, rows=MODE_LABELS, columns=MODE_LABELS) -> T
 def evaluate_tables(report: dict) -> list[Table]:
     return [design_table(report), coupling_table(report), mode_table(report),
             matrix_table("Modal damping matrix D (eq. 16)", report["D"])]
+
+
+def configs_table(report: dict) -> Table:
+    table = Table(title="Bundled configs (use the bare name, e.g. sspm evaluate case_b)", title_justify="left")
+    for column in ("config", "name", "limb", "struts", "constraint", "theta"):
+        table.add_column(column, justify="right" if column in ("struts", "theta") else "left")
+    for row in report["configs"]:
+        table.add_row(row["config"], row["name"], row["limb"], str(row["struts"]), row["constraint"],
+                      f"{row['theta_deg']:.4f} deg")
+    return table
