@@ -223,6 +223,9 @@ class Config(BaseModel):
         if chord <= 1e-9 * max(g.r_b, 1.0):
             raise _KeyError("geometry.alpha", "the struts are vertical (r_a = r_b and alpha + beta = pi/p): "
                             "the U-joint axes are undefined; change r_a, alpha or beta")
+        if abs(math.sin(math.pi / p - g.alpha - g.beta)) < 1e-9:
+            raise _KeyError("geometry.alpha", "alpha + beta = pi/p puts every strut in a plane through the "
+                            "vertical axis: no yaw stiffness, K is singular; make alpha + beta < pi/p")
         w = list(self.damping.weights)
         for i, v in enumerate(w):
             if v is None and not (self.limb == "SPS" and i == 4):
