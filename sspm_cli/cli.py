@@ -25,6 +25,8 @@ app = typer.Typer(
 )
 
 EXIT_BAD_INPUT = 2
+EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
+EXIT_INTERRUPTED = 130  # Ctrl-C, as shells report SIGINT
 
 stdout = Console()
 stderr = Console(stderr=True)        # progress and messages; silenced by --quiet
@@ -75,6 +77,10 @@ def user_errors(function):
         except (ConfigError, OutputError) as exc:
             errors.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
+        except KeyboardInterrupt:
+            errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
+                         "is complete (files are renamed into place only once written)", highlight=False)
+            raise typer.Exit(EXIT_INTERRUPTED) from None
 
     return wrapper
 
