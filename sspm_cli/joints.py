@@ -29,8 +29,35 @@ PART_NAMES = {
 Z_AXIS = np.array([0.0, 0.0, 1.0])
 
 
+def _xyz(v):
+    """The three components of vectors (..., 3) as separate arrays (or floats for a constant vector).
+
+    The rows below are written component by component: the same arithmetic, in the same order, as
+    ``np.cross`` / ``np.sum(..., axis=-1)`` / ``np.linalg.norm`` on (..., 3) arrays, but without the
+    small-axis reductions and temporary stacks that dominate the cost of a large batch.
+    """
+    v = np.asarray(v, dtype=float)
+    return v[..., 0], v[..., 1], v[..., 2]
+
+
+def _cross(u, v):
+    (u0, u1, u2), (v0, v1, v2) = u, v
+    return u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
+
+
+def _dot(u, v):
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
 def _unit(v):
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    norm = np.sqrt(_dot(v, v))
+    return v[0] / norm, v[1] / norm, v[2] / norm
+
+
+def _u_joint_axes(n, normal):
+    axis1 = _unit(_cross(n, normal))
+    axis2 = _unit(_cross(n, axis1))
+    return axis1, axis2
 
 
 def u_joint_axes(n, normal=Z_AXIS):
@@ -39,17 +66,17 @@ def u_joint_axes(n, normal=Z_AXIS):
     ``axis1 = unit(n x normal)``, ``axis2 = unit(-axis1 x n)`` (eqs. A6 and A9).  Undefined (NaN)
     for a strut parallel to ``normal``.
     """
-    axis1 = _unit(np.cross(n, normal))
-    axis2 = _unit(np.cross(n, axis1))
-    return axis1, axis2
+    axis1, axis2 = _u_joint_axes(_xyz(n), _xyz(normal))
+    return np.stack(np.broadcast_arrays(*axis1), axis=-1), np.stack(np.broadcast_arrays(*axis2), axis=-1)
 
 
-def _strut_rate_row(axis, a, n, length):
-    """Row of ``axis . w_s``: ``[(axis x n) / L, ((n.a) axis - (axis.a) n) / L]``."""
-    na = np.sum(n * a, axis=-1, keepdims=True)
-    ra = np.sum(axis * a, axis=-1, keepdims=True)
-    inv_length = 1.0 / length[..., None]
-    return np.concatenate([np.cross(axis, n) * inv_length, (na * axis - ra * n) * inv_length], axis=-1)
+def _strut_rate_row(axis, a, n, inv_length):
+    """Row of ``axis . w_s``: ``[(axis x n) / L, ((n.a) axis - (axis.a) n) / L]`` as six components."""
+    na = _dot(n, a)
+    ra = _dot(axis, a)
+    translation = tuple(c * inv_length for c in _cross(axis, n))
+    rotation = tuple((na * axis[k] - ra * n[k]) * inv_length for k in range(3))
+    return translation + rotation
 
 
 def joint_rate_rows(a, n, length, upper_normal=Z_AXIS):
@@ -58,14 +85,29 @@ def joint_rate_rows(a, n, length, upper_normal=Z_AXIS):
     ``a``, ``n``: (..., 3); ``length``: (...).  ``upper_normal`` is the upper mounting-plane normal
     (``z`` at the neutral pose, where the upper U axes coincide with the lower ones).
     """
-    r1, r2 = u_joint_axes(n, Z_AXIS)
-    r3, r4 = u_joint_axes(n, upper_normal)
-    lower1 = _strut_rate_row(r1, a, n, length)
-    lower2 = _strut_rate_row(r2, a, n, length)
-    rel3 = _strut_rate_row(r3, a, n, length)
-    rel4 = _strut_rate_row(r4, a, n, length)
+    a, n = _xyz(a), _xyz(n)
+    inv_length = 1.0 / np.asarray(length, dtype=float)
+    r1, r2 = _u_joint_axes(n, _xyz(Z_AXIS))
+    lower1 = _strut_rate_row(r1, a, n, inv_length)
+    lower2 = _strut_rate_row(r2, a, n, inv_length)
+    if np.array_equal(upper_normal, Z_AXIS):
+        # neutral pose: the upper U axes are the lower ones, the same numbers from the same arithmetic
+        r3, r4, rel3, rel4 = r1, r2, lower1, lower2
+    else:
+        r3, r4 = _u_joint_axes(n, _xyz(upper_normal))
+        rel3 = _strut_rate_row(r3, a, n, inv_length)
+        rel4 = _strut_rate_row(r4, a, n, inv_length)
     # upper U: r . (w - w_s)
-    upper1 = np.concatenate([-rel3[..., :3], r3 - rel3[..., 3:]], axis=-1)
-    upper2 = np.concatenate([-rel4[..., :3], r4 - rel4[..., 3:]], axis=-1)
-    spin = np.concatenate([np.zeros_like(n), n], axis=-1)
-    return np.stack([lower1, lower2, upper1, upper2, spin], axis=-2)
+    upper1 = tuple(-c for c in rel3[:3]) + tuple(r3[k] - rel3[3 + k] for k in range(3))
+    upper2 = tuple(-c for c in rel4[:3]) + tuple(r4[k] - rel4[3 + k] for k in range(3))
+    zero = np.zeros_like(n[0])
+    spin = (zero, zero, zero) + n
+    rows = (lower1, lower2, upper1, upper2, spin)
+    shape = np.broadcast_shapes(*(np.shape(c) for row in rows for c in row))
+    # Component-major memory (each of the 30 entries contiguous over the batch): the consumers
+    # (:meth:`SymmetricTaskMatrix.from_row`) read one component at a time.
+    out = np.empty((6, 5) + shape)
+    for i, row in enumerate(rows):
+        for j, value in enumerate(row):
+            out[j, i] = value
+    return np.moveaxis(out, (0, 1), (-1, -2))

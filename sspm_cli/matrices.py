@@ -99,15 +99,21 @@ def mass_matrix(design: Design):
     return mass_diagonal(design)[..., :, None] * np.eye(6)
 
 
-def stiffness_unit(design: Design) -> SymmetricTaskMatrix:
-    """``J^T J``: the task-space stiffness per unit leg stiffness ``k`` (eq. 1)."""
-    a, n, _ = generating_strut(design)
+def stiffness_unit(design: Design, strut=None) -> SymmetricTaskMatrix:
+    """``J^T J``: the task-space stiffness per unit leg stiffness ``k`` (eq. 1).
+
+    ``strut`` is ``generating_strut(design)`` when the caller already has it (saves recomputing it).
+    """
+    a, n, _ = generating_strut(design) if strut is None else strut
     return SymmetricTaskMatrix.from_row(leg_jacobian(a, n), design.p)
 
 
-def damping_parts(design: Design) -> SymmetricTaskMatrix:
-    """The five unit-coefficient parts ``C_cd1, C_cd2, C_cu1, C_cu2, C_cr`` (arrays (N, 5)), eq. (23)."""
-    a, n, length = generating_strut(design)
+def damping_parts(design: Design, strut=None) -> SymmetricTaskMatrix:
+    """The five unit-coefficient parts ``C_cd1, C_cd2, C_cu1, C_cu2, C_cr`` (arrays (N, 5)), eq. (23).
+
+    ``strut`` is ``generating_strut(design)`` when the caller already has it.
+    """
+    a, n, length = generating_strut(design) if strut is None else strut
     return SymmetricTaskMatrix.from_row(joint_rate_rows(a, n, length), design.p)
 
 

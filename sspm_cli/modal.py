@@ -158,13 +158,22 @@ def modal_damping(basis: ModalBasis, damping: SymmetricTaskMatrix) -> ModalDampi
     return ModalDamping(diagonal=diagonal, coupling=coupling)
 
 
+def _sum_last(x):
+    """``x.sum(axis=-1)`` for a short last axis, column by column: the same additions in the same order
+    (from +0.0, as numpy's reduction starts), without a small-axis reduction's cost on a large batch."""
+    total = x[..., 0] + 0.0
+    for k in range(1, x.shape[-1]):
+        total = total + x[..., k]
+    return total
+
+
 def coupling_angle(D: ModalDamping):
     """theta = atan(sum_{i != j} |D_ij| / sum_i D_ii) in radians (eq. 17)."""
-    return np.arctan2(np.abs(D.coupling).sum(axis=-1), D.diagonal.sum(axis=-1))
+    return np.arctan2(_sum_last(np.abs(D.coupling)), _sum_last(D.diagonal))
 
 
 def coupling_ratio(D: ModalDamping):
     """delta = sum_{i != j} |D_ij| / sum_ij |D_ij| (eq. 4)."""
-    off = np.abs(D.coupling).sum(axis=-1)
+    off = _sum_last(np.abs(D.coupling))
     with np.errstate(invalid="ignore", divide="ignore"):
-        return off / (off + np.abs(D.diagonal).sum(axis=-1))
+        return off / (off + _sum_last(np.abs(D.diagonal)))

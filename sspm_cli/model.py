@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import Design
+from .geometry import generating_strut
 from .matrices import SymmetricTaskMatrix, damping_matrix, damping_parts, mass_diagonal, stiffness_unit
 from .modal import ModalBasis, ModalDamping, coupling_angle, coupling_ratio, modal_basis, modal_damping
 
@@ -40,15 +41,19 @@ def evaluate(design: Design, normalization: str = "stiffness", parts: bool = Tru
     delta (eq. 4) and, with ``parts``, each part's theta alone.  Invalid designs (no geometry, a
     vertical strut, a singular K) get NaN indices and ``valid = False``."""
     with np.errstate(invalid="ignore", divide="ignore"):
-        K_unit = stiffness_unit(design)
-        C = damping_parts(design)
+        strut = generating_strut(design)
+        K_unit = stiffness_unit(design, strut)
+        C = damping_parts(design, strut)
         B = damping_matrix(C, design.weights)
         basis = modal_basis(K_unit, mass_diagonal(design), normalization)
         D = modal_damping(basis, B)
         theta = coupling_angle(D)
         delta = coupling_ratio(D)
         theta_parts = coupling_angle(modal_damping(basis, C)) if parts else None
-    valid = design.exists & np.all(basis.eigenvalues > 0, axis=-1) & np.isfinite(theta)
+    positive = basis.eigenvalues[..., 0] > 0  # all six > 0, without a small-axis reduction
+    for k in range(1, 6):
+        positive &= basis.eigenvalues[..., k] > 0
+    valid = design.exists & positive & np.isfinite(theta)
     return Evaluation(
         design=design, K_unit=K_unit, parts=C if parts else None, B=B, basis=basis, D=D,
         theta=np.where(valid, theta, np.nan), delta=np.where(valid, delta, np.nan),
