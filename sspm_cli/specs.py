@@ -1,0 +1,357 @@
+"""Step (e) of the paper's procedure: the technical specifications a design must also meet.
+
+The paper names "workspace volume, manipulability, dexterity, singularity, accuracy, actuator
+interference and dynamic isotropy" without defining them; sspm defines them here (README, "Step (e)"):
+
+- **Homogenised Jacobian** ``J_h = J diag(I, I / L_c)`` at a pose ``(c, R)``: ``J`` has the rows
+  ``[n_i^T, ((R a_i) x n_i)^T]`` with ``n_i = unit(c + R a_i - b_i)`` (eq. 1 at a moved pose), and
+  ``J_h`` acts on ``[v, L_c w]``, ``L_c`` the characteristic length (default ``r_a``).  With its
+  singular values ``sigma_1 >= ... >= sigma_6``: condition number ``sigma_1 / sigma_6``,
+  manipulability ``sqrt(det(J_h^T J_h)) = prod sigma_k``, singularity margin ``sigma_6``, accuracy
+  ``1 / sigma_6`` (the largest singular value of ``J_h^+``: pose error per unit strut error).
+- **Global conditioning index**: the volume mean of ``1 / cond`` over the translational workspace.
+- **Strut clearance**: the smallest segment-to-segment distance between two strut centre lines
+  (:mod:`sspm_cli.segments`) minus the strut diameter.
+- **Frequency spread** (dynamic isotropy): ``omega_max / omega_min = sqrt(lambda_max / lambda_min)``
+  of ``K u = lambda M u`` (eq. 12), independent of the leg stiffness ``k``.
+- Workspace volume and single-axis excursions: :mod:`sspm_cli.workspace`.
+
+Condition number, manipulability, accuracy and frequency spread are taken at the neutral pose; the
+global conditioning index, singularity margin and strut clearance over *workspace samples*: the neutral
+pose, Gauss-Jacobi radial nodes on the rays of a sphere rule (the volume quadrature), the boundary
+point of each ray, and points along all twelve single-axis excursions up to their limits.
+Everything is batched over designs; one design is a batch of one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .design import Design
+from .geometry import joint_points
+from .kinematics import pose_points
+from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
+from .modal import MODE_LABELS, modal_basis
+from .segments import segment_distance
+from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, MotionLimits, binding_limit,
+                        design_ray_limits, excursions, neutral_within, pose_from_vector, radial_rule,
+                        sphere_rule, translation_workspace)
+
+AT_LEAST = "at least"
+AT_MOST = "at most"
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """One step (e) quantity: its name (the ``specs`` key path), label, unit, the sense of its
+    requirement and the limits it needs (``limits`` keys)."""
+
+    name: str
+    label: str
+    unit: str
+    sense: str | None
+    needs: tuple[str, ...] = ()
+
+
+QUANTITIES = (
+    Quantity("workspace_volume", "workspace volume", "m^3", AT_LEAST, ("stroke",)),
+    *(Quantity(f"excursions.{axis}", f"excursion {axis}", "m" if axis in "xyz" else "rad", AT_LEAST, ("stroke",))
+      for axis in AXES),
+    Quantity("condition_number", "condition number (neutral)", "", AT_MOST),
+    Quantity("manipulability", "manipulability (neutral)", "", None),
+    Quantity("global_conditioning", "global conditioning index", "", AT_LEAST, ("stroke",)),
+    Quantity("singularity_margin", "singularity margin", "", AT_LEAST, ("stroke",)),
+    Quantity("strut_clearance", "strut clearance", "m", AT_LEAST, ("stroke", "strut_diameter")),
+    Quantity("frequency_spread", "frequency spread", "", AT_MOST),
+    Quantity("accuracy", "accuracy (neutral)", "", AT_MOST),
+)
+QUANTITY = {q.name: q for q in QUANTITIES}
+
+
+# ---------------------------------------------------------------------------------------------
+# the Jacobian and its indices
+
+def pose_jacobian(design: Design, c, R):
+    """The leg Jacobian at poses: rows ``[n_i^T, ((R a_i) x n_i)^T]``, broadcast(S, (N,)) + (2p, 6).
+
+    ``n_i = unit(c + R a_i - b_i)`` (eq. A1); the strut extension rate is ``J [c_dot, w]`` with ``w``
+    the platform's angular velocity in the base frame (pose shapes as in :mod:`sspm_cli.kinematics`).
+    """
+    a, b = joint_points(design)
+    c = np.asarray(c, dtype=float)[..., None, :]
+    R = np.asarray(R, dtype=float)[..., None, :, :]
+    moved = pose_points(a, c, R)                 # c + R a
+    strut = moved - b
+    n = strut / np.linalg.norm(strut, axis=-1, keepdims=True)
+    return leg_jacobian(np.broadcast_to(moved - c, n.shape), n)
+
+
+def homogenised(jacobian, characteristic_length):
+    """``J_h = J diag(I, I / L_c)`` (..., N, 2p, 6) with ``L_c`` (N,): acts on ``[v, L_c w]``."""
+    scale = np.concatenate([np.ones((np.size(characteristic_length), 3)),
+                            np.broadcast_to(1.0 / np.asarray(characteristic_length, dtype=float)[:, None],
+                                            (np.size(characteristic_length), 3))], axis=-1)
+    return jacobian * scale[:, None, :]
+
+
+def singular_values(jacobian):
+    """Singular values (..., 6), largest first."""
+    return np.linalg.svd(jacobian, compute_uv=False)
+
+
+def condition_number(sigma):
+    """``sigma_max / sigma_min`` (inf at a singularity)."""
+    with np.errstate(divide="ignore"):
+        return sigma[..., 0] / sigma[..., -1]
+
+
+def manipulability(sigma):
+    """``sqrt(det(J_h^T J_h))``: the product of the singular values."""
+    return np.prod(sigma, axis=-1)
+
+
+def accuracy(sigma):
+    """The largest singular value of ``J_h^+``: ``1 / sigma_min`` (pose error per unit strut error)."""
+    with np.errstate(divide="ignore"):
+        return 1.0 / sigma[..., -1]
+
+
+def frequency_spread(design: Design):
+    """``omega_max / omega_min`` (N,) of the undamped modes and the mode indices (N, 2) (max, min)."""
+    lam = modal_basis(stiffness_unit(design), mass_diagonal(design)).eigenvalues
+    high, low = np.argmax(lam, axis=-1), np.argmin(lam, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spread = np.sqrt(np.max(lam, axis=-1) / np.min(lam, axis=-1))
+    return spread, np.stack([high, low], axis=-1)
+
+
+def strut_pairs(struts: int):
+    """Index arrays ``(i, j)`` of every unordered pair of struts, ``i < j``."""
+    return np.triu_indices(struts, k=1)
+
+
+def strut_distances(design: Design, c, R):
+    """Centre-line distance (..., N, pairs) of every pair of struts (:func:`strut_pairs`) at poses: the
+    segments from each lower joint ``b_i`` to its moved upper joint ``c + R a_i``."""
+    a, b = joint_points(design)
+    upper = pose_points(a, np.asarray(c, dtype=float)[..., None, :], np.asarray(R, dtype=float)[..., None, :, :])
+    b = np.broadcast_to(b, upper.shape)
+    i, j = strut_pairs(design.struts)
+    return segment_distance(b[..., i, :], upper[..., i, :], b[..., j, :], upper[..., j, :])[0]
+
+
+# ---------------------------------------------------------------------------------------------
+# workspace samples
+
+#: Default sample resolution: polar nodes of the sphere rule, radial nodes per ray, and fractions of
+#: each single-axis excursion.
+SAMPLE_POLAR = 16
+SAMPLE_RADIAL = 3
+PATH_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
+
+
+@dataclass(frozen=True)
+class WorkspaceSamples:
+    """Sample poses of a batch's workspace: ``pose`` (Q, N, 6) pose vectors, ``weight`` (Q, N) volume
+    weights (summing to the workspace volume; 0 for the neutral, boundary and excursion samples)."""
+
+    pose: np.ndarray
+    weight: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.pose.shape[0])
+
+
+def workspace_samples(design: Design, limits: MotionLimits, excursion_result=None, polar: int = SAMPLE_POLAR,
+                      radial: int = SAMPLE_RADIAL, fractions=PATH_FRACTIONS) -> WorkspaceSamples:
+    """The neutral pose; on every ray ``u`` of :func:`sphere_rule` ``(polar, p)`` the Gauss-Jacobi nodes
+    ``t_j r*(u) u`` (weights ``w_u r*^3 w_j``, :func:`radial_rule`) and the boundary point ``r*(u) u``;
+    and ``fractions`` of each of the twelve single-axis excursions."""
+    u, w = sphere_rule(polar, design.p)
+    reach = design_ray_limits(design, limits, u).reach.T                 # (K, N)
+    t, wt = radial_rule(radial)
+    t = np.append(t, 1.0)
+    wt = np.append(wt, 0.0)
+    positions = t[:, None, None, None] * reach[None, :, :, None] * u[None, :, None, :]   # (J, K, N, 3)
+    weights = wt[:, None, None] * w[None, :, None] * reach[None] ** 3                     # (J, K, N)
+    if excursion_result is None:
+        excursion_result = excursions(design, limits)
+    path = excursion_result.path_poses(fractions)                        # (F, N, 12, 6)
+    path = np.moveaxis(path, 2, 1).reshape(-1, design.size, 6)
+    positions = positions.reshape(-1, design.size, 3)
+    pose = np.concatenate([np.zeros((1, design.size, 6)),
+                           np.concatenate([positions, np.zeros_like(positions)], axis=-1), path])
+    weight = np.concatenate([np.zeros((1, design.size)), weights.reshape(-1, design.size),
+                             np.zeros(path.shape[:2])])
+    return WorkspaceSamples(pose=pose, weight=weight)
+
+
+# ---------------------------------------------------------------------------------------------
+# the evaluation
+
+@dataclass(frozen=True)
+class SpecEvaluation:
+    """Step (e) quantities of a batch of N designs.
+
+    ``values``: name -> (N,) (NaN where the quantity needs a limit that was not given);
+    ``poses``: name -> (N, 6), the pose vector ``[x, y, z, rx, ry, rz]`` that limits the quantity;
+    ``causes``: name -> arrays saying what limits it there (see :meth:`describe`);
+    ``required``: the specs given, name -> value; ``workspace``, ``excursions``, ``samples``: the
+    underlying results (``None`` without limits).
+    """
+
+    values: dict
+    poses: dict
+    causes: dict
+    required: dict
+    characteristic_length: np.ndarray
+    limits: MotionLimits | None = None
+    strut_diameter: float | None = None
+    workspace: object = None
+    excursions: object = None
+    samples: WorkspaceSamples | None = None
+    missing: dict = field(default_factory=dict)
+
+    @property
+    def size(self) -> int:
+        return int(self.characteristic_length.shape[0])
+
+    def ok(self, name: str):
+        """(N,) whether the design meets the spec ``name`` (False where its value is NaN)."""
+        value, required = self.values[name], self.required[name]
+        with np.errstate(invalid="ignore"):
+            return value >= required if QUANTITY[name].sense == AT_LEAST else value <= required
+
+    def margins(self) -> dict:
+        """name -> (N,) relative margin of every spec given, ``>= 0`` when met: ``value / required - 1``
+        (at least) or ``1 - value / required`` (at most); NaN where the value is."""
+        out = {}
+        for name, required in self.required.items():
+            ratio = self.values[name] / required
+            out[name] = ratio - 1.0 if QUANTITY[name].sense == AT_LEAST else 1.0 - ratio
+        return out
+
+    @property
+    def passed(self):
+        """(N,) every spec given is met."""
+        result = np.ones(self.size, dtype=bool)
+        for name in self.required:
+            result &= self.ok(name)
+        return result
+
+    def describe(self, name: str, index: int = 0) -> str:
+        """What limits quantity ``name`` of design ``index``, in words."""
+        cause = self.causes.get(name, {})
+        if "unlimited" in cause and cause["unlimited"][index]:
+            return f"no limit reached up to {MAX_ROTATION:.4g} rad"
+        if "strut" in cause:
+            return f"strut {int(cause['strut'][index])} {LIMIT_KINDS[int(cause['limit'][index])]}"
+        if "pair" in cause:
+            i, j = cause["pair"][index]
+            return f"struts {int(i)} and {int(j)}"
+        if "modes" in cause:
+            high, low = cause["modes"][index]
+            return f"{MODE_LABELS[int(high)]} / {MODE_LABELS[int(low)]}"
+        return cause.get("text", "")
+
+
+def _take(array, index):
+    """``array[index[n], n]`` for an array (Q, N, ...) and indices (N,)."""
+    return array[index, np.arange(array.shape[1])]
+
+
+def evaluate_specs(design: Design, limits: MotionLimits | None = None, required: dict | None = None,
+                   strut_diameter: float | None = None, characteristic_length=None,
+                   volume_polar: int | None = None, sample_polar: int = SAMPLE_POLAR,
+                   sample_radial: int = SAMPLE_RADIAL) -> SpecEvaluation:
+    """Every step (e) quantity of a batch (see the module docstring), and which pose limits it.
+
+    ``limits`` ``None``: only the neutral-pose quantities (condition number, manipulability, accuracy,
+    frequency spread); the others are NaN and listed in ``missing`` with the limit they need.
+    ``required``: spec name -> required value (the config's ``specs``).  ``characteristic_length``:
+    ``L_c`` (m), scalar or (N,); default ``r_a``.
+    """
+    n = design.size
+    required = dict(required or {})
+    unknown = set(required) - set(QUANTITY)
+    if unknown:
+        raise ValueError(f"unknown specs: {sorted(unknown)}")
+    L_c = design.r_a if characteristic_length is None else np.broadcast_to(
+        np.asarray(characteristic_length, dtype=float), (n,))
+    neutral = np.zeros((n, 6))
+    values, poses, causes = {}, {}, {}
+
+    # neutral pose: condition number, manipulability, accuracy; frequency spread
+    sigma0 = singular_values(homogenised(pose_jacobian(design, np.zeros(3), np.eye(3)), L_c))
+    for name, value in (("condition_number", condition_number(sigma0)), ("manipulability", manipulability(sigma0)),
+                        ("accuracy", accuracy(sigma0))):
+        values[name], poses[name], causes[name] = value, neutral, {"text": "neutral pose"}
+    values["frequency_spread"], modes = frequency_spread(design)
+    poses["frequency_spread"], causes["frequency_spread"] = neutral, {"modes": modes}
+
+    missing = {}
+    workspace = excursion_result = samples = None
+    if limits is None:
+        for q in QUANTITIES:
+            if q.needs:
+                values[q.name], poses[q.name] = np.full(n, np.nan), np.full((n, 6), np.nan)
+                missing[q.name] = q.needs
+    else:
+        ok = neutral_within(design, limits)
+        # workspace volume: limited where the boundary is nearest to neutral
+        workspace = translation_workspace(design, limits, **({"polar": volume_polar} if volume_polar else {}))
+        nearest = np.concatenate([workspace.min_reach[:, None] * workspace.min_reach_direction, np.zeros((n, 3))], -1)
+        values["workspace_volume"], poses["workspace_volume"] = workspace.volume, nearest
+        causes["workspace_volume"] = _binding(design, limits, nearest)
+        # excursions
+        excursion_result = excursions(design, limits)
+        ends = excursion_result.limiting_pose()                                   # (N, 6 axes, 6)
+        binding = _binding(design, limits, np.moveaxis(ends, 1, 0))               # arrays (6, N)
+        rotation_free = excursion_result.unlimited.reshape(n, 2, 6)
+        for k, axis in enumerate(AXES):
+            name = f"excursions.{axis}"
+            values[name], poses[name] = excursion_result.value[:, k], ends[:, k]
+            free = np.where(excursion_result.sign[:, k] > 0, rotation_free[:, 0, k], rotation_free[:, 1, k])
+            causes[name] = {"strut": binding["strut"][k], "limit": binding["limit"][k], "unlimited": free}
+        # indices over the workspace samples
+        samples = workspace_samples(design, limits, excursion_result, sample_polar, sample_radial)
+        c, R = pose_from_vector(samples.pose)
+        sigma = singular_values(homogenised(pose_jacobian(design, c, R), L_c))    # (Q, N, 6)
+        inverse_cond = 1.0 / condition_number(sigma)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gci = np.sum(samples.weight * inverse_cond, axis=0) / np.sum(samples.weight, axis=0)
+        worst = np.argmin(np.where(samples.weight > 0, inverse_cond, np.inf), axis=0)
+        values["global_conditioning"], poses["global_conditioning"] = gci, _take(samples.pose, worst)
+        causes["global_conditioning"] = {"text": "worst-conditioned sample"}
+        lowest = np.argmin(sigma[..., -1], axis=0)
+        values["singularity_margin"] = _take(sigma[..., -1], lowest)
+        poses["singularity_margin"], causes["singularity_margin"] = _take(samples.pose, lowest), {"text": ""}
+        if strut_diameter is None:
+            values["strut_clearance"], poses["strut_clearance"] = np.full(n, np.nan), np.full((n, 6), np.nan)
+            missing["strut_clearance"] = ("strut_diameter",)
+        else:
+            distance = strut_distances(design, c, R)                             # (Q, N, pairs)
+            pair = np.argmin(distance, axis=-1)
+            closest = np.take_along_axis(distance, pair[..., None], -1)[..., 0]  # (Q, N)
+            where = np.argmin(closest, axis=0)
+            i, j = strut_pairs(design.struts)
+            best = _take(pair, where)
+            values["strut_clearance"] = _take(closest, where) - strut_diameter
+            poses["strut_clearance"] = _take(samples.pose, where)
+            causes["strut_clearance"] = {"pair": np.stack([i[best], j[best]], axis=-1)}
+        for name in ("global_conditioning", "singularity_margin", "strut_clearance"):
+            values[name] = np.where(ok, values[name], np.nan)
+    return SpecEvaluation(values=values, poses=poses, causes=causes, required=required,
+                          characteristic_length=np.asarray(L_c, dtype=float), limits=limits,
+                          strut_diameter=strut_diameter, workspace=workspace, excursions=excursion_result,
+                          samples=samples, missing=missing)
+
+
+def _binding(design: Design, limits: MotionLimits, pose):
+    """The binding limit at pose vectors (..., N, 6): ``{"strut": (..., N), "limit": (..., N)}``."""
+    c, R = pose_from_vector(pose)
+    strut, limit = binding_limit(design, limits, c, R)
+    return {"strut": strut, "limit": limit}

@@ -1,0 +1,383 @@
+"""The workspace of a batch of designs under hardware limits (step (e) of the paper's procedure).
+
+A pose is *within the limits* when every strut length ``|c + R a_i - b_i|`` (eq. A1) lies in the
+stroke ``[stroke_min, stroke_max]`` and every joint deflection (the angle of the strut from its
+neutral direction at the lower joint, and from the platform-fixed neutral direction at the upper
+joint, :func:`sspm_cli.kinematics.joint_deflections`) is at most ``joint_angle``.
+
+- **Translational workspace**: positions ``c`` at the neutral orientation (``R = I``) within the
+  limits.  Along a ray ``c = r u`` from the neutral point the constraints are exact quadrics, so the
+  feasible set of every ray is found in closed form (no linearisation, no bisection):
+  strut ``i`` with neutral vector ``d_i = a_i - b_i`` (``|d_i| = L``) has
+  ``|d_i + r u|^2 = r^2 + 2 r (d_i . u) + L^2`` (a spherical shell about the lower joint), and at
+  ``R = I`` both deflections are the angle between ``d_i + r u`` and ``d_i`` (a convex cone with its
+  apex at the lower joint; ``joint_angle < pi/2``).  The volume is
+  ``V = integral over the unit sphere of (integral of 1_feasible(r u) r^2 dr) dOmega``, the inner
+  integral exact, the outer one by a product rule (Gauss-Legendre in ``cos(polar)`` times the
+  trapezoidal rule in azimuth), with an error estimate from the same rule at half the resolution.
+  The *reach* ``r*(u)`` is the first exit along the ray; the set is star-shaped with respect to the
+  neutral point exactly when the feasible set of every ray is ``[0, r*(u)]``, which is checked.
+- **Excursions**: the reach along ``+-x, +-y, +-z`` (closed form as above) and the largest rotation
+  angle about ``+-x, +-y, +-z`` through the COG (``c = 0``), found by scanning the full inverse
+  kinematics (:mod:`sspm_cli.kinematics`) and refining the first exit by repeated subdivision.
+
+Everything is batched over designs (arrays with the design axis ``N``); one design is a batch of one.
+A design whose neutral strut length is outside its stroke has an empty workspace.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import roots_jacobi, roots_legendre
+
+from .design import Design
+from .geometry import joint_points
+from .kinematics import joint_deflections, rotation_matrix, strut_lengths
+
+#: Single-axis motions of a data sheet, in pose-coordinate order.
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+#: The limits a pose can reach, in the order of the last axis of :func:`limit_slack`.
+LIMIT_KINDS = ("max stroke", "min stroke", "lower joint angle", "upper joint angle")
+#: Rotational excursions are searched up to this angle (a rotation vector of length pi).
+MAX_ROTATION = np.pi
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """Hardware limits of a batch: strut length in ``[stroke_min, stroke_max]`` (each (N,), m) and a
+    joint deflection of at most ``joint_angle`` (rad, ``None`` for unlimited joints)."""
+
+    stroke_min: np.ndarray
+    stroke_max: np.ndarray
+    joint_angle: float | None = None
+
+
+def motion_limits(design: Design, stroke, joint_angle: float | None = None) -> MotionLimits:
+    """Limits from a stroke given as ``(min, max)`` strut lengths (m) or as ``s``: ``L +- s`` about each
+    design's neutral length ``L``."""
+    if np.ndim(stroke) == 0:
+        lo, hi = design.L - float(stroke), design.L + float(stroke)
+    else:
+        lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), design.L.shape) for x in stroke)
+    if joint_angle is not None and not 0.0 < joint_angle < np.pi / 2:
+        raise ValueError("joint_angle must be in (0, pi/2)")
+    return MotionLimits(stroke_min=np.asarray(lo, dtype=float), stroke_max=np.asarray(hi, dtype=float),
+                        joint_angle=joint_angle)
+
+
+def neutral_within(design: Design, limits: MotionLimits) -> np.ndarray:
+    """(N,) True where the neutral strut length lies strictly inside the stroke (and the design exists)."""
+    with np.errstate(invalid="ignore"):
+        return design.exists & (limits.stroke_min < design.L) & (design.L < limits.stroke_max)
+
+
+# ---------------------------------------------------------------------------------------------
+# any pose: the full inverse kinematics
+
+def limit_slack(design: Design, limits: MotionLimits, c, R):
+    """Slack of every limit at the poses, normalised to its range: broadcast(S, (N,)) + (2p, 4).
+
+    Order :data:`LIMIT_KINDS`: ``(stroke_max - l) / (stroke_max - stroke_min)``,
+    ``(l - stroke_min) / (stroke_max - stroke_min)``, ``(joint_angle - deflection) / joint_angle`` for
+    the lower and upper joint (``+inf`` without a joint limit).  A pose is within the limits when
+    every slack is ``>= 0``.  Lengths and deflections come from :mod:`sspm_cli.kinematics` (eq. A1).
+    """
+    length = strut_lengths(design, c, R)
+    lo = limits.stroke_min[:, None]
+    hi = limits.stroke_max[:, None]
+    span = hi - lo
+    slack = [(hi - length) / span, (length - lo) / span]
+    if limits.joint_angle is None:
+        slack += [np.full_like(length, np.inf)] * 2
+    else:
+        deflection = joint_deflections(design, c, R)
+        slack += list(np.moveaxis((limits.joint_angle - deflection) / limits.joint_angle, -1, 0))
+    return np.stack(slack, axis=-1)
+
+
+def within_limits(design: Design, limits: MotionLimits, c, R):
+    """broadcast(S, (N,)) True where every strut and joint is within its limits at the pose."""
+    return np.all(limit_slack(design, limits, c, R) >= 0.0, axis=(-2, -1))
+
+
+def binding_limit(design: Design, limits: MotionLimits, c, R):
+    """The limit closest to being reached at the poses: strut index and :data:`LIMIT_KINDS` index."""
+    slack = limit_slack(design, limits, c, R)
+    flat = np.argmin(slack.reshape(slack.shape[:-2] + (-1,)), axis=-1)
+    return np.divmod(flat, slack.shape[-1])
+
+
+def first_exit(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 16):
+    """The last feasible parameter before a path first leaves the feasible set, for many paths at once.
+
+    ``feasible(t)`` maps parameters ``t`` (K,) + P to booleans of the same shape (P: the paths' shape),
+    ``t = 0`` being feasible.  The paths are scanned at ``scan`` points of ``(0, upper]`` and the first
+    exit is refined ``rounds`` times by ``split``-fold subdivision of its bracket, so the result is
+    within ``upper / (scan * split**rounds)`` of the exit (an exit and re-entry between two scan points
+    is not seen).  Returns ``(t, exited)``: ``t`` P (``upper`` where the path never leaves) and
+    ``exited`` P.
+    """
+    upper = np.asarray(upper, dtype=float)
+    steps = np.arange(1, scan + 1) / scan
+    t = upper * steps.reshape((-1,) + (1,) * upper.ndim)
+    inside = feasible(t)
+    exited = ~np.all(inside, axis=0)
+    first_out = np.argmin(inside, axis=0)  # the first False (0 where all are True: masked below)
+    width = upper / scan
+    low = np.where(exited, first_out * width, upper)
+    fractions = (np.arange(1, split) / split).reshape((-1,) + (1,) * upper.ndim)
+    for _ in range(rounds):
+        width = width / split
+        trial = low + fractions * width * split
+        inside = feasible(np.where(exited, trial, 0.0))
+        # the bracket's left end moves to the last trial point before the first infeasible one
+        steps_inside = np.argmin(np.concatenate([inside, np.zeros_like(inside[:1])], axis=0), axis=0)
+        low = np.where(exited, low + steps_inside * width, upper)
+    return low, exited
+
+
+# ---------------------------------------------------------------------------------------------
+# rays from the neutral point at the neutral orientation: closed form
+
+def neutral_strut_vectors(design: Design):
+    """Neutral strut vectors ``d_i = a_i - b_i`` (N, 2p, 3), lower to upper joint."""
+    a, b = joint_points(design)
+    return a - b
+
+
+@dataclass(frozen=True)
+class RayLimits:
+    """Where a ray ``c = r u`` (``R = I``) crosses each strut's limits, each (N, K, 2p).
+
+    Strut ``i`` is within its limits on ``[0, min(too_long, cone)]`` except on the gap
+    ``(short_from, short_to)`` where it is shorter than the stroke (``inf`` where there is no gap).
+    """
+
+    too_long: np.ndarray
+    short_from: np.ndarray
+    short_to: np.ndarray
+    cone: np.ndarray
+
+    @property
+    def reach(self):
+        """(N, K) the first exit ``r*(u)``: the ray is within the limits on ``[0, r*]``."""
+        first = np.minimum(np.minimum(self.too_long, self.cone), self.short_from)
+        return np.min(first, axis=-1)
+
+    def measure(self):
+        """(N, K) the exact ``integral of 1_feasible(r u) r^2 dr`` over the whole ray."""
+        end = np.min(np.minimum(self.too_long, self.cone), axis=-1)  # nothing is feasible beyond
+        out = self.reach**3 / 3.0
+        # only a ray that leaves a too-short gap before its end has feasible points beyond r*
+        again = np.nonzero(np.any(self.short_to < end[..., None], axis=-1))
+        if again[0].size:
+            out[again] = _gapped_measure(end[again], self.short_from[again], self.short_to[again])
+        return out
+
+
+def _gapped_measure(end, gap_from, gap_to):
+    """``integral of r^2 dr`` over ``[0, end]`` minus the union of the gaps ``(gap_from, gap_to)``
+    (each (M, m)): cut at every gap end, keep the pieces whose midpoint is in no gap."""
+    end = end[:, None]
+    cuts = np.sort(np.concatenate([np.zeros_like(end), np.minimum(gap_from, end), np.minimum(gap_to, end), end],
+                                  axis=-1), axis=-1)
+    mid = 0.5 * (cuts[:, 1:] + cuts[:, :-1])
+    in_gap = (gap_from[:, None, :] < mid[:, :, None]) & (mid[:, :, None] < gap_to[:, None, :])
+    feasible = ~np.any(in_gap, axis=-1)
+    return np.sum(np.where(feasible, (cuts[:, 1:] ** 3 - cuts[:, :-1] ** 3) / 3.0, 0.0), axis=-1)
+
+
+def ray_limits(d, u, stroke_min, stroke_max, joint_angle: float | None) -> RayLimits:
+    """Closed-form crossings of rays ``r u`` with every strut's stroke and joint limits.
+
+    ``d`` (N, m, 3) neutral strut vectors, ``u`` (K, 3) unit directions, ``stroke_min``/``stroke_max``
+    (N,).  With ``s = d . u`` and ``L^2 = |d|^2``: the strut is too long beyond the positive root of
+    ``r^2 + 2 s r + L^2 = stroke_max^2`` and too short between the roots of
+    ``r^2 + 2 s r + L^2 = stroke_min^2`` (real and positive only for ``s < 0``); its direction leaves
+    the cone of half-angle ``gamma`` about ``d`` at ``r = L tan(gamma) / (|u_perp| - tan(gamma) u_par)``
+    when that denominator is positive (``u_par = s / L``, ``u_perp`` the rest of ``u``).  The roots
+    are taken in the cancellation-free form (product of roots).
+    """
+    d = np.asarray(d, dtype=float)
+    s = np.einsum("nmi,ki->nkm", d, np.asarray(u, dtype=float))    # (N, K, m)
+    length_sq = np.sum(d * d, axis=-1)[:, None, :]                # (N, 1, m)
+    hi_sq = (np.asarray(stroke_max, dtype=float) ** 2)[:, None, None]
+    lo_sq = (np.asarray(stroke_min, dtype=float) ** 2)[:, None, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = hi_sq - length_sq                                     # >= 0 when L <= stroke_max
+        root = np.sqrt(s * s + q)
+        too_long = np.where(s > 0, q / (s + root), root - s)
+        p = length_sq - lo_sq                                     # > 0 when L > stroke_min
+        disc = s * s - p
+        gap = (s < 0) & (disc > 0)
+        root = np.sqrt(np.where(gap, disc, 0.0))
+        short_from = np.where(gap, p / (-s + root), np.inf)
+        short_to = np.where(gap, -s + root, np.inf)
+        if joint_angle is None:
+            cone = np.full_like(s, np.inf)
+        else:
+            tan_gamma = np.tan(joint_angle)
+            length = np.sqrt(length_sq)
+            u_par = s / length
+            u_perp = np.sqrt(np.maximum(1.0 - u_par * u_par, 0.0))
+            slope = u_perp - tan_gamma * u_par
+            cone = np.where(slope > 0, length * tan_gamma / np.where(slope > 0, slope, 1.0), np.inf)
+    return RayLimits(too_long=too_long, short_from=short_from, short_to=short_to, cone=cone)
+
+
+def design_ray_limits(design: Design, limits: MotionLimits, u) -> RayLimits:
+    """:func:`ray_limits` for a batch of designs; designs whose neutral pose is out of limits (or that
+    do not exist) get ``r* = 0`` and an empty feasible set."""
+    rays = ray_limits(neutral_strut_vectors(design), u, limits.stroke_min, limits.stroke_max, limits.joint_angle)
+    ok = neutral_within(design, limits)[:, None, None]
+    return RayLimits(too_long=np.where(ok, rays.too_long, 0.0), short_from=np.where(ok, rays.short_from, 0.0),
+                     short_to=np.where(ok, rays.short_to, np.inf), cone=np.where(ok, rays.cone, 0.0))
+
+
+# ---------------------------------------------------------------------------------------------
+# the unit sphere of directions
+
+def sphere_rule(polar: int, p: int | None = None):
+    """A product rule on the unit sphere: directions (K, 3) and weights (K,) that sum to ``4 pi``.
+
+    ``polar`` Gauss-Legendre nodes in ``cos(polar angle)`` times midpoint azimuths, about ``2 polar``
+    of them round the circle.  With ``p`` the rule is for functions with a symmetric machine's
+    symmetry: the C_p rotations about z and the mirror y -> -y leave the workspace unchanged (MODEL.md;
+    the limits are the same for every strut), so only the wedge ``[0, pi/p]`` is sampled, with
+    ``m = ceil(polar / p)`` azimuths weighted ``2p`` times: exactly the full midpoint rule with
+    ``2 p m`` azimuths.  Without ``p``: ``2 polar`` azimuths round the full circle (K = 2 polar^2).
+    """
+    z, wz = roots_legendre(polar)
+    if p is None:
+        azimuths, sector, copies = 2 * polar, 2.0 * np.pi, 1
+    else:
+        azimuths, sector, copies = max(2, -(-polar // p)), np.pi / p, 2 * p
+    phi = (np.arange(azimuths) + 0.5) * sector / azimuths
+    z, phi = np.meshgrid(z, phi, indexing="ij")
+    rho = np.sqrt(1.0 - z * z)
+    directions = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=-1).reshape(-1, 3)
+    weights = np.repeat(wz * (copies * sector / azimuths), azimuths)
+    return directions, weights
+
+
+def radial_rule(nodes: int):
+    """Nodes ``t`` (n,) in ``(0, 1)`` and weights with ``sum w f(t) ~ integral_0^1 f(t) t^2 dt``
+    (Gauss-Jacobi with weight ``t^2``, exact for polynomials of degree < 2n)."""
+    x, w = roots_jacobi(nodes, 0.0, 2.0)  # weight (1 + x)^2 on [-1, 1]
+    return 0.5 * (x + 1.0), w / 8.0
+
+
+# ---------------------------------------------------------------------------------------------
+# the translational workspace
+
+#: Default resolution of the volume rule: polar nodes of :func:`sphere_rule` (the error estimate
+#: repeats the rule with half as many).
+VOLUME_POLAR = 96
+
+
+@dataclass(frozen=True)
+class TranslationWorkspace:
+    """The constant-orientation translational workspace of a batch (volumes in m^3, each (N,)).
+
+    ``volume``: the positions reachable in a straight line from the neutral point within the limits,
+    ``integral of r*(u)^3 / 3 dOmega``; ``volume_error``: ``|V(polar) - V(polar / 2)|``, an estimate
+    of the rule's error (on the bundled designs it exceeds the true error);
+    ``unreached_volume``: positions within the limits that no straight line from neutral reaches
+    (0 when the set is star-shaped; for example the mirror image of the workspace below the base
+    when the joints are unlimited); ``star_shaped``: that is 0 to round-off on every ray;
+    ``min_reach`` (m) and ``min_reach_direction`` (N, 3): the boundary point nearest to neutral.
+    """
+
+    volume: np.ndarray
+    volume_error: np.ndarray
+    unreached_volume: np.ndarray
+    star_shaped: np.ndarray
+    min_reach: np.ndarray
+    min_reach_direction: np.ndarray
+    directions: int
+
+
+def _volumes(design: Design, limits: MotionLimits, polar: int):
+    u, w = sphere_rule(polar, design.p)
+    rays = design_ray_limits(design, limits, u)
+    return u, w, rays.reach, rays.measure()
+
+
+def translation_workspace(design: Design, limits: MotionLimits, polar: int = VOLUME_POLAR) -> TranslationWorkspace:
+    """Volume of the constant-orientation translational workspace: the exact radial integral on each
+    ray of the sphere rule of :func:`sphere_rule` (see the module docstring)."""
+    u, w, reach, measure = _volumes(design, limits, polar)
+    _, w_coarse, reach_coarse, _ = _volumes(design, limits, max(polar // 2, 2))
+    radial = reach**3 / 3.0
+    volume = radial @ w
+    beyond = measure - radial  # >= 0: feasible pieces of a ray after its first exit
+    star = np.all(beyond <= 1e-9 * np.maximum(measure, 1e-300), axis=-1)
+    nearest = np.argmin(reach, axis=-1)
+    return TranslationWorkspace(volume=volume, volume_error=np.abs(volume - (reach_coarse**3 / 3.0) @ w_coarse),
+                                unreached_volume=np.maximum(beyond, 0.0) @ w, star_shaped=star,
+                                min_reach=np.take_along_axis(reach, nearest[:, None], -1)[:, 0],
+                                min_reach_direction=u[nearest], directions=len(u))
+
+
+# ---------------------------------------------------------------------------------------------
+# single-axis excursions
+
+#: The twelve single-axis directions: (axis, sign) for sign +1 then -1 of each of :data:`AXES`.
+EXCURSION_DIRECTIONS = np.concatenate([np.eye(6), -np.eye(6)])  # (12, 6) unit pose vectors
+
+
+def pose_from_vector(pose):
+    """``(c, R)`` from pose vectors ``[x, y, z, rx, ry, rz]`` (..., 6): ``R`` the rotation vector's matrix."""
+    pose = np.asarray(pose, dtype=float)
+    return pose[..., :3], rotation_matrix(pose[..., 3:])
+
+
+@dataclass(frozen=True)
+class Excursions:
+    """Single-axis reach from neutral of a batch.
+
+    ``reach`` (N, 12): along :data:`EXCURSION_DIRECTIONS` (m or rad); ``value`` (N, 6): the smaller of
+    the two signs of each axis; ``sign`` (N, 6): +1 or -1, the sign that limits it; ``unlimited``
+    (N, 12): the rotation reached :data:`MAX_ROTATION` without leaving the limits.
+    """
+
+    reach: np.ndarray
+    value: np.ndarray
+    sign: np.ndarray
+    unlimited: np.ndarray
+
+    def limiting_pose(self):
+        """(N, 6, 6): for each axis, the pose vector at the limit of its limiting sign."""
+        return self.value[..., None] * self.sign[..., None] * np.eye(6)
+
+    def path_poses(self, fractions):
+        """Pose vectors (F, N, 12, 6) at ``fractions`` (F,) of every excursion."""
+        fractions = np.asarray(fractions, dtype=float)
+        return fractions[:, None, None, None] * self.reach[None, :, :, None] * EXCURSION_DIRECTIONS
+
+
+def excursions(design: Design, limits: MotionLimits, scan: int = 96, rounds: int = 5, split: int = 12) -> Excursions:
+    """Single-axis excursions: translations by the closed form of :func:`ray_limits`; rotations about the
+    COG by :func:`first_exit` on the full inverse kinematics (resolution ``pi / (scan * split**rounds)``,
+    1.3e-7 rad by default; the scan step pi / 96 = 0.033 rad only misses a limit that is crossed and
+    re-crossed within one step)."""
+    translations = np.concatenate([np.eye(3), -np.eye(3)])
+    reach_t = design_ray_limits(design, limits, translations).reach               # (N, 6): +x +y +z -x -y -z
+    axes = np.concatenate([np.eye(3), -np.eye(3)])                                 # (6, 3) rotation axes
+
+    def feasible(angle):  # angle (K, 6, N)
+        c, R = np.zeros(3), rotation_matrix(angle[..., None] * axes[:, None, :])
+        return within_limits(design, limits, c, R)
+
+    upper = np.full((6, design.size), MAX_ROTATION)
+    angle, exited = first_exit(feasible, upper, scan, rounds, split)
+    ok = neutral_within(design, limits)
+    reach_r = np.where(ok[:, None], angle.T, 0.0)                                  # (N, 6): +rx +ry +rz -rx ...
+    reach = np.concatenate([reach_t[:, :3], reach_r[:, :3], reach_t[:, 3:], reach_r[:, 3:]], axis=-1)
+    unlimited = np.concatenate([np.zeros((design.size, 3), bool), ~exited.T[:, :3] & ok[:, None],
+                                np.zeros((design.size, 3), bool), ~exited.T[:, 3:] & ok[:, None]], axis=-1)
+    plus, minus = reach[:, :6], reach[:, 6:]
+    return Excursions(reach=reach, value=np.minimum(plus, minus), sign=np.where(minus < plus, -1.0, 1.0),
+                      unlimited=unlimited)
