@@ -180,6 +180,218 @@ def schema():
     sys.stdout.write(dumps(config_schema()) + "\n")
 
 
+class WeightDistribution(str, Enum):
+    uniform = "uniform"
+    loguniform = "loguniform"
+
+
+@app.command()
+@user_errors
+def tolerance(
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = typer.Option(
+        None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a."),
+    set_: List[str] = SetOption,
+    samples: str = typer.Option(
+        "1000", "--samples", metavar="N",
+        help="Number of random samples, 1 to 20_000_000 (1000, 1_000_000 or 1e6 all work). Default: 1000."),
+    seed: int = typer.Option(0, "--seed", metavar="S", help="Random seed; the same seed gives the same samples. "
+                                                            "Default: 0."),
+    weights: WeightDistribution = typer.Option(
+        WeightDistribution.uniform, "--weights",
+        help="How each free joint weight is drawn: uniform (default) or loguniform on --weight-range."),
+    weight_range: Optional[str] = typer.Option(
+        None, "--weight-range", metavar="LO:HI",
+        help="Range of the random weights. Default 0:1 (uniform), 0.01:1 (loguniform, needs LO > 0). theta does "
+             "not change when every weight is scaled alike, so only the ratio HI/LO matters."),
+    threshold: float = typer.Option(
+        15.0, "--threshold", metavar="DEG",
+        help="theta at or below this counts as nearly proportional damping (the paper's 15 deg). Default: 15."),
+    compare: Optional[str] = typer.Option(
+        None, "--compare", metavar="OTHER_CONFIG",
+        help="A second design run on the same draws (same weights and perturbations); --set applies to the "
+             "first design only, and the tolerance section of the first config is used for both."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = typer.Option(
+        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/tolerance/ here."),
+):
+    """How robust a design's decoupling is (the paper's Fig. 9): theta for random combinations of the
+    joint weights (the limb type's free ones), and with a tolerance: section in the config also for random
+    build and payload perturbations. Writes the samples (CSV up to 100_000, NPZ above), a PNG and the report.
+
+    Example: sspm tolerance case_b --samples 1e5 --compare case_a
+    """
+    from .config import find_config
+    from .plots import tolerance_figure
+    from .sample_files import samples_file_name, write_table
+    from .tables import tolerance_tables
+    from .tolerance import (Draws, ToleranceError, check_seed, check_threshold, check_tolerance_applies,
+                            parse_samples, parse_weight_range, run_tolerance, sample_column, sample_columns,
+                            tolerance_report)
+
+    if config_argument is not None and config_option is not None and config_argument != config_option:
+        raise ToleranceError(f"two configs given ({config_argument} and --config {config_option}): give one")
+    config = config_argument if config_argument is not None else config_option
+    draws = Draws(parse_samples(samples), check_seed(seed))
+    threshold = check_threshold(threshold)
+    sampling = parse_weight_range(weight_range, weights.value)
+    cfg = load_config(config, set_)
+    sources = [Path(find_config(config)).stem]
+    configs = [cfg]
+    if compare is not None:
+        other = load_config(compare)
+        check_tolerance_applies(cfg.tolerance, other, f"--compare {compare}")
+        if other.tolerance.items() and other.tolerance != cfg.tolerance:
+            stderr.print(f"note: the tolerance section of {compare} is not used; both designs get the "
+                         f"perturbations of {config or 'the first config'}", highlight=False)
+        configs.append(other)
+        sources.append(Path(find_config(compare)).stem)
+    folder = out if out is not None else Path("sspm-out") / sources[0] / "tolerance"
+
+    runs = []
+    for design, source in zip(configs, sources):
+        if draws.samples >= 200_000:
+            stderr.print(f"evaluating {draws.samples:,} samples of {design.display_name} ...", highlight=False)
+        runs.append(run_tolerance(design, sampling, cfg.tolerance, draws, source=source))
+    report = tolerance_report(runs, threshold)
+
+    folder = prepare_folder(folder)
+    files = []
+    for run, stem in zip(runs, ("samples", "samples_compare")):
+        path = folder / samples_file_name(stem, draws.samples)
+        write_table(path, sample_columns(run), draws.samples, draws.blocks,
+                    lambda name, block, run=run: sample_column(run, name, block), ("sample", "status"))
+        files.append(path)
+    figure = folder / "tolerance.png"
+    names = [run.config.display_name for run in runs]
+    title = (f"{' vs '.join(names)}: {draws.samples:,} samples (seed {draws.seed}), weights "
+             f"{sampling.describe()}" + (", with build tolerances" if cfg.tolerance.items() else ""))
+    summaries = [report] + ([report["compare"]] if report["compare"] else [])
+    tolerance_figure(figure, [{"label": s["name"], "theta_deg": run.theta_deg, "fraction_below": s["fraction_below"],
+                               "ci": s["fraction_below_ci95"], "not_buildable": s["not_buildable"]["count"]}
+                              for s, run in zip(summaries, runs)], threshold, title)
+    files.append(figure)
+    files.append(folder / "tolerance.json")
+    report["files"] = [str(path) for path in files]
+    write_json(folder / "tolerance.json", report)
+    stderr.print(f"wrote {', '.join(str(path) for path in files)}", highlight=False)
+    emit(report, as_json, tolerance_tables)
+
+
+def _default_folder(config: Optional[str], command: str) -> Path:
+    """``sspm-out/<config file stem>/<command>`` in the working directory."""
+    from .config import find_config
+
+    return Path("sspm-out") / Path(find_config(config)).stem / command
+
+
+@app.command()
+@user_errors
+def simulate(
+    config: Optional[str] = ConfigArgument,
+    set_: List[str] = SetOption,
+    mode: str = typer.Option(
+        "2", "--mode", metavar="K",
+        help="The excited mode: 1..6 in the paper's order (1 yaw, 2 y-rx 1, 3 y-rx 2, 4 heave, 5 x-ry 1, "
+             "6 x-ry 2) or its label. Default: 2."),
+    duration: Optional[float] = typer.Option(
+        None, "--duration", metavar="T", help="Simulated time in s. Default: 20 periods of the excited mode."),
+    compare: Optional[str] = typer.Option(
+        None, "--compare", metavar="OTHER",
+        help="A second design, simulated side by side on the same time grid (--set applies to CONFIG only)."),
+    compare_set: List[str] = typer.Option(
+        [], "--compare-set", metavar="KEY.PATH=VALUE", help="Override a key of OTHER (repeatable)."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = typer.Option(
+        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/simulate/ here."),
+):
+    """Free response of M x'' + B x' + K x = 0 from a unit displacement in one modal coordinate
+    (exact matrix exponential): all six modal coordinates against time and the cross-talk ratio.
+    Needs legs.stiffness. Writes simulate.png, response.csv and simulate.json.
+
+    Example: sspm simulate case_a --mode 2 --compare case_a --compare-set geometry.alpha=0
+    """
+    from .dynamics_report import parse_mode, response_csv, simulate_configs
+    from .modal import MODE_LABELS
+    from .output import write_text
+    from .plots import modal_response_figure
+    from .tables import simulate_table
+
+    column = parse_mode(mode)
+    configs = [load_config(config, set_)]
+    if compare is not None:
+        configs.append(load_config(compare, compare_set))
+    elif compare_set:
+        raise ConfigError("--compare-set needs --compare OTHER")
+    report, times, responses = simulate_configs(configs, column, duration)
+
+    folder = prepare_folder(out if out is not None else _default_folder(config, "simulate"))
+    names = [d["name"] + (" (compare)" if k and d["name"] == report["designs"][0]["name"] else "")
+             for k, d in enumerate(report["designs"])]
+    figure = folder / "simulate.png"
+    title = (f"Free response from q[{report['excited_mode']}](0) = 1 (stiffness-normalised modal coordinates, "
+             f"exact matrix exponential)")
+    modal_response_figure(figure, times, [
+        {"label": f"{name}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}
+        for name, d, r in zip(names, report["designs"], responses)], column, MODE_LABELS, title)
+    csv = write_text(folder / "response.csv", response_csv(times, names, responses))
+    files = [figure, csv, folder / "simulate.json"]
+    report["files"] = [str(path) for path in files]
+    write_json(folder / "simulate.json", report)
+    stderr.print(f"wrote {', '.join(str(path) for path in files)}", highlight=False)
+    emit(report, as_json, lambda r: [simulate_table(r)])
+
+
+class ExportFormat(str, Enum):
+    json = "json"
+    csv = "csv"
+    npz = "npz"
+
+
+@app.command()
+@user_errors
+def export(
+    config: Optional[str] = ConfigArgument,
+    set_: List[str] = SetOption,
+    format_: ExportFormat = typer.Option(ExportFormat.json, "--format", help="json (default), csv or npz."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = typer.Option(
+        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/export/ here."),
+):
+    """The matrices a modal-space controller needs (README "Dynamics"): J and its (pseudo-)inverse,
+    U and its inverse, Omega, M_d, D, and the transforms from strut length errors to modal coordinates
+    and from modal forces to strut forces. Needs legs.stiffness.
+
+    Example: sspm export case_a --format csv --out controller/
+    """
+    from .config import design_from_config
+    from .dynamics_report import require_leg_stiffness
+    from .export import MATRICES, controller_matrices, write_controller_files
+    from .model import evaluate
+    from .tables import export_table
+
+    cfg = load_config(config, set_)
+    k = require_leg_stiffness(cfg, "export")
+    evaluation = evaluate(design_from_config(cfg))
+    if not evaluation.valid[0]:
+        raise ConfigError(f"{cfg.display_name}: the design has no valid modes (no geometry or a singular K)")
+    matrices = controller_matrices(evaluation, k)
+    header = {"name": cfg.display_name, "limb": cfg.limb, "struts": cfg.struts, "leg_stiffness": k,
+              "theta_deg": float(evaluation.theta[0] * 180.0 / 3.141592653589793),
+              "normalization": "stiffness (U^T J^T J U = I, eq. 14)",
+              "pose_order": "x, y, z, rx, ry, rz (m, rad); origin at the payload COG at the neutral pose",
+              "strut_order": "s0 .. s(2p-1): strut 2k from the upper joint at azimuth 2 pi k/p + alpha, "
+                             "strut 2k+1 its mirror image (MODEL.md)"}
+    folder = prepare_folder(out if out is not None else _default_folder(config, "export"))
+    paths = write_controller_files(folder, format_.value, header, matrices)
+    report = header | {"format": format_.value,
+                       "matrices": {name: {"shape": list(matrices[name].shape[1:]), "unit": info.unit,
+                                           "definition": info.definition} for name, info in MATRICES.items()},
+                       "files": [str(path) for path in paths]}
+    stderr.print(f"wrote {', '.join(report['files'])}", highlight=False)
+    emit(report, as_json, lambda r: [export_table(r)])
+
+
 def main() -> None:
     # --quiet and --no-color are global: accept them after the command name too
     argv = sys.argv[1:]

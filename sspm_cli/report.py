@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import Config, design_from_config
+from .dynamics_report import dynamics_keys
 from .joints import PARTS
 from .matrices import mass_matrix
 from .modal import MODE_LABELS
@@ -59,12 +60,17 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
         "U": e.basis.U[index],
         "D": e.D.dense()[index],
         "modes": mode_table(e, config.legs.stiffness, index),
+        **dynamics_keys(e, config.legs.stiffness, index),  # damped_modes, commutator
     }
 
 
 def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
-    """Evaluate a config and return its report."""
-    return evaluation_report(config, evaluate(design_from_config(config), normalization))
+    """Evaluate a config and return its report (with step (e): ``specs``, ``specs_summary``)."""
+    from .spec_report import config_specs, specs_report
+
+    design = design_from_config(config)
+    report = evaluation_report(config, evaluate(design, normalization))
+    return report | specs_report(config, config_specs(config, design))
 
 
 def bundled_config_summaries() -> list[dict]:

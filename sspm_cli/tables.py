@@ -69,7 +69,9 @@ def matrix_table(title: str, matrix, rows=MODE_LABELS, columns=MODE_LABELS) -> T
 
 def evaluate_tables(report: dict) -> list[Table]:
     return [design_table(report), coupling_table(report), mode_table(report),
-            matrix_table("Modal damping matrix D (eq. 16)", report["D"])]
+            matrix_table("Modal damping matrix D (eq. 16)", report["D"])] + (
+        [damped_mode_table(report)] if report.get("damped_modes") else []) + (
+        [specs_table(report)] if report.get("specs") else [])
 
 
 def configs_table(report: dict) -> Table:
@@ -79,4 +81,185 @@ def configs_table(report: dict) -> Table:
     for row in report["configs"]:
         table.add_row(row["config"], row["name"], row["limb"], str(row["struts"]), row["constraint"],
                       f"{row['theta_deg']:.4f} deg")
+    return table
+
+
+# ---------------------------------------------------------------------------------------------
+# sspm tolerance
+
+_TOLERANCE_UNITS = {"r_a": "m", "r_b": "m", "alpha": "rad", "beta": "rad", "h": "m", "H": "m", "L": "m",
+                    "mass": "kg", "inertia": "kg m^2", "Ixx": "kg m^2", "Iyy": "kg m^2", "Izz": "kg m^2"}
+
+
+def _tolerance_designs(report: dict) -> list[dict]:
+    return [report] + ([report["compare"]] if report.get("compare") else [])
+
+
+def _percent(value) -> str:
+    return "-" if value is None else f"{100 * value:.4g} %"
+
+
+def tolerance_setup_table(report: dict) -> Table:
+    weights = report["weights"]
+    table = Table(title=f"Tolerance: {report['samples']:,} samples, seed {report['seed']}", title_justify="left")
+    table.add_column("setting")
+    table.add_column("value")
+    table.add_row("joint weights", f"{weights['distribution']} on [{weights['range'][0]:g}, {weights['range'][1]:g}], "
+                                   "independent (replace the config's weights)")
+    for design in _tolerance_designs(report):
+        table.add_row(f"free weights, {design['name']}", f"{design['limb']}: {', '.join(design['free_weights'])}")
+    for key, spec in report["tolerance"].items():
+        unit = "of nominal" if spec["relative"] else _TOLERANCE_UNITS[key]
+        amount = f"{100 * spec['amount']:g} %" if spec["relative"] else f"{spec['amount']:g} {unit}"
+        shape = f"uniform +- {amount}" if spec["distribution"] == "uniform" else f"normal, sd {amount}"
+        table.add_row(f"tolerance {key}", shape + (" (Ixx, Iyy, Izz each)" if key == "inertia" else ""))
+    if not report["tolerance"]:
+        table.add_row("tolerances", "none (add a tolerance: section to the config to perturb the design)")
+    table.add_row("threshold", f"{report['threshold_deg']:g} deg")
+    return table
+
+
+def tolerance_statistics_table(report: dict) -> Table:
+    designs = _tolerance_designs(report)
+    table = Table(title="theta over the samples (eq. 17)", title_justify="left")
+    table.add_column("statistic")
+    for design in designs:
+        table.add_column(design["name"], justify="right")
+    labels = {"min": "min", "median": "median", "mean": "mean", "p90": "90th percentile",
+              "p99": "99th percentile", "max": "max"}
+    for key, label in labels.items():
+        table.add_row(label, *("-" if d["stats"][key] is None else f"{d['stats'][key]:.4f} deg" for d in designs))
+    threshold = report["threshold_deg"]
+    table.add_row(f"at or below {threshold:g} deg", *(f"{_percent(d['fraction_below'])} "
+                                                      f"({d['count_below']:,})" for d in designs))
+    table.add_row("95 % CI (Wilson)", *(f"{_percent(d['fraction_below_ci95'][0])} to "
+                                        f"{_percent(d['fraction_below_ci95'][1])}" for d in designs))
+    table.add_row("evaluated", *(f"{d['evaluated']:,}" for d in designs))
+    table.add_row("not buildable", *(f"{d['not_buildable']['count']:,}" for d in designs))
+    reasons = sorted({reason for d in designs for reason in d["not_buildable"]["reasons"]})
+    for reason in reasons:
+        table.add_row(f"  {reason}", *(f"{d['not_buildable']['reasons'].get(reason, 0):,}" for d in designs))
+    if any(d["not_buildable"]["count"] for d in designs):
+        table.caption = "statistics and fractions are over the evaluated samples; not buildable ones are excluded"
+    return table
+
+
+def tolerance_worst_table(report: dict) -> Table:
+    designs = [d for d in _tolerance_designs(report) if d["worst"] is not None]
+    table = Table(title="Worst sample (largest theta)", title_justify="left")
+    table.add_column("")
+    for design in designs:
+        table.add_column(design["name"], justify="right")
+    table.add_row("sample", *(str(d["worst"]["index"]) for d in designs))
+    table.add_row("theta", *(f"{d['worst']['theta_deg']:.4f} deg" for d in designs))
+    for i in range(5):
+        table.add_row(f"w{i + 1}", *(_number(d["worst"]["weights"][i], 4) for d in designs))
+    parameters = list(dict.fromkeys(p for d in designs for p in d["worst"]["values"]))
+    for parameter in parameters:
+        cells = []
+        for d in designs:
+            if parameter in d["worst"]["values"]:
+                cells.append(f"{_number(d['worst']['values'][parameter], 6)} ({d['worst']['offsets'][parameter]:+.3g})")
+            else:
+                cells.append("-")
+        table.add_row(f"{parameter} ({_TOLERANCE_UNITS[parameter]})", *cells)
+    if parameters:
+        table.caption = "perturbed values with their offsets from the nominal in brackets"
+    return table
+
+
+def tolerance_tables(report: dict) -> list[Table]:
+    return [tolerance_setup_table(report), tolerance_statistics_table(report), tolerance_worst_table(report)]
+
+
+# ---------------------------------------------------------------------------------------------
+# dynamics: damped modes (sspm evaluate), sspm simulate, sspm export
+
+def damped_mode_table(report: dict) -> Table:
+    """Exact damped modes beside the proportional approximation from diag(D)."""
+    table = Table(title="Damped modes: exact (state matrix) vs proportional (diag D)", title_justify="left")
+    for column in ("mode", "s (1/s)", "f (Hz)", "zeta", "zeta prop", "1 - MPC", "error"):
+        table.add_column(column, justify="left" if column == "mode" else "right")
+    for row in report["damped_modes"]:
+        table.add_row(row["label"], f"{row['eigenvalue_re']:.3g}{row['eigenvalue_im']:+.4g}j",
+                      f"{row['frequency_hz']:.5g}", f"{row['damping_ratio']:.4g}",
+                      f"{row['proportional_damping_ratio']:.4g}", f"{max(1 - row['mpc'], 0.0):.2g}",
+                      f"{row['eigenvalue_error']:.2g}")
+    table.caption = ("f, zeta from the exact roots; zeta prop = D_ii / (2 omega_i) (its f is the undamped one); "
+                     "error = |s - s_prop| / |s_prop|; MPC: mode phase collinearity (1: a real mode); "
+                     f"commutator ||B M^-1 K - K M^-1 B|| / (||B|| ||M^-1|| ||K||) = {report['commutator']:.4g} "
+                     "(0 iff classical damping)")
+    return table
+
+
+def simulate_table(report: dict) -> Table:
+    table = Table(title=f"Free response from mode {report['mode']} ({report['excited_mode']}), "
+                        f"{report['duration_s']:.4g} s, {report['samples']} samples", title_justify="left")
+    table.add_column("")
+    for design in report["designs"]:
+        table.add_column(design["name"], justify="right")
+    designs = report["designs"]
+    table.add_row("theta", *(f"{d['theta_deg']:.4f} deg" for d in designs))
+    table.add_row("cross-talk ratio", *(f"{d['cross_talk']:.4g}" for d in designs))
+    for label in designs[0]["peaks"]:
+        table.add_row(f"peak |q {label}| / q0", *(_number(d["peaks"][label], 4) for d in designs))
+    table.caption = ("cross-talk: the peak of the largest other modal coordinate over the excited one's "
+                     "initial value (stiffness-normalised modes)")
+    return table
+
+
+def export_table(report: dict) -> Table:
+    table = Table(title=f"{report['name']}: controller matrices ({report['format']})", title_justify="left")
+    for column in ("matrix", "size", "unit", "definition"):
+        table.add_column(column)
+    for name, info in report["matrices"].items():
+        table.add_row(name, f"{info['shape'][0]} x {info['shape'][1]}", info["unit"], info["definition"])
+    table.caption = "files: " + ", ".join(report["files"])
+    return table
+
+
+def _pose_text(pose) -> str:
+    """A pose vector [x, y, z, rx, ry, rz] as its non-zero components ("neutral" if none)."""
+    if pose is None:
+        return "-"
+    parts = [f"{axis}={value:.4g}" for axis, value in zip(AXES, pose) if abs(value) > 1e-12]
+    return " ".join(parts) if parts else "neutral"
+
+
+def _spec_value(entry: dict) -> str:
+    value = entry["value"]
+    if value is None:
+        return entry.get("note", "-")
+    text = f"{value:.4g}" + (f" {entry['unit']}" if entry["unit"] else "")
+    if entry["unit"] == "rad":
+        text += f" ({value * 180 / 3.141592653589793:.3g} deg)"
+    return text
+
+
+def specs_table(report: dict) -> Table:
+    """Step (e): each quantity, its requirement, pass/fail and the pose that limits it."""
+    table = Table(title="Step (e): technical specifications", title_justify="left")
+    for column in ("quantity", "value", "required", "", "limiting pose", "limited by"):
+        table.add_column(column, justify="right" if column in ("value", "required") else "left",
+                         no_wrap=column in ("quantity", "required", ""))
+    for name, entry in report["specs"].items():
+        required = "-" if entry["required"] is None else (
+            f"{'>=' if entry['sense'] == 'at least' else '<='} {entry['required']:.4g}")
+        verdict = {None: "", True: "[green]pass[/]", False: "[bold red]FAIL[/]"}[entry["ok"]]
+        table.add_row(name, _spec_value(entry), required, verdict, _pose_text(entry["pose"]),
+                      entry["limited_by"] or "")
+    summary = report["specs_summary"]
+    limits = summary["limits"]
+    if limits["stroke"] is None:
+        caption = "give limits.stroke (and limits.strut_diameter) for the workspace quantities"
+    else:
+        joint = "unlimited" if limits["joint_angle"] is None else f"{limits['joint_angle']:.4g} rad"
+        caption = (f"stroke [{limits['stroke'][0]:.4g}, {limits['stroke'][1]:.4g}] m, joint angle {joint}, "
+                   f"L_c = {limits['characteristic_length']:.4g} m; workspace at the neutral orientation, "
+                   f"volume error ~{summary['volume_error']:.2g} m^3 ({summary['directions']} directions), "
+                   f"{'star-shaped' if summary['star_shaped'] else 'NOT star-shaped: volume counts only what a straight line from neutral reaches'}; "
+                   f"indices over {summary['samples']} poses; pose: x y z in m, rx ry rz a rotation vector in rad")
+    if summary["passed"] is not None:
+        caption += "; " + ("all specs met" if summary["passed"] else "fails: " + ", ".join(summary["failed"]))
+    table.caption = caption
     return table

@@ -46,3 +46,13 @@ def random_designs(rng, size, p=3, constraint="fixed_H"):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
+
+
+def assert_bad_input(result, message, folder=None):
+    """A rejected command: exit code 2, ``message`` on stderr, no traceback, nothing on stdout and
+    (when given) no ``folder`` created."""
+    assert result.returncode == 2, result.stderr
+    assert message in result.stderr
+    assert "Traceback" not in result.stderr and result.stdout == ""
+    if folder is not None:
+        assert not folder.exists()

@@ -1,0 +1,160 @@
+"""Report-quality figures (PNG).  Plotting only: every number shown is computed elsewhere.
+
+Each function takes plain arrays and labels and saves through :func:`sspm_cli.output.atomic_path`.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.lines  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .output import atomic_path  # noqa: E402
+
+DPI = 160
+COLORS = ("#1f5fa8", "#d9730d", "#2e8b57", "#8e44ad")
+
+
+def _save(figure, path) -> None:
+    with atomic_path(path) as temporary:
+        figure.savefig(temporary, dpi=DPI, format="png", bbox_inches="tight")
+    plt.close(figure)
+
+
+# ---------------------------------------------------------------------------------------------
+# sspm tolerance
+
+#: How many samples the per-sample panel shows at most (a cloud of a million dots says no more).
+TOLERANCE_SCATTER_MAX = 2000
+
+
+def _percent(value) -> str:
+    return "-" if value is None or not np.isfinite(value) else f"{100 * value:.3g} %"
+
+
+def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str) -> None:
+    """The spirit of the paper's Fig. 9: theta per sample with the threshold, its histogram and its
+    empirical CDF, one colour per design.
+
+    Each entry of ``series``: ``label``, ``theta_deg`` (every sample, NaN where not evaluated),
+    ``fraction_below``, ``ci`` (low, high) and ``not_buildable`` (a count).
+    """
+    figure, (ax_samples, ax_histogram, ax_cdf) = plt.subplots(
+        1, 3, figsize=(14.5, 4.6), gridspec_kw={"width_ratios": [1.35, 1, 1]})
+    evaluated = [s["theta_deg"][np.isfinite(s["theta_deg"])] for s in series]
+    top = max([float(t.max()) for t in evaluated if t.size] + [threshold_deg])
+    upper = min(90.0, 1.08 * top)
+    samples = max(s["theta_deg"].size for s in series)
+    shown = min(samples, TOLERANCE_SCATTER_MAX)
+    edges = np.linspace(0.0, upper, 61)
+    threshold_style = {"color": "#c0392b", "linestyle": "--", "linewidth": 1.3}
+
+    handles = []
+    for k, (entry, theta) in enumerate(zip(series, evaluated)):
+        color = COLORS[k % len(COLORS)]
+        first = entry["theta_deg"][:shown]
+        ax_samples.plot(np.arange(first.size) + 1, first, "o", markersize=2.6 if shown > 300 else 3.6,
+                        color=color, alpha=0.55, markeredgewidth=0)
+        if theta.size:
+            share = np.full(theta.size, 1.0 / theta.size)
+            ax_histogram.hist(theta, bins=edges, weights=share, histtype="stepfilled", alpha=0.22, color=color)
+            ax_histogram.hist(theta, bins=edges, weights=share, histtype="step", linewidth=1.4, color=color)
+            ordered = np.sort(theta)
+            # a step through at most ~4000 order statistics draws the same curve as all of them
+            picks = np.unique(np.linspace(0, ordered.size - 1, min(ordered.size, 4000)).astype(int))
+            ax_cdf.step(ordered[picks], (picks + 1) / ordered.size, where="post", color=color, linewidth=1.6)
+            ax_cdf.plot([threshold_deg], [entry["fraction_below"]], "o", color=color, markersize=5, zorder=5)
+        label = (f"{entry['label']}: {_percent(entry['fraction_below'])} at or below {threshold_deg:g} deg "
+                 f"(95 % CI {_percent(entry['ci'][0])} to {_percent(entry['ci'][1])})")
+        if entry["not_buildable"]:
+            label += f", {entry['not_buildable']:,} samples not buildable (excluded)"
+        handles.append(matplotlib.lines.Line2D([], [], color=color, marker="o", linewidth=1.6, label=label))
+    handles.append(matplotlib.lines.Line2D([], [], **threshold_style, label=f"threshold {threshold_deg:g} deg"))
+
+    ax_samples.axhline(threshold_deg, **threshold_style)
+    ax_samples.set_xlim(0, shown + 1)
+    ax_samples.set_ylim(0, upper)
+    ax_samples.set_xlabel("sample" + (f" (the first {shown:,} of {samples:,})" if shown < samples else ""))
+    ax_samples.set_ylabel(r"coupling angle $\theta$ (deg)")
+    ax_samples.set_title(r"(a) $\theta$ per sample", loc="left")
+
+    ax_histogram.axvline(threshold_deg, **threshold_style)
+    ax_histogram.set_xlim(0, upper)
+    ax_histogram.set_xlabel(r"$\theta$ (deg)")
+    ax_histogram.set_ylabel("fraction of evaluated samples per bin")
+    ax_histogram.set_title("(b) histogram", loc="left")
+
+    ax_cdf.axvline(threshold_deg, **threshold_style)
+    ax_cdf.set_xlim(0, upper)
+    ax_cdf.set_ylim(0, 1.02)
+    ax_cdf.set_xlabel(r"$\theta$ (deg)")
+    ax_cdf.set_ylabel(r"fraction of samples with $\theta$ at or below")
+    ax_cdf.set_title("(c) empirical CDF", loc="left")
+
+    for axis in (ax_samples, ax_histogram, ax_cdf):
+        axis.grid(True, color="#dddddd", linewidth=0.6)
+        axis.set_axisbelow(True)
+    figure.suptitle(title, fontsize=11, x=0.01, ha="left")
+    figure.tight_layout(rect=(0, 0.09 + 0.035 * (len(handles) - 2), 1, 1))
+    figure.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.01, 0.0), fontsize=9, frameon=False,
+                  ncol=1)
+    _save(figure, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# sspm simulate
+
+def modal_response_figure(path, times, responses: list[dict], excited: int, mode_labels, title: str) -> None:
+    """All six modal coordinates against time, one column per design, one row per mode.
+
+    Each entry of ``responses``: ``label`` (the column heading), ``q`` (T, 6) the modal coordinates
+    divided by the excited one's initial value, ``cross_talk``.  Every row shares its vertical scale
+    across the columns, so a design with less cross-talk shows visibly smaller curves; a coordinate
+    that stays exactly zero (another symmetry block) gets a low row that says so.
+    """
+    rows, columns = len(mode_labels), len(responses)
+    peaks = np.array([[float(np.abs(r["q"][:, row]).max()) for r in responses] for row in range(rows)])
+    moving = peaks.max(axis=1) > 0
+    heights = np.where(moving, 1.0, 0.32)
+    figure, axes = plt.subplots(rows, columns, figsize=(6.4 * columns + 1.0, 1.0 + 1.75 * heights.sum()),
+                                sharex=True, squeeze=False, gridspec_kw={"height_ratios": heights})
+    for row in range(rows):
+        limit = 1.12 * peaks[row].max() if moving[row] else 1.0
+        for column, response in enumerate(responses):
+            axis = axes[row, column]
+            q = response["q"][:, row]
+            if moving[row]:
+                axis.plot(times, q, color=COLORS[0] if row == excited else COLORS[1],
+                          linewidth=1.1 if row == excited else 0.9)
+                axis.set_ylim(-limit, limit)
+                axis.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
+                axis.yaxis.get_offset_text().set_fontsize(8)
+                axis.set_title(f"peak {peaks[row, column]:.3g}", loc="right", fontsize=8, pad=2)
+            else:
+                axis.axhline(0.0, color="#999999", linewidth=0.8)
+                axis.set_ylim(-1.0, 1.0)
+                axis.set_yticks([0.0])
+                axis.text(0.5, 0.5, "exactly 0: another symmetry block, not coupled to the excited mode",
+                          transform=axis.transAxes, ha="center", va="center", fontsize=8, color="#555555",
+                          bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
+            axis.tick_params(labelsize=8)
+            axis.grid(True, color="#e3e3e3", linewidth=0.6)
+            axis.set_axisbelow(True)
+            if column == 0:
+                name = mode_labels[row] + ("\n(excited)" if row == excited else "")
+                if moving[row]:
+                    axis.set_ylabel(f"$q$ {name}", fontsize=9)
+                else:  # a low row: a horizontal label fits where a vertical one would not
+                    axis.set_ylabel(f"$q$ {name}", fontsize=9, rotation=0, ha="right", va="center")
+            if row == 0:
+                axis.set_title(f"{response['label']}\ncross-talk {response['cross_talk']:.3g}", fontsize=10,
+                               pad=8)
+    for column in range(columns):
+        axes[-1, column].set_xlabel("time (s)")
+    figure.suptitle(title, fontsize=11, x=0.01, ha="left")
+    figure.tight_layout(rect=(0.0, 0.0, 1.0, 0.985))  # room for the suptitle
+    _save(figure, path)
