@@ -190,6 +190,91 @@ class Tolerance(BaseModel):
         return [(key, getattr(self, key)) for key in type(self).model_fields if getattr(self, key) is not None]
 
 
+class Limits(BaseModel):
+    """What the hardware allows (step (e)): strut stroke, joint deflection, strut size."""
+    model_config = _FIELD
+    stroke: list[float] | float | None = Field(
+        None, description="strut length range [min, max], m, or one number s: L +- s about the neutral length L")
+    joint_angle: float | None = Field(None, gt=0, lt=math.pi / 2, allow_inf_nan=False,
+                                      description="max deflection of any U/S joint from its neutral direction, "
+                                                  "rad, < pi/2 (absent: joints unlimited)")
+    strut_diameter: float | None = Field(None, gt=0, allow_inf_nan=False, description="strut diameter, m, for "
+                                                                                      "interference")
+    characteristic_length: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                                description="L_c of the homogenised Jacobian, m (default r_a)")
+
+    @field_validator("stroke", mode="before")
+    @classmethod
+    def _stroke(cls, value):
+        def number(v):
+            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        if value is None:
+            return value
+        if isinstance(value, list):
+            if len(value) != 2 or not all(number(v) for v in value) or not 0 < value[0] < value[1]:
+                raise ValueError(f"give [min, max] strut lengths in m with 0 < min < max, got {value!r}")
+            return [float(v) for v in value]
+        if not number(value) or value <= 0:
+            raise ValueError(f"give [min, max] strut lengths in m, or one number s > 0 for L +- s, got {value!r}")
+        return float(value)
+
+    def stroke_range(self, neutral_length: float) -> tuple[float, float] | None:
+        """``(min, max)`` strut lengths, m, for a design whose neutral strut length is ``neutral_length``."""
+        if self.stroke is None:
+            return None
+        if isinstance(self.stroke, list):
+            return self.stroke[0], self.stroke[1]
+        return neutral_length - self.stroke, neutral_length + self.stroke
+
+
+class ExcursionSpecs(BaseModel):
+    """Single-axis reach from neutral a design must achieve, m (x, y, z) and rad (rx, ry, rz)."""
+    model_config = _FIELD
+    x: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, m")
+    y: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, m")
+    z: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, m")
+    rx: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, rad")
+    ry: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, rad")
+    rz: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, rad")
+
+
+class Specs(BaseModel):
+    """What a design must achieve (step (e)); each optional."""
+    model_config = _FIELD
+    workspace_volume: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                           description="constant-orientation translational workspace, m^3, at least")
+    excursions: ExcursionSpecs = Field(default_factory=ExcursionSpecs)
+    condition_number: float | None = Field(None, ge=1, allow_inf_nan=False,
+                                           description="homogenised Jacobian at the neutral pose, at most")
+    global_conditioning: float | None = Field(None, gt=0, le=1, allow_inf_nan=False,
+                                              description="mean of 1/cond over the workspace, at least")
+    singularity_margin: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                             description="min over the workspace of sigma_min(J_h), at least")
+    strut_clearance: float | None = Field(None, allow_inf_nan=False,
+                                          description="min strut centre-line distance minus strut_diameter, m, "
+                                                      "at least")
+    frequency_spread: float | None = Field(None, ge=1, allow_inf_nan=False,
+                                           description="omega_max / omega_min of the undamped modes, at most")
+    accuracy: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                   description="max singular value of J_h^-1 at the neutral pose, at most")
+
+    #: The limits each spec needs (its quantity is computed over the workspace).
+    NEEDS: typing.ClassVar[dict[str, tuple[str, ...]]] = {
+        "workspace_volume": ("stroke",), "excursions": ("stroke",), "global_conditioning": ("stroke",),
+        "singularity_margin": ("stroke",), "strut_clearance": ("stroke", "strut_diameter")}
+
+    def required(self) -> dict[str, float]:
+        """The specs given, by their key path (``excursions.x``, ...) -> required value."""
+        out = {}
+        for key in type(self).model_fields:
+            value = getattr(self, key)
+            if isinstance(value, ExcursionSpecs):
+                out.update({f"{key}.{axis}": v for axis, v in value.model_dump().items() if v is not None})
+            elif value is not None:
+                out[key] = float(value)
+        return out
+
+
 class Config(BaseModel):
     model_config = _FIELD
     name: str | None = Field(None, description="a name for tables and titles")
@@ -200,6 +285,8 @@ class Config(BaseModel):
     damping: Damping
     legs: Legs = Field(default_factory=Legs)
     tolerance: Tolerance = Field(default_factory=Tolerance)
+    limits: Limits = Field(default_factory=Limits)
+    specs: Specs = Field(default_factory=Specs)
 
     @field_validator("struts")
     @classmethod
@@ -248,6 +335,31 @@ class Config(BaseModel):
                             f"geometry, so perturb tolerance.{held} instead (or set geometry.constraint: "
                             f"fixed_{other})")
         return self
+
+    @model_validator(mode="after")
+    def _specs_have_their_limits(self):
+        stroke = self.limits.stroke_range(self.neutral_strut_length)
+        if stroke is not None and not stroke[0] < self.neutral_strut_length < stroke[1]:
+            raise _KeyError("limits.stroke", f"[{stroke[0]:.6g}, {stroke[1]:.6g}] m does not contain the neutral "
+                            f"strut length L = {self.neutral_strut_length:.6g} m (the neutral pose would be out "
+                            f"of stroke); widen it, or give one number s for L +- s")
+        if stroke is not None and stroke[0] <= 0:
+            raise _KeyError("limits.stroke", f"L - s = {stroke[0]:.6g} m: a strut cannot be that short; give "
+                            f"s < L = {self.neutral_strut_length:.6g} m")
+        for name in self.specs.required():
+            for limit in Specs.NEEDS.get(name.split(".")[0], ()):
+                if getattr(self.limits, limit) is None:
+                    raise _KeyError(f"specs.{name}", f"needs limits.{limit} (give it in the limits section, "
+                                    f"or remove specs.{name})")
+        return self
+
+    @property
+    def neutral_strut_length(self) -> float:
+        """The strut length L at the neutral pose, m (given for fixed_L, from H for fixed_H)."""
+        g = self.geometry
+        if g.constraint == FIXED_L:
+            return g.L
+        return math.sqrt(float(horizontal_chord_sq(self.p, g.radius_a, g.r_b, g.alpha, g.beta)) + g.H**2)
 
     @property
     def p(self) -> int:

@@ -288,7 +288,7 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
     sigma0 = singular_values(homogenised(pose_jacobian(design, np.zeros(3), np.eye(3)), L_c))
     for name, value in (("condition_number", condition_number(sigma0)), ("manipulability", manipulability(sigma0)),
                         ("accuracy", accuracy(sigma0))):
-        values[name], poses[name], causes[name] = value, neutral, {"text": "neutral pose"}
+        values[name], poses[name], causes[name] = value, neutral, {"text": "at neutral"}
     values["frequency_spread"], modes = frequency_spread(design)
     poses["frequency_spread"], causes["frequency_spread"] = neutral, {"modes": modes}
 
@@ -325,10 +325,10 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
             gci = np.sum(samples.weight * inverse_cond, axis=0) / np.sum(samples.weight, axis=0)
         worst = np.argmin(np.where(samples.weight > 0, inverse_cond, np.inf), axis=0)
         values["global_conditioning"], poses["global_conditioning"] = gci, _take(samples.pose, worst)
-        causes["global_conditioning"] = {"text": "worst-conditioned sample"}
+        causes["global_conditioning"] = {"text": "largest cond"}
         lowest = np.argmin(sigma[..., -1], axis=0)
         values["singularity_margin"] = _take(sigma[..., -1], lowest)
-        poses["singularity_margin"], causes["singularity_margin"] = _take(samples.pose, lowest), {"text": ""}
+        poses["singularity_margin"], causes["singularity_margin"] = _take(samples.pose, lowest), {"text": "smallest sigma_min"}
         if strut_diameter is None:
             values["strut_clearance"], poses["strut_clearance"] = np.full(n, np.nan), np.full((n, 6), np.nan)
             missing["strut_clearance"] = ("strut_diameter",)

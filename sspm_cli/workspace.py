@@ -55,12 +55,14 @@ class MotionLimits:
 
 
 def motion_limits(design: Design, stroke, joint_angle: float | None = None) -> MotionLimits:
-    """Limits from a stroke given as ``(min, max)`` strut lengths (m) or as ``s``: ``L +- s`` about each
-    design's neutral length ``L``."""
-    if np.ndim(stroke) == 0:
-        lo, hi = design.L - float(stroke), design.L + float(stroke)
-    else:
+    """Limits from a stroke given as a tuple or list ``(min, max)`` of strut lengths (m, each scalar or
+    (N,)) or as ``s`` (scalar or (N,) array): ``L +- s`` about each design's neutral length ``L``."""
+    if isinstance(stroke, (tuple, list)):
         lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), design.L.shape) for x in stroke)
+    else:
+        lo, hi = design.L - np.asarray(stroke, dtype=float), design.L + np.asarray(stroke, dtype=float)
+    if np.any(np.asarray(lo) <= 0) or np.any(np.asarray(hi) <= np.asarray(lo)):
+        raise ValueError("the stroke needs 0 < min < max")
     if joint_angle is not None and not 0.0 < joint_angle < np.pi / 2:
         raise ValueError("joint_angle must be in (0, pi/2)")
     return MotionLimits(stroke_min=np.asarray(lo, dtype=float), stroke_max=np.asarray(hi, dtype=float),

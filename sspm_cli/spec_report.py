@@ -1,0 +1,76 @@
+"""Plain-data report of step (e) (the ``specs`` and ``specs_summary`` keys of ``sspm evaluate --json``).
+
+Joins a validated config's ``limits`` and ``specs`` sections to :func:`sspm_cli.specs.evaluate_specs`.
+No rendering library here, so that tables and JSON show the same numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import Config, design_from_config
+from .design import Design
+from .specs import QUANTITIES, SpecEvaluation, evaluate_specs
+from .workspace import MotionLimits, motion_limits
+
+
+def config_limits(config: Config, design: Design) -> MotionLimits | None:
+    """The config's stroke and joint limits for ``design`` (``None`` without a stroke)."""
+    limits = config.limits
+    if limits.stroke is None:
+        return None
+    return motion_limits(design, limits.stroke, limits.joint_angle)
+
+
+def config_specs(config: Config, design: Design | None = None) -> SpecEvaluation:
+    """Every step (e) quantity of a config's design (or of ``design``, a batch) against its ``specs``."""
+    design = design_from_config(config) if design is None else design
+    return evaluate_specs(design, config_limits(config, design), config.specs.required(),
+                          strut_diameter=config.limits.strut_diameter,
+                          characteristic_length=config.limits.characteristic_length)
+
+
+def _number(value):
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def specs_report(config: Config, evaluation: SpecEvaluation | None = None, index: int = 0) -> dict:
+    """``{"specs": {name: {value, required, ok, sense, unit, pose, limited_by}}, "specs_summary": {...}}``.
+
+    ``required`` and ``ok`` are ``None`` for a quantity without a spec; ``value`` is ``None`` (and
+    ``note`` names the limits) for one that needs limits the config does not give.  ``pose`` is the
+    pose vector ``[x, y, z, rx, ry, rz]`` (m, rad: a rotation vector) that limits the quantity.
+    """
+    e = config_specs(config) if evaluation is None else evaluation
+    specs = {}
+    for q in QUANTITIES:
+        required = e.required.get(q.name)
+        entry = {"value": _number(e.values[q.name][index]), "required": required,
+                 "ok": bool(e.ok(q.name)[index]) if required is not None else None,
+                 "sense": q.sense, "unit": q.unit}
+        if q.name in e.missing:
+            entry["note"] = "needs " + " and ".join(f"limits.{key}" for key in e.missing[q.name])
+            entry["pose"], entry["limited_by"] = None, None
+        else:
+            pose = e.poses[q.name][index] + 0.0  # + 0.0: no negative zeros in the output
+            entry["pose"] = [float(x) for x in pose]
+            entry["limited_by"] = e.describe(q.name, index)
+        specs[q.name] = entry
+    limits = e.limits
+    workspace = {
+        "limits": {
+            "stroke": None if limits is None else [float(limits.stroke_min[index]), float(limits.stroke_max[index])],
+            "joint_angle": None if limits is None else limits.joint_angle,
+            "strut_diameter": e.strut_diameter,
+            "characteristic_length": float(e.characteristic_length[index]),
+        },
+        "passed": bool(e.passed[index]) if e.required else None,
+        "failed": [name for name in e.required if not e.ok(name)[index]],
+    }
+    if e.workspace is not None:
+        w = e.workspace
+        workspace |= {"volume_error": float(w.volume_error[index]), "unreached_volume": float(w.unreached_volume[index]),
+                      "star_shaped": bool(w.star_shaped[index]), "directions": w.directions,
+                      "samples": e.samples.count}
+    return {"specs": specs, "specs_summary": workspace}

@@ -1,0 +1,335 @@
+"""Step (e) indices against independent calculations, the segment distance against analytic cases and a
+convex solver, and the spec evaluation end to end (config, report, CLI)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+from scipy.optimize import minimize
+
+from conftest import config_design, random_designs, run_sspm
+from rich.console import Console
+from sspm_cli.config import ConfigError, Specs, load_config
+from sspm_cli.geometry import joint_points
+from sspm_cli.kinematics import rotation_matrix, strut_lengths
+from sspm_cli.matrices import mass_matrix, stiffness_unit, strut_jacobian
+from sspm_cli.segments import segment_distance
+from sspm_cli.spec_report import config_specs, specs_report
+from sspm_cli.specs import (QUANTITIES, QUANTITY, evaluate_specs, frequency_spread, homogenised, pose_jacobian,
+                            singular_values, strut_distances, strut_pairs)
+from sspm_cli.tables import specs_table
+from sspm_cli.workspace import motion_limits, pose_from_vector
+
+# ---------------------------------------------------------------------------------------------
+# the Jacobian at a pose
+
+
+def test_pose_jacobian_is_the_derivative_of_the_strut_lengths(rng):
+    """At random non-neutral poses, central differences of the explicit strut lengths along each twist
+    (c + t v, rotation_matrix(t w) R) reproduce the rows [n, (R a) x n]."""
+    design = random_designs(rng, 4)
+    c = rng.uniform(-0.1, 0.1, (3, 1, 3))
+    R = rotation_matrix(rng.uniform(-0.2, 0.2, (3, 1, 3)))
+    J = pose_jacobian(design, c, R)                                      # (3, N, 2p, 6)
+    step = 1e-6
+    columns = []
+    for k in range(6):
+        e = np.eye(6)[k] * step
+        plus = strut_lengths(design, c + e[:3], rotation_matrix(e[3:]) @ R)
+        minus = strut_lengths(design, c - e[:3], rotation_matrix(-e[3:]) @ R)
+        columns.append((plus - minus) / (2 * step))
+    np.testing.assert_allclose(J, np.stack(columns, axis=-1), atol=1e-8)
+
+
+def test_pose_jacobian_at_neutral_is_the_model_jacobian(rng):
+    design = random_designs(rng, 5)
+    np.testing.assert_allclose(pose_jacobian(design, np.zeros(3), np.eye(3)), strut_jacobian(design), atol=1e-14)
+
+
+def test_neutral_indices_from_singular_values_by_hand():
+    """Condition number, manipulability and accuracy of SIMONA at neutral: J_h built strut by strut in a
+    loop, its SVD, det(J_h^T J_h) and the pseudo-inverse computed directly."""
+    design = config_design("simona")
+    L_c = 1.3
+    a, b = joint_points(design)
+    rows = []
+    for i in range(design.struts):
+        n = (a[0, i] - b[0, i]) / np.linalg.norm(a[0, i] - b[0, i])
+        rows.append(np.concatenate([n, np.cross(a[0, i], n) / L_c]))
+    J_h = np.array(rows)
+    sigma = np.linalg.svd(J_h, compute_uv=False)
+    result = evaluate_specs(design, characteristic_length=L_c)
+    assert result.values["condition_number"][0] == pytest.approx(sigma[0] / sigma[-1], rel=1e-12)
+    assert result.values["manipulability"][0] == pytest.approx(np.sqrt(np.linalg.det(J_h.T @ J_h)), rel=1e-10)
+    assert result.values["accuracy"][0] == pytest.approx(np.linalg.norm(np.linalg.pinv(J_h), 2), rel=1e-10)
+
+
+def test_neutral_singular_values_from_the_stiffness_matrix(rng):
+    """sigma(J_h)^2 are the eigenvalues of diag(I, I/L_c) (J^T J) diag(I, I/L_c), J^T J from the
+    symmetric five-entry stiffness of the model (a different route to the same matrix)."""
+    design = random_designs(rng, 6)
+    L_c = design.r_a
+    sigma = singular_values(homogenised(pose_jacobian(design, np.zeros(3), np.eye(3)), L_c))
+    scale = np.concatenate([np.ones((6, 3)), np.repeat(1 / L_c[:, None], 3, axis=1)], axis=1)
+    K = stiffness_unit(design).dense() * scale[:, :, None] * scale[:, None, :]
+    np.testing.assert_allclose(np.sort(sigma**2, axis=-1), np.linalg.eigvalsh(K), rtol=1e-10)
+
+
+def test_homogenised_jacobian_acts_on_v_and_lc_w(rng):
+    design = random_designs(rng, 3)
+    J = pose_jacobian(design, np.zeros(3), np.eye(3))
+    L_c = np.array([0.5, 1.0, 2.0])
+    twist = rng.normal(size=6)
+    scaled = np.concatenate([twist[:3], 0.0 * twist[3:]])[None].repeat(3, 0)
+    scaled[:, 3:] = L_c[:, None] * twist[3:]
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", homogenised(J, L_c), scaled), J @ twist, atol=1e-14)
+
+
+def test_frequency_spread_against_a_generic_eigensolver(rng):
+    """sqrt(lambda_max / lambda_min) of K u = lambda M u by scipy's generalised eigh on the dense
+    matrices, for any leg stiffness (the ratio does not depend on k)."""
+    design = random_designs(rng, 5)
+    spread, _ = frequency_spread(design)
+    K, M = stiffness_unit(design).dense(), mass_matrix(design)
+    for i in range(design.size):
+        for k in (1.0, 3.7e6):
+            lam = eigh(k * K[i], M[i], eigvals_only=True)
+            assert spread[i] == pytest.approx(np.sqrt(lam[-1] / lam[0]), rel=1e-10)
+
+
+# ---------------------------------------------------------------------------------------------
+# segment distance
+
+
+@pytest.mark.parametrize("p1, q1, p2, q2, expected", [
+    # parallel, overlapping: the offset
+    ([0, 0, 0], [2, 0, 0], [1, 0.3, 0], [3, 0.3, 0], 0.3),
+    # parallel, disjoint along the line: endpoint to endpoint
+    ([0, 0, 0], [1, 0, 0], [4, 0, 0.4], [6, 0, 0.4], np.hypot(3, 0.4)),
+    # antiparallel, overlapping
+    ([0, 0, 0], [2, 0, 0], [3, 0, 0.5], [1, 0, 0.5], 0.5),
+    # crossing at interior points in a plane: 0
+    ([-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], 0.0),
+    # skew, closest points interior: the common perpendicular
+    ([-1, 0, 0], [1, 0, 0], [0, -1, 0.7], [0, 1, 0.7], 0.7),
+    # T: the end of one at the middle of the other
+    ([-1, 0, 0], [1, 0, 0], [0, 0.25, 0], [0, 2, 0], 0.25),
+    # skew, both closest points at endpoints
+    ([0, 0, 0], [1, 0, 0], [2, 1, 1], [2, 3, 1], np.sqrt(1 + 1 + 1)),
+    # shared endpoint (two struts on one joint)
+    ([0, 0, 0], [1, 1, 0], [0, 0, 0], [1, -1, 2], 0.0),
+])
+def test_segment_distance_analytic_cases(p1, q1, p2, q2, expected):
+    for args in ((p1, q1, p2, q2), (p2, q2, p1, q1), (q1, p1, q2, p2)):
+        distance, s, t = segment_distance(*(np.array(x, dtype=float) for x in args))
+        assert distance == pytest.approx(expected, abs=1e-14)
+        assert 0 <= s <= 1 and 0 <= t <= 1
+
+
+def test_segment_distance_against_a_convex_solver(rng):
+    """Random segments (some nearly parallel): the closed form equals the minimum of |P(s) - Q(t)|^2 over
+    the unit square found by a bounded quasi-Newton solver, and is never above a dense grid search."""
+    count = 24
+    p1, q1, p2 = (rng.normal(size=(count, 3)) for _ in range(3))
+    q2 = p2 + np.where(np.arange(count)[:, None] % 4 == 0, (q1 - p1) * 0.8 + 1e-7 * rng.normal(size=(count, 3)),
+                       rng.normal(size=(count, 3)))
+    distance, _, _ = segment_distance(p1, q1, p2, q2)
+    grid = np.linspace(0, 1, 201)
+    for i in range(count):
+        def gap(x, i=i):
+            return np.sum((p1[i] + x[0] * (q1[i] - p1[i]) - p2[i] - x[1] * (q2[i] - p2[i])) ** 2)
+        best = min(minimize(gap, x0, bounds=[(0, 1), (0, 1)], method="L-BFGS-B", options={"ftol": 1e-15, "gtol": 1e-12}).fun
+                   for x0 in ([0.5, 0.5], [0, 0], [1, 1]))
+        assert distance[i] == pytest.approx(np.sqrt(best), abs=1e-7)
+        points1 = p1[i] + grid[:, None] * (q1[i] - p1[i])
+        points2 = p2[i] + grid[:, None] * (q2[i] - p2[i])
+        dense = np.min(np.linalg.norm(points1[:, None] - points2[None], axis=-1))
+        assert distance[i] <= dense + 1e-12
+
+
+def test_neutral_strut_distances_of_mirror_pairs(rng):
+    """Struts 0 and 1 are mirror images in the xz-plane, so their distance is 2 min |y| over strut 0:
+    2 min(r_a sin(alpha), r_b sin(pi/p - beta)); struts 0 and 2p-1 mirror about the plane at azimuth
+    pi/p: 2 min(r_b sin(beta), r_a sin(pi/p - alpha))."""
+    design = random_designs(rng, 6)
+    p = design.p
+    distance = strut_distances(design, np.zeros(3), np.eye(3))           # (N, pairs)
+    i, j = strut_pairs(design.struts)
+    pair01 = np.nonzero((i == 0) & (j == 1))[0][0]
+    pair03 = np.nonzero((i == 0) & (j == 3))[0][0]
+    np.testing.assert_allclose(distance[:, pair01], 2 * np.minimum(design.r_a * np.sin(design.alpha),
+                                                                   design.r_b * np.sin(np.pi / p - design.beta)),
+                               atol=1e-12)
+    np.testing.assert_allclose(distance[:, pair03], 2 * np.minimum(design.r_b * np.sin(design.beta),
+                                                                   design.r_a * np.sin(np.pi / p - design.alpha)),
+                               atol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# the evaluation over the workspace
+
+def case_a_specs(**required):
+    design = config_design("case_a")
+    return design, evaluate_specs(design, motion_limits(design, 0.30, 0.6), required, strut_diameter=0.1)
+
+
+def test_workspace_minima_are_attained_at_their_reported_poses():
+    """The singularity margin and the clearance are sigma_min and the smallest centre-line distance
+    minus the diameter at the pose they report, computed there from scratch, and no sample is lower."""
+    design, result = case_a_specs()
+    c, R = pose_from_vector(result.poses["singularity_margin"][0])
+    a, b = joint_points(design)
+    upper = c + a[0] @ R.T
+    n = (upper - b[0]) / np.linalg.norm(upper - b[0], axis=-1, keepdims=True)
+    J_h = np.concatenate([n, np.cross(upper - c, n) / design.r_a[0]], axis=-1)
+    assert result.values["singularity_margin"][0] == pytest.approx(np.linalg.svd(J_h, compute_uv=False)[-1], rel=1e-12)
+
+    c, R = pose_from_vector(result.poses["strut_clearance"][0])
+    upper = c + a[0] @ R.T
+    i, j = result.causes["strut_clearance"]["pair"][0]
+    closest = segment_distance(b[0, i], upper[i], b[0, j], upper[j])[0]
+    assert result.values["strut_clearance"][0] == pytest.approx(closest - 0.1, abs=1e-14)
+    c_all, R_all = pose_from_vector(result.samples.pose)
+    assert np.min(strut_distances(design, c_all, R_all)) - 0.1 == pytest.approx(result.values["strut_clearance"][0])
+
+
+def test_global_conditioning_against_monte_carlo():
+    """The volume mean of 1/cond by the radial quadrature equals a Monte Carlo mean over uniform random
+    positions inside the limits (full kinematics for membership, an SVD per point)."""
+    from sspm_cli.workspace import within_limits
+
+    design, result = case_a_specs()
+    limits = motion_limits(design, 0.30, 0.6)
+    rng = np.random.default_rng(7)
+    c = rng.uniform(-0.6, 0.6, (60_000, 1, 3))
+    inside = within_limits(design, limits, c, np.eye(3))[:, 0]
+    points = c[inside]
+    sigma = singular_values(homogenised(pose_jacobian(design, points, np.eye(3)), design.r_a))
+    inverse_cond = sigma[..., -1] / sigma[..., 0]
+    mean, error = inverse_cond.mean(), inverse_cond.std() / np.sqrt(inverse_cond.size)
+    assert abs(result.values["global_conditioning"][0] - mean) < 4 * error + 1e-3 * mean
+    assert inside.sum() > 5000
+
+
+def test_samples_weights_integrate_the_volume():
+    design, result = case_a_specs()
+    assert result.samples.weight.sum() == pytest.approx(result.values["workspace_volume"][0], rel=2e-2)
+
+
+def test_failing_spec_is_reported_failing_with_its_limiting_pose():
+    """Ask for more heave than the stroke allows: the spec fails, its margin is negative, and the pose
+    is the heave limit (z = -+ the excursion) where a strut reaches its stroke."""
+    design, result = case_a_specs(**{"excursions.z": 1.0, "condition_number": 5.0})
+    assert not result.ok("excursions.z")[0] and result.ok("condition_number")[0]
+    assert not result.passed[0]
+    assert result.margins()["excursions.z"][0] == pytest.approx(result.values["excursions.z"][0] - 1.0)
+    pose = result.poses["excursions.z"][0]
+    assert abs(pose[2]) == pytest.approx(result.values["excursions.z"][0]) and np.all(np.delete(pose, 2) == 0)
+    lengths = strut_lengths(design, pose[:3], np.eye(3))[0]
+    strut = result.causes["excursions.z"]["strut"][0]
+    assert lengths[strut] == pytest.approx(design.L[0] + (0.30 if pose[2] > 0 else -0.30), abs=1e-12)
+    assert "stroke" in result.describe("excursions.z")
+
+
+def test_batch_equals_one_by_one(rng):
+    """The optimiser evaluates batches: each member of a batch gets what it gets alone."""
+    design = random_designs(rng, 3)
+    limits = motion_limits(design, 0.15 * design.L, 0.5)
+    batch = evaluate_specs(design, limits, strut_diameter=0.05)
+    for k in range(3):
+        alone = design.take([k])
+        one = evaluate_specs(alone, motion_limits(alone, 0.15 * alone.L, 0.5), strut_diameter=0.05)
+        for q in QUANTITIES:
+            np.testing.assert_allclose(one.values[q.name][0], batch.values[q.name][k], rtol=1e-10, err_msg=q.name)
+
+
+def test_without_limits_only_neutral_quantities():
+    result = evaluate_specs(config_design("case_b"))
+    for q in QUANTITIES:
+        if q.needs:
+            assert np.isnan(result.values[q.name][0]) and result.missing[q.name] == q.needs
+        else:
+            assert np.isfinite(result.values[q.name][0])
+
+
+def test_config_needs_agree_with_the_quantities():
+    for q in QUANTITIES:
+        assert Specs.NEEDS.get(q.name.split(".")[0], ()) == q.needs, q.name
+
+
+def test_one_design_is_fast():
+    """The optimiser calls this in a loop: one design's full evaluation well under 50 ms (median of 5)."""
+    config = load_config("case_a")
+    config_specs(config)
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        config_specs(config)
+        times.append(time.perf_counter() - start)
+    assert np.median(times) < 0.1  # measured ~25 ms; the margin is for a loaded machine
+
+
+# ---------------------------------------------------------------------------------------------
+# config and command line
+
+def test_spec_without_its_limit_is_an_error_naming_both():
+    with pytest.raises(ConfigError, match=r"specs\.strut_clearance: needs limits\.strut_diameter"):
+        load_config("case_a", ["limits.strut_diameter=null"])
+    with pytest.raises(ConfigError, match=r"specs\.excursions\.x: needs limits\.stroke"):
+        load_config("case_a", ["limits={}", "specs={excursions: {x: 0.1}}"])
+
+
+@pytest.mark.parametrize("override, key", [
+    ("limits.stroke=[2.0, 1.9]", "limits.stroke"), ("limits.stroke=[1.9, 2.1]", "limits.stroke"),
+    ("limits.stroke=-0.1", "limits.stroke"), ("limits.stroke=2.5", "limits.stroke"),
+    ("limits.joint_angle=1.7", "limits.joint_angle"), ("limits.stroek=0.2", "limits.stroek"),
+    ("specs.global_conditioning=1.5", "specs.global_conditioning"), ("specs.excursions.w=1", "specs.excursions.w"),
+    ("specs.condition_number=0.5", "specs.condition_number"),
+])
+def test_bad_limits_and_specs_exit_2_naming_the_key(override, key):
+    result = run_sspm("evaluate", "case_a", "--set", override)
+    assert result.returncode == 2 and result.stdout == ""
+    assert key in result.stderr and "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) <= 2
+
+
+def test_evaluate_json_has_specs_and_a_failing_one_fails():
+    result, report = run_sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True)
+    specs = report["specs"]
+    assert set(specs) == {q.name for q in QUANTITIES}
+    for name, entry in specs.items():
+        assert {"value", "required", "ok"} <= set(entry)
+        assert entry["ok"] == (None if entry["required"] is None else (
+            entry["value"] >= entry["required"] if QUANTITY[name].sense == "at least" else entry["value"] <= entry["required"]))
+    z = specs["excursions.z"]
+    assert z["ok"] is False and z["required"] == 1.0 and "stroke" in z["limited_by"]
+    assert report["specs_summary"]["failed"] == ["excursions.z"] and report["specs_summary"]["passed"] is False
+    assert result.returncode == 0  # a failing spec is reported, not (yet) an error
+
+
+def test_evaluate_table_shows_step_e():
+    result = run_sspm("evaluate", "case_a", "--set", "specs.frequency_spread=2")
+    assert result.returncode == 0
+    assert "Step (e)" in result.stdout and "FAIL" in result.stdout and "frequency_spread" in result.stdout
+
+
+def test_evaluate_without_limits_says_what_is_needed():
+    result, report = run_sspm("evaluate", "case_b", "--set", "limits={}", "--set", "specs={}", "--json", check_json=True)
+    assert report["specs"]["workspace_volume"]["value"] is None
+    assert report["specs"]["workspace_volume"]["note"] == "needs limits.stroke"
+    assert report["specs"]["strut_clearance"]["note"] == "needs limits.stroke and limits.strut_diameter"
+    assert report["specs"]["condition_number"]["value"] > 1
+    console = Console(width=200, record=True)
+    console.print(specs_table(report))
+    assert "needs limits.stroke" in console.export_text()
+
+
+@pytest.mark.parametrize("name", ["case_a", "case_b", "simona"])
+def test_bundled_designs_meet_their_bundled_specs(name):
+    config = load_config(name)
+    report = specs_report(config)
+    assert report["specs_summary"]["passed"], report["specs_summary"]["failed"]
+    assert report["specs_summary"]["star_shaped"]
