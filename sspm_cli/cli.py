@@ -194,9 +194,8 @@ def tolerance(
     set_: List[str] = SetOption,
     samples: str = typer.Option(
         "1000", "--samples", metavar="N",
-        help="Number of random samples, 1 to 20_000_000 (1000, 1_000_000 or 1e6 all work). Default: 1000."),
-    seed: int = typer.Option(0, "--seed", metavar="S", help="Random seed; the same seed gives the same samples. "
-                                                            "Default: 0."),
+        help="Number of random samples, 1 to 20_000_000 (1000, 1_000_000 or 1e6 all work)."),
+    seed: int = typer.Option(0, "--seed", metavar="S", help="Random seed; the same seed gives the same samples."),
     weights: WeightDistribution = typer.Option(
         WeightDistribution.uniform, "--weights",
         help="How each free joint weight is drawn: uniform (default) or loguniform on --weight-range."),
@@ -206,7 +205,7 @@ def tolerance(
              "not change when every weight is scaled alike, so only the ratio HI/LO matters."),
     threshold: float = typer.Option(
         15.0, "--threshold", metavar="DEG",
-        help="theta at or below this counts as nearly proportional damping (the paper's 15 deg). Default: 15."),
+        help="theta at or below this counts as nearly proportional damping (the paper's 15 deg)."),
     compare: Optional[str] = typer.Option(
         None, "--compare", metavar="OTHER_CONFIG",
         help="A second design run on the same draws (same weights and perturbations); --set applies to the "
@@ -254,6 +253,10 @@ def tolerance(
             stderr.print(f"evaluating {draws.samples:,} samples of {design.display_name} ...", highlight=False)
         runs.append(run_tolerance(design, sampling, cfg.tolerance, draws, source=source))
     report = tolerance_report(runs, threshold)
+    for summary in [report] + ([report["compare"]] if report["compare"] else []):
+        if not summary["evaluated"]:
+            stderr.print(f"warning: no sample of {summary['name']} is a buildable machine, so there are no "
+                         f"statistics; reduce the tolerances", highlight=False)
 
     folder = prepare_folder(folder)
     files = []

@@ -169,7 +169,10 @@ def tolerance_worst_table(report: dict) -> Table:
 
 
 def tolerance_tables(report: dict) -> list[Table]:
-    return [tolerance_setup_table(report), tolerance_statistics_table(report), tolerance_worst_table(report)]
+    tables = [tolerance_setup_table(report), tolerance_statistics_table(report)]
+    if any(d["worst"] is not None for d in _tolerance_designs(report)):
+        tables.append(tolerance_worst_table(report))
+    return tables
 
 
 # ---------------------------------------------------------------------------------------------

@@ -336,10 +336,11 @@ def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[f
 
 
 def theta_statistics(theta_deg) -> dict[str, float]:
-    """min, median, mean, 90th and 99th percentile (numpy's linear interpolation) and max."""
+    """min, median, mean, 90th and 99th percentile (numpy's linear interpolation) and max; None
+    without samples."""
     theta_deg = np.asarray(theta_deg, dtype=float)
     if theta_deg.size == 0:
-        return {key: math.nan for key in ("min", "median", "mean", "p90", "p99", "max")}
+        return {key: None for key in ("min", "median", "mean", "p90", "p99", "max")}
     p50, p90, p99 = np.percentile(theta_deg, [50, 90, 99])
     return {"min": float(theta_deg.min()), "median": float(p50), "mean": float(theta_deg.mean()),
             "p90": float(p90), "p99": float(p99), "max": float(theta_deg.max())}
@@ -367,7 +368,7 @@ def design_summary(run: ToleranceRun, threshold_deg: float) -> dict:
     valid = run.valid
     theta = run.theta_deg[valid]
     below = int(np.count_nonzero(theta <= threshold_deg))
-    low, high = wilson_interval(below, theta.size)
+    low, high = wilson_interval(below, theta.size) if theta.size else (None, None)
     codes, counts = np.unique(run.status[~valid], return_counts=True)
     g = run.config.geometry
     return {
@@ -382,7 +383,7 @@ def design_summary(run: ToleranceRun, threshold_deg: float) -> dict:
                           "reasons": {NOT_BUILDABLE[c - 1]: int(n) for c, n in zip(codes, counts)}},
         "stats": theta_statistics(theta),
         "count_below": below,
-        "fraction_below": below / theta.size if theta.size else math.nan,
+        "fraction_below": below / theta.size if theta.size else None,
         "fraction_below_ci95": [low, high],
         "worst": worst_sample(run),
     }

@@ -326,3 +326,16 @@ def test_option_parsers():
     assert parse_samples(str(MAX_SAMPLES)) == MAX_SAMPLES
     assert parse_weight_range(None, "loguniform").low == 0.01
     assert parse_weight_range("0.1:10", "loguniform").high == 10
+
+
+def test_no_buildable_sample_gives_empty_statistics_not_a_crash(tmp_path):
+    # alpha +- 100 rad: the one sample of seed 0 has |alpha| >= pi/3
+    result, report = run_sspm("tolerance", "case_b", "--samples", "1", "--set", "tolerance.alpha={uniform: 100}",
+                              "--json", "--out", str(tmp_path), check_json=True)
+    assert report["not_buildable"] == {"count": 1, "reasons": {"|alpha| or |beta| >= pi/p (joint pairs overlap)": 1}}
+    assert report["evaluated"] == 0 and report["worst"] is None and report["fraction_below"] is None
+    assert set(report["stats"].values()) == {None}
+    assert "no sample of Case B is a buildable machine" in result.stderr
+    header, rows = read_csv(tmp_path / "samples.csv")
+    alpha = load_config("case_b").geometry.alpha + rows[0, header.index("d_alpha")]
+    assert abs(alpha) >= np.pi / 3 and rows[0, header.index("status")] == 2
