@@ -47,3 +47,11 @@ def test_ctrl_c_exits_130_with_a_message(tmp_path):
     _, err = process.communicate(timeout=30)
     assert process.returncode == 130
     assert "interrupted" in err and "Traceback" not in err
+
+
+def test_files_get_ordinary_permissions(tmp_path):
+    import os
+    target = write_text(tmp_path / "result.txt", "x")
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    assert os.stat(target).st_mode & 0o777 == os.stat(plain).st_mode & 0o777
