@@ -395,6 +395,90 @@ def export(
     emit(report, as_json, lambda r: [export_table(r)])
 
 
+from .coupling_map import PARAMETERS as MAP_PARAMETERS  # noqa: E402  (names and default ranges for --help)
+
+_MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if p.unit else "")
+                                for p in MAP_PARAMETERS.values())
+
+
+@app.command("map")
+@user_errors
+def map_(
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = typer.Option(
+        None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a."),
+    set_: List[str] = SetOption,
+    params: str = typer.Option(
+        ..., "--params", metavar="P1,P2",
+        help=f"The two parameters to map, from: {', '.join(MAP_PARAMETERS)}. H only on fixed_H designs, L only "
+             f"on fixed_L ones. Default ranges: {_MAP_PARAMETER_HELP}."),
+    range_: List[str] = typer.Option(
+        [], "--range", metavar="P=LO:HI", help="Override a parameter's range, e.g. --range h=-0.5:0.5 (repeatable)."),
+    resolution: str = typer.Option(
+        "201", "--resolution", metavar="N|N1xN2", help="Grid points per axis: N for both, or N1xN2. Default: 201."),
+    threshold: float = typer.Option(
+        10.0, "--threshold", metavar="DEG", help="The acceptable coupling angle: theta <= DEG (the paper's 10 deg)."),
+    parts: bool = typer.Option(
+        False, "--parts", help="Also theta of each of the five joint parts alone (Figs. 3, 4): a six-panel figure."),
+    surface: bool = typer.Option(False, "--surface", help="Also the 3-D surface view (the paper's \"3D map\")."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = typer.Option(
+        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/map-<P1>-<P2>/ here."),
+):
+    """theta over a grid of two design parameters (the paper's Figs. 3-7), every other parameter the
+    config's: a heatmap with the acceptable region (theta <= --threshold), the config's design (white)
+    and the refined optimum (red), the grid as CSV/NPZ, and a summary. On an (alpha, beta) map theta
+    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*.
+
+    Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
+    """
+    from .coupling_map import (MapInputError, check_params, coupling_map, map_report, parse_range,
+                               parse_resolution, refine_map, resolve_ranges)
+    from .map_files import write_map_files, write_summary
+    from .tables import map_tables
+
+    if config_argument is not None and config_option is not None and config_argument != config_option:
+        raise MapInputError(f"two configs given ({config_argument} and --config {config_option}): give one")
+    config = config_argument if config_argument is not None else config_option
+    cfg = load_config(config, set_)
+    names = check_params(cfg, [name.strip() for name in params.split(",")])
+    if len(names) != 2:
+        raise MapInputError(f"--params {params}: give two parameter names separated by a comma, e.g. --params n,h")
+    ranges = {}
+    for text in range_:
+        name, low, high = parse_range(text)
+        if name in ranges:
+            raise MapInputError(f"--range {name}: given twice; give each parameter's range once")
+        ranges[name] = (low, high)
+    resolve_ranges(cfg, names, ranges)
+    shape = parse_resolution(resolution, 2)
+    if not 0 < threshold < 90:
+        raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
+    folder = prepare_folder(out if out is not None else _default_folder(config, f"map-{names[0]}-{names[1]}"))
+
+    total = shape[0] * shape[1]
+    if total > 1_000_000 and not stderr.quiet and not stderr.is_terminal:
+        stderr.print(f"map: evaluating {total:,} designs ...", highlight=False)
+    if total > 1_000_000 and not stderr.quiet and stderr.is_terminal:
+        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+        with Progress(TextColumn("map"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} designs"),
+                      TimeRemainingColumn(), console=stderr, transient=True) as bar:
+            task = bar.add_task("map", total=total)
+            result = coupling_map(cfg, names, ranges, shape, parts=parts,
+                                  progress=lambda done, _: bar.update(task, completed=done))
+    else:
+        result = coupling_map(cfg, names, ranges, shape, parts=parts)
+    best = refine_map(result)
+    report = map_report(result, best, threshold)
+    details = write_map_files(folder, result, report, parts, surface)
+    report["files"] = [entry["path"] for entry in details]
+    report["file_details"] = details
+    write_summary(folder, report)
+    stderr.print(f"wrote {len(details)} files into {folder}", highlight=False)
+    emit(report, as_json, map_tables)
+
+
 def main() -> None:
     # --quiet and --no-color are global: accept them after the command name too
     argv = sys.argv[1:]

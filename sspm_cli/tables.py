@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from rich.markup import escape
 from rich.table import Table
 
 from .joints import PART_NAMES
@@ -216,8 +217,9 @@ def export_table(report: dict) -> Table:
     for column in ("matrix", "size", "unit", "definition"):
         table.add_column(column)
     for name, info in report["matrices"].items():
-        table.add_row(name, f"{info['shape'][0]} x {info['shape'][1]}", info["unit"], info["definition"])
-    table.caption = "files: " + ", ".join(report["files"])
+        table.add_row(name, f"{info['shape'][0]} x {info['shape'][1]}", escape(info["unit"]),
+                      escape(info["definition"]))  # definitions contain [..] that is not markup
+    table.caption = escape("files: " + ", ".join(report["files"]))
     return table
 
 
@@ -266,3 +268,77 @@ def specs_table(report: dict) -> Table:
         caption += "; " + ("all specs met" if summary["passed"] else "fails: " + ", ".join(summary["failed"]))
     table.caption = caption
     return table
+
+
+# ---------------------------------------------------------------------------------------------
+# sspm map
+
+def _map_point(report: dict, point: dict | None) -> str:
+    if point is None:
+        return "-"
+    return ", ".join(f"{name} = {point[name]:.8g}" for name in report["params"])
+
+
+def _map_theta(value) -> str:
+    if value is None:
+        return "masked"
+    return f"{value:.6g} deg" if value >= 1e-4 or value == 0 else f"{value:.3e} deg"
+
+
+def map_summary_table(report: dict) -> Table:
+    """The parameters and grid, the white point, the best grid point, the refined optimum and the
+    acceptable region of a coupling map."""
+    table = Table(title=f"{report['name']}: coupling map over ({', '.join(report['params'])}) "
+                        f"({report['limb']}, {report['struts']} struts, {report['constraint']})", title_justify="left")
+    table.add_column("")
+    table.add_column("value")
+    for name in report["params"]:
+        low, high = report["ranges"][name]
+        unit = report["units"][name]
+        table.add_row(f"range of {name}", f"[{low:.6g}, {high:.6g}]" + (f" {unit}" if unit else ""))
+    n1, n2 = report["resolution"]
+    rate = report["designs_per_second"]
+    table.add_row("resolution", f"{n1} x {n2} = {report['points']:,} designs in {report['seconds']:.3g} s"
+                  + (f" ({rate:,.0f} designs/s)" if rate else ""))
+    masked = report["masked"]
+    reasons = ", ".join(f"{name.replace('_', ' ')} {count:,}" for name, count in report["masked_by_reason"].items())
+    table.add_row("masked points", f"{masked:,}" + (f" ({reasons})" if reasons else ""))
+    inside = "" if report["config_point"]["inside_map"] else " (outside the map)"
+    table.add_row("the config (white)", f"{_map_point(report, report['config_point'])}: "
+                  f"theta = {_map_theta(report['theta_at_config_deg'])}{inside}")
+    grid = report["grid_best"]
+    table.add_row("best grid point", "-" if grid is None else f"{_map_point(report, grid)}: "
+                  f"theta = {_map_theta(grid['theta_deg'])}")
+    best = report["best"]
+    table.add_row("refined optimum (red)", "-" if best is None else f"{_map_point(report, best)}: "
+                  f"theta = {_map_theta(best['theta_deg'])}")
+    line = report["alpha_plus_beta_line"]
+    if line:
+        table.add_row("optimal line", f"alpha + beta = {line['alpha_plus_beta']:.8g} rad, from (alpha, beta) = "
+                      f"({line['from']['alpha']:.6g}, {line['from']['beta']:.6g}) to "
+                      f"({line['to']['alpha']:.6g}, {line['to']['beta']:.6g}); the red point is the line's "
+                      f"point nearest the config")
+    threshold = report["threshold_deg"]
+    valid = report["acceptable_fraction_of_valid"]
+    table.add_row(f"acceptable (theta <= {threshold:g} deg)",
+                  f"{100 * report['acceptable_fraction']:.4g} % of the map's points"
+                  + ("" if valid is None or not masked else f" ({100 * valid:.4g} % of the valid ones)"))
+    for name, extent in report["acceptable_extent"].items():
+        table.add_row(f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]")
+    if report["note"]:
+        table.caption = report["note"]
+    return table
+
+
+def map_files_table(report: dict) -> Table:
+    table = Table(title="Files", title_justify="left")
+    table.add_column("file")
+    table.add_column("content")
+    for entry in report["file_details"]:
+        size = f", {entry['width']} x {entry['height']} px" if "width" in entry else ""
+        table.add_row(escape(entry["path"]), entry["kind"] + size)
+    return table
+
+
+def map_tables(report: dict) -> list[Table]:
+    return [map_summary_table(report), map_files_table(report)]

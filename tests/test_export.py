@@ -102,6 +102,7 @@ def test_export_cli_default_folder_and_table(tmp_path):
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "sspm-out" / "case_a" / "export" / "controller.json").exists()
     assert "T_lq" in result.stdout
+    assert "[n_i^T, (a_i x n_i)^T]" in result.stdout  # definitions are shown verbatim, not as markup
 
 
 @pytest.mark.parametrize("args, message", [
