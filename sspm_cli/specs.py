@@ -97,8 +97,11 @@ def homogenised(jacobian, characteristic_length):
 
 
 def singular_values(jacobian):
-    """Singular values (..., 6), largest first."""
-    return np.linalg.svd(jacobian, compute_uv=False)
+    """Singular values (..., 6), largest first; NaN for a Jacobian with non-finite entries (a design
+    whose geometry does not exist)."""
+    finite = np.all(np.isfinite(jacobian), axis=(-2, -1))
+    sigma = np.linalg.svd(np.where(finite[..., None, None], jacobian, 0.0), compute_uv=False)
+    return np.where(finite[..., None], sigma, np.nan)
 
 
 def condition_number(sigma):

@@ -246,6 +246,22 @@ def test_batch_equals_one_by_one(rng):
             np.testing.assert_allclose(one.values[q.name][0], batch.values[q.name][k], rtol=1e-10, err_msg=q.name)
 
 
+def test_a_design_that_does_not_exist_fails_without_spoiling_the_batch():
+    """L shorter than the chord: no geometry; its values are NaN or 0 and it fails, the other is intact."""
+    from sspm_cli.design import make_design
+
+    design = make_design(3, r_a=0.6, r_b=1.1, alpha=0.15, beta=0.1, h=-0.2, mass=300.0, Ixx=40.0, Iyy=45.0,
+                         Izz=70.0, weights=np.ones(5), constraint="fixed_L", L=np.array([1.8, 0.3]))
+    required = {"workspace_volume": 0.1, "condition_number": 5.0}
+    batch = evaluate_specs(design, motion_limits(design, (1.5, 2.1), 0.6), required, strut_diameter=0.1)
+    alone = evaluate_specs(design.take([0]), motion_limits(design.take([0]), (1.5, 2.1), 0.6), required,
+                           strut_diameter=0.1)
+    assert batch.passed.tolist() == [alone.passed[0], False]
+    assert batch.values["workspace_volume"][1] == 0.0 and np.isnan(batch.values["condition_number"][1])
+    for q in QUANTITIES:
+        assert batch.values[q.name][0] == pytest.approx(alone.values[q.name][0], rel=1e-12), q.name
+
+
 def test_without_limits_only_neutral_quantities():
     result = evaluate_specs(config_design("case_b"))
     for q in QUANTITIES:
