@@ -11,12 +11,13 @@ joint, :func:`sspm_cli.kinematics.joint_deflections`) is at most ``joint_angle``
   strut ``i`` with neutral vector ``d_i = a_i - b_i`` (``|d_i| = L``) has
   ``|d_i + r u|^2 = r^2 + 2 r (d_i . u) + L^2`` (a spherical shell about the lower joint), and at
   ``R = I`` both deflections are the angle between ``d_i + r u`` and ``d_i`` (a convex cone with its
-  apex at the lower joint; ``joint_angle < pi/2``).  The volume is
-  ``V = integral over the unit sphere of (integral of 1_feasible(r u) r^2 dr) dOmega``, the inner
-  integral exact, the outer one by a product rule (Gauss-Legendre in ``cos(polar)`` times the
-  trapezoidal rule in azimuth), with an error estimate from the same rule at half the resolution.
-  The *reach* ``r*(u)`` is the first exit along the ray; the set is star-shaped with respect to the
-  neutral point exactly when the feasible set of every ray is ``[0, r*(u)]``, which is checked.
+  apex at the lower joint; ``joint_angle < pi/2``).  The *reach* ``r*(u)`` is the first exit along
+  the ray.  The volume is ``V = integral over the unit sphere of r*(u)^3 / 3 dOmega`` (the positions
+  a straight line from neutral reaches), the radial integral exact, the spherical one by a product
+  rule (Gauss-Legendre in ``cos(polar)`` times the midpoint rule in azimuth, :func:`sphere_rule`),
+  with an error estimate from the same rule at half the resolution.  The set is star-shaped with
+  respect to the neutral point exactly when the feasible set of every ray is ``[0, r*(u)]``, which is
+  checked with the exact measure of each ray's whole feasible set (:meth:`RayLimits.measure`).
 - **Excursions**: the reach along ``+-x, +-y, +-z`` (closed form as above) and the largest rotation
   angle about ``+-x, +-y, +-z`` through the COG (``c = 0``), found by scanning the full inverse
   kinematics (:mod:`sspm_cli.kinematics`) and refining the first exit by repeated subdivision.
