@@ -305,11 +305,18 @@ def test_spec_without_its_limit_is_an_error_naming_both():
     ("specs.global_conditioning=1.5", "specs.global_conditioning"), ("specs.excursions.w=1", "specs.excursions.w"),
     ("specs.condition_number=0.5", "specs.condition_number"),
 ])
-def test_bad_limits_and_specs_exit_2_naming_the_key(override, key):
-    result = run_sspm("evaluate", "case_a", "--set", override)
+def test_bad_limits_and_specs_are_one_line_errors_naming_the_key(override, key):
+    with pytest.raises(ConfigError) as error:
+        load_config("case_a", [override])
+    message = str(error.value)
+    assert f": {key}:" in message and "\n" not in message
+
+
+def test_bad_limits_exit_2_without_output():
+    result = run_sspm("evaluate", "case_a", "--set", "limits.stroke=[1.9, 2.1]", "--json")
     assert result.returncode == 2 and result.stdout == ""
-    assert key in result.stderr and "Traceback" not in result.stderr
-    assert len(result.stderr.strip().splitlines()) <= 2
+    assert "limits.stroke" in result.stderr and "neutral strut length" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) <= 2
 
 
 def test_evaluate_json_has_specs_and_a_failing_one_fails():
