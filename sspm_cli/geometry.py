@@ -46,11 +46,11 @@ def generating_strut(design: Design):
     lower to the upper joint, so ``J`` maps the twist to strut extension rates.
     """
     p = design.p
-    a = np.stack([design.r_a * np.cos(design.alpha), design.r_a * np.sin(design.alpha), -design.h], axis=-1)
+    a_x = design.r_a * np.cos(design.alpha)
+    a_y = design.r_a * np.sin(design.alpha)
+    a = np.stack([a_x, a_y, -design.h], axis=-1)
     lower = np.pi / p - design.beta
-    d = np.stack([design.r_a * np.cos(design.alpha) - design.r_b * np.cos(lower),
-                  design.r_a * np.sin(design.alpha) - design.r_b * np.sin(lower),
-                  design.H], axis=-1)
+    d = np.stack([a_x - design.r_b * np.cos(lower), a_y - design.r_b * np.sin(lower), design.H], axis=-1)
     return a, d / design.L[:, None], design.L
 
 

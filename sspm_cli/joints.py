@@ -40,7 +40,8 @@ def _xyz(v):
     return v[..., 0], v[..., 1], v[..., 2]
 
 
-def _cross(u, v):
+def cross_components(u, v):
+    """``u x v`` from and to three components each (the arithmetic of ``np.cross``)."""
     (u0, u1, u2), (v0, v1, v2) = u, v
     return u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
 
@@ -55,8 +56,8 @@ def _unit(v):
 
 
 def _u_joint_axes(n, normal):
-    axis1 = _unit(_cross(n, normal))
-    axis2 = _unit(_cross(n, axis1))
+    axis1 = _unit(cross_components(n, normal))
+    axis2 = _unit(cross_components(n, axis1))
     return axis1, axis2
 
 
@@ -70,13 +71,22 @@ def u_joint_axes(n, normal=Z_AXIS):
     return np.stack(np.broadcast_arrays(*axis1), axis=-1), np.stack(np.broadcast_arrays(*axis2), axis=-1)
 
 
-def _strut_rate_row(axis, a, n, inv_length):
-    """Row of ``axis . w_s``: ``[(axis x n) / L, ((n.a) axis - (axis.a) n) / L]`` as six components."""
+def _strut_rate_row(axis, a, n, inv_length, out):
+    """Row of ``axis . w_s``: ``[(axis x n) / L, ((n.a) axis - (axis.a) n) / L]``, written into the
+    six arrays ``out``."""
     na = _dot(n, a)
     ra = _dot(axis, a)
-    translation = tuple(c * inv_length for c in _cross(axis, n))
-    rotation = tuple((na * axis[k] - ra * n[k]) * inv_length for k in range(3))
-    return translation + rotation
+    for k, c in enumerate(cross_components(axis, n)):
+        np.multiply(c, inv_length, out=out[k])
+    for k in range(3):
+        np.multiply(na * axis[k] - ra * n[k], inv_length, out=out[3 + k])
+
+
+def _upper_rate_row(axis, strut_row, out):
+    """Row of ``axis . (w - w_s)`` from the row of ``axis . w_s``, written into ``out``."""
+    for k in range(3):
+        np.negative(strut_row[k], out=out[k])
+        np.subtract(axis[k], strut_row[3 + k], out=out[3 + k])
 
 
 def joint_rate_rows(a, n, length, upper_normal=Z_AXIS):
@@ -87,27 +97,24 @@ def joint_rate_rows(a, n, length, upper_normal=Z_AXIS):
     """
     a, n = _xyz(a), _xyz(n)
     inv_length = 1.0 / np.asarray(length, dtype=float)
+    shape = np.broadcast_shapes(*(np.shape(c) for c in a + n), np.shape(inv_length))
+    # Component-major memory (each of the 30 entries contiguous over the batch), filled in place:
+    # the consumer (:meth:`SymmetricTaskMatrix.from_row`) reads one component at a time.
+    out = np.empty((6, 5) + shape)  # out[j, i]: component j of the row of joint i
     r1, r2 = _u_joint_axes(n, _xyz(Z_AXIS))
-    lower1 = _strut_rate_row(r1, a, n, inv_length)
-    lower2 = _strut_rate_row(r2, a, n, inv_length)
+    _strut_rate_row(r1, a, n, inv_length, out[:, 0])
+    _strut_rate_row(r2, a, n, inv_length, out[:, 1])
     if np.array_equal(upper_normal, Z_AXIS):
         # neutral pose: the upper U axes are the lower ones, the same numbers from the same arithmetic
-        r3, r4, rel3, rel4 = r1, r2, lower1, lower2
+        r3, r4, rel3, rel4 = r1, r2, out[:, 0], out[:, 1]
     else:
         r3, r4 = _u_joint_axes(n, _xyz(upper_normal))
-        rel3 = _strut_rate_row(r3, a, n, inv_length)
-        rel4 = _strut_rate_row(r4, a, n, inv_length)
-    # upper U: r . (w - w_s)
-    upper1 = tuple(-c for c in rel3[:3]) + tuple(r3[k] - rel3[3 + k] for k in range(3))
-    upper2 = tuple(-c for c in rel4[:3]) + tuple(r4[k] - rel4[3 + k] for k in range(3))
-    zero = np.zeros_like(n[0])
-    spin = (zero, zero, zero) + n
-    rows = (lower1, lower2, upper1, upper2, spin)
-    shape = np.broadcast_shapes(*(np.shape(c) for row in rows for c in row))
-    # Component-major memory (each of the 30 entries contiguous over the batch): the consumers
-    # (:meth:`SymmetricTaskMatrix.from_row`) read one component at a time.
-    out = np.empty((6, 5) + shape)
-    for i, row in enumerate(rows):
-        for j, value in enumerate(row):
-            out[j, i] = value
+        rel3, rel4 = np.empty((6,) + shape), np.empty((6,) + shape)
+        _strut_rate_row(r3, a, n, inv_length, rel3)
+        _strut_rate_row(r4, a, n, inv_length, rel4)
+    _upper_rate_row(r3, rel3, out[:, 2])
+    _upper_rate_row(r4, rel4, out[:, 3])
+    out[:3, 4] = 0.0  # strut spin n . w
+    for k in range(3):
+        out[3 + k, 4] = n[k]
     return np.moveaxis(out, (0, 1), (-1, -2))

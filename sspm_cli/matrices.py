@@ -27,7 +27,7 @@ import numpy as np
 
 from .design import Design
 from .geometry import generating_strut, joint_points, strut_vectors
-from .joints import joint_rate_rows
+from .joints import cross_components, joint_rate_rows
 
 INVARIANTS = ("t", "tz", "r", "rz", "c")
 
@@ -60,8 +60,20 @@ class SymmetricTaskMatrix:
         return cls(*np.moveaxis(np.asarray(values), -1, 0))
 
     def weighted_sum(self, weights) -> "SymmetricTaskMatrix":
-        """``sum_j w_j C_j`` over the second-to-last axis of a stack of parts (..., 5) (eq. 23)."""
-        return SymmetricTaskMatrix.from_stack(np.einsum("...j,...jk->...k", weights, self.stack()))
+        """``sum_j w_j C_j`` over the last axis of each entry of a stack of parts (..., 5) (eq. 23).
+
+        Summed part by part from +0.0, the order of ``np.einsum("...j,...jk->...k", w, stack)``
+        (the same numbers), without building the (..., 5, 5) stack.
+        """
+        weights = np.asarray(weights, dtype=float)
+
+        def total(entry):
+            out = 0.0 + weights[..., 0] * entry[..., 0]
+            for j in range(1, entry.shape[-1]):
+                out = out + weights[..., j] * entry[..., j]
+            return out
+
+        return SymmetricTaskMatrix(*(total(getattr(self, name)) for name in INVARIANTS))
 
     def dense(self) -> np.ndarray:
         """The full (..., 6, 6) matrix, order x, y, z, rx, ry, rz."""
@@ -78,8 +90,18 @@ class SymmetricTaskMatrix:
 
 
 def leg_jacobian(a, n):
-    """Leg Jacobian rows ``[n^T, (a x n)^T]`` (..., 6): strut extension rates from the twist."""
-    return np.concatenate([n, np.cross(a, n)], axis=-1)
+    """Leg Jacobian rows ``[n^T, (a x n)^T]`` (..., 6): strut extension rates from the twist.
+
+    Built component by component (the arithmetic of ``np.cross``) in component-major memory, the
+    layout :meth:`SymmetricTaskMatrix.from_row` reads fastest.
+    """
+    a, n = np.asarray(a, dtype=float), np.asarray(n, dtype=float)
+    n_xyz = (n[..., 0], n[..., 1], n[..., 2])
+    moment = cross_components((a[..., 0], a[..., 1], a[..., 2]), n_xyz)
+    out = np.empty((6,) + np.broadcast_shapes(a.shape[:-1], n.shape[:-1]))
+    for k, value in enumerate(n_xyz + moment):
+        out[k] = value
+    return np.moveaxis(out, 0, -1)
 
 
 def strut_jacobian(design: Design):
