@@ -1,0 +1,682 @@
+"""Coupling maps: theta over a grid of two (or one) design parameters, and the refined optimum.
+
+This is the computation behind the paper's "3D maps" (Figs. 3-7): every other parameter is the
+config's, the mapped ones run over a grid, and each grid point is a full design evaluated by
+:func:`sspm_cli.model.evaluate` (eq. 17).  The grid is evaluated in chunks of whole batches (no
+per-point Python loop, bounded memory).  Grid points whose geometry does not exist are masked and
+counted by reason, never given a value.
+
+theta has sharp V-shaped minima where an off-diagonal term of ``D`` crosses zero (the ``|D_ij|`` of
+eq. 17), so the best grid point is only a start: :func:`refine_optimum` polishes it with bracketed
+1-D searches (SciPy's bounded Brent) and, for two parameters, a zoom-and-polish search that does
+not assume smoothness.  On an (alpha, beta) map theta depends on alpha + beta only (MODEL.md, "The
+alpha + beta theorem"): the optimum is the line ``alpha + beta = s*``, which is what is reported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .config import Config, ConfigError, design_from_config
+from .design import FIXED_H, FIXED_L, horizontal_chord_sq
+from .joints import PARTS
+from .model import evaluate
+
+
+class MapInputError(ConfigError):
+    """A bad map request (parameters, ranges, resolution), phrased as the one line the user sees."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A design parameter that a map can vary."""
+
+    name: str
+    symbol: str       # for axis labels (matplotlib mathtext)
+    unit: str         # "" when dimensionless
+    description: str
+    default: str      # the default range, as stated in --help
+
+    @property
+    def axis_label(self) -> str:
+        return f"{self.symbol} ({self.unit})" if self.unit else self.symbol
+
+    @property
+    def plain_unit(self) -> str:
+        """The unit as plain text (no matplotlib mathtext)."""
+        return self.unit.replace("$^2$", "^2")
+
+
+PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
+    Parameter("n", r"$n = r_a / r_b$", "", "radius ratio (r_b held, r_a = n r_b)", "[0.2, 1]"),
+    Parameter("h", r"$h$", "m", "payload COG height above the upper joint plane", "[-|H|/2, +|H|/2]"),
+    Parameter("alpha", r"$\alpha$", "rad", "half central angle of the upper joint pairs",
+              "[0, 0.5] (below pi/p)"),
+    Parameter("beta", r"$\beta$", "rad", "half central angle of the lower joint pairs",
+              "[0, 0.5] (below pi/p)"),
+    Parameter("r_a", r"$r_a$", "m", "upper joint circle radius", "[0.2, 1] x r_b"),
+    Parameter("r_b", r"$r_b$", "m", "lower joint circle radius", "[0.5, 1.5] x config"),
+    Parameter("H", r"$H$", "m", "joint-plane height (fixed_H designs)", "[0.5, 1.5] x config"),
+    Parameter("L", r"$L$", "m", "strut length (fixed_L designs)", "[0.5, 1.5] x config"),
+    Parameter("mass", r"$m$", "kg", "payload mass", "[0.5, 2] x config"),
+    Parameter("Ixx", r"$I_{xx}$", "kg m$^2$", "payload moment of inertia about x", "[0.5, 2] x config"),
+    Parameter("Iyy", r"$I_{yy}$", "kg m$^2$", "payload moment of inertia about y", "[0.5, 2] x config"),
+    Parameter("Izz", r"$I_{zz}$", "kg m$^2$", "payload moment of inertia about z", "[0.5, 2] x config"),
+)}
+
+#: Why a grid point has no value, in order of precedence.
+MASK_DESCRIPTIONS = {
+    "no_geometry": "strut shorter than its horizontal chord (no real H)",
+    "vertical_strut": "vertical strut: U-joint axes undefined",
+    "singular_K": "singular stiffness K",
+    "not_rigid_body": "inertia violates the triangle inequality",
+    "undefined": "theta undefined",
+}
+#: Mask codes: 0 is a valid point, code k is ``MASK_REASONS[k - 1]``.
+MASK_REASONS = tuple(MASK_DESCRIPTIONS)
+#: K counts as singular when its smallest eigenvalue is below this fraction of its largest (all
+#: eigenvalues of K u = lambda M u are in 1/kg, so the ratio is dimensionless).  At alpha + beta =
+#: pi/p the yaw eigenvalue is round-off (~1e-32 relative); any real design is far above 1e-14.
+SINGULAR_RCOND = 1e-14
+#: Designs per batch: large enough that per-call overhead is negligible, small enough that the
+#: temporaries of one batch stay in cache (measured fastest on the development machine).
+CHUNK = 8192
+#: Refinement tolerance in each parameter, relative to the span of its range.
+XTOL = 1e-9
+MAX_POINTS = 25_000_000
+MAX_POINTS_PARTS = 5_000_000
+
+
+# ---------------------------------------------------------------------------------------------
+# parameters and ranges
+
+def held_length(config: Config) -> str:
+    """``"H"`` for a fixed_H design, ``"L"`` for fixed_L."""
+    return "H" if config.geometry.constraint == FIXED_H else "L"
+
+
+def config_point(config: Config) -> dict[str, float]:
+    """Every mappable parameter's value in the config's own (resolved) design."""
+    design = design_from_config(config)
+    values = {name: float(getattr(design, name)[0]) for name in
+              ("h", "alpha", "beta", "r_a", "r_b", "H", "L", "mass", "Ixx", "Iyy", "Izz")}
+    values["n"] = values["r_a"] / values["r_b"]
+    return values
+
+
+def check_params(config: Config, params) -> tuple[str, ...]:
+    """Validate the mapped parameter names (one or two, distinct, allowed for this config)."""
+    params = tuple(params)
+    if not 1 <= len(params) <= 2:
+        raise MapInputError(f"--params: give two parameter names separated by a comma, e.g. --params n,h "
+                            f"(got {len(params)})")
+    for name in params:
+        if name not in PARAMETERS:
+            raise MapInputError(f"--params: unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
+    if len(set(params)) != len(params):
+        raise MapInputError(f"--params: {params[0]} twice; give two different parameters")
+    held = held_length(config)
+    for name in params:
+        if name in ("H", "L") and name != held:
+            value = config_point(config)[name]
+            raise MapInputError(
+                f"--params {name}: {config.display_name} is a {config.geometry.constraint} design (it holds "
+                f"{held}, {name} follows from it); to map {name}, make it the held length with "
+                f"--set geometry.{name}={value:.6g}")
+    return params
+
+
+def default_range(config: Config, name: str) -> tuple[float, float]:
+    """The default range of a parameter for this config (the paper's, where it has one)."""
+    point = config_point(config)
+    angle_top = min(0.5, 0.99 * math.pi / config.p)
+    if name == "n":
+        return 0.2, 1.0
+    if name == "r_a":
+        return 0.2 * point["r_b"], 1.0 * point["r_b"]
+    if name == "h":
+        half = abs(point["H"]) / 2
+        return -half, half
+    if name in ("alpha", "beta"):
+        return 0.0, angle_top
+    if name in ("r_b", "H", "L"):
+        return 0.5 * point[name], 1.5 * point[name]
+    return 0.5 * point[name], 2.0 * point[name]
+
+
+def check_range(config: Config, name: str, low: float, high: float) -> tuple[float, float]:
+    """Validate one range; the error names the ``--range`` option and what is allowed."""
+    option = f"--range {name}={low:g}:{high:g}"
+    if not (math.isfinite(low) and math.isfinite(high)) or not low < high:
+        raise MapInputError(f"{option}: give finite numbers lo:hi with lo < hi")
+    if name in ("alpha", "beta"):
+        top = math.pi / config.p
+        if low < 0 or high >= top:
+            raise MapInputError(f"{option}: {name} must lie in [0, pi/p) = [0, {top:.6g}) so that joint "
+                                f"pairs do not overlap")
+    elif name != "h" and low <= 0:
+        raise MapInputError(f"{option}: {name} must be > 0")
+    return float(low), float(high)
+
+
+def parse_range(text: str) -> tuple[str, float, float]:
+    """``"P=lo:hi"`` -> (P, lo, hi)."""
+    name, sep, span = text.partition("=")
+    low, sep2, high = span.partition(":")
+    try:
+        if not (sep and sep2):
+            raise ValueError
+        return name.strip(), float(low), float(high)
+    except ValueError:
+        raise MapInputError(f"--range {text}: expected P=lo:hi, for example --range n=0.2:1 "
+                            f"or --range h=-0.8:0.8") from None
+
+
+def resolve_ranges(config: Config, params, ranges=None) -> tuple[tuple[float, float], ...]:
+    """The range of each mapped parameter: ``ranges[name]`` where given, else the default."""
+    ranges = dict(ranges or {})
+    for name in ranges:
+        if name not in params:
+            raise MapInputError(f"--range {name}: {name} is not a mapped parameter ({', '.join(params)})")
+    return tuple(check_range(config, name, *ranges[name]) if name in ranges else default_range(config, name)
+                 for name in params)
+
+
+def parse_resolution(text, dims: int = 2) -> tuple[int, ...]:
+    """``"201"`` or ``"301x101"`` (or an int, or a tuple) -> points along each axis (each >= 2)."""
+    if isinstance(text, (int, np.integer)):
+        counts = (int(text),) * dims
+    elif isinstance(text, (tuple, list)):
+        counts = tuple(int(c) for c in text)
+    else:
+        parts = str(text).lower().split("x")
+        try:
+            counts = tuple(int(p) for p in parts)
+        except ValueError:
+            raise MapInputError(f"--resolution {text}: expected N or N1xN2, for example 201 or 401x201") from None
+        if len(counts) == 1:
+            counts = counts * dims
+    if len(counts) != dims or any(c < 2 for c in counts):
+        raise MapInputError(f"--resolution {text}: give {'N or N1xN2' if dims == 2 else 'N'} with every N >= 2")
+    return counts
+
+
+# ---------------------------------------------------------------------------------------------
+# one code path for every point: grid, config point, refinement
+
+def design_values(params, columns) -> dict:
+    """``design_from_config`` keyword values for mapped parameters ``params`` taking ``columns``.
+
+    ``n`` holds ``r_b`` (``r_a = n r_b``); mapped with ``r_a`` it is ``r_b = r_a / n`` instead.
+    """
+    values = dict(zip(params, columns))
+    if "n" in values and "r_a" in values:
+        n = values.pop("n")
+        values["r_b"] = values["r_a"] / n
+    return values
+
+
+@dataclass(frozen=True)
+class PointValues:
+    """theta (deg) and the mask reason (0 = valid) of a flat batch of designs."""
+
+    theta_deg: np.ndarray
+    theta_parts_deg: np.ndarray | None
+    reason: np.ndarray
+
+
+def evaluate_points(config: Config, params, columns, parts: bool = False) -> PointValues:
+    """Evaluate the designs of ``config`` with ``params`` set to ``columns`` (flat arrays of one length).
+
+    Masked designs (see :data:`MASK_REASONS`) get NaN.  No loop over designs: one batch.
+    """
+    result, reason = _evaluate(config, params, columns, parts)
+    ok = reason == 0
+    theta = np.where(ok, np.degrees(result.theta), np.nan)
+    theta_parts = None
+    if parts:
+        theta_parts = np.where(ok[:, None], np.degrees(result.theta_parts), np.nan)
+    return PointValues(theta_deg=theta, theta_parts_deg=theta_parts, reason=reason)
+
+
+def _evaluate(config: Config, params, columns, parts: bool = False):
+    """The model's :class:`~sspm_cli.model.Evaluation` of the designs and each one's mask reason."""
+    design = design_from_config(config, **design_values(params, [np.asarray(c, dtype=float) for c in columns]))
+    result = evaluate(design, parts=parts)
+    with np.errstate(invalid="ignore"):
+        no_geometry = ~(np.isfinite(design.H) & (design.H > 0))
+        vertical = ~no_geometry & ~design.exists
+        lam = result.eigenvalues
+        low, high = lam[:, 0], lam[:, 0]
+        for k in range(1, lam.shape[1]):  # column by column: a small-axis reduction is slow on big batches
+            low, high = np.minimum(low, lam[:, k]), np.maximum(high, lam[:, k])
+        singular = ~(low > SINGULAR_RCOND * high)
+        inertia = np.zeros(design.size, dtype=bool)
+        if {"Ixx", "Iyy", "Izz"} & set(params):
+            ixx, iyy, izz = design.Ixx, design.Iyy, design.Izz
+            inertia = (ixx + iyy < izz) | (iyy + izz < ixx) | (izz + ixx < iyy)
+    reason = np.zeros(design.size, dtype=np.int8)
+    # the first reason that applies, in the order of MASK_REASONS
+    for code, flag in reversed(list(enumerate((no_geometry, vertical, singular, inertia, ~result.valid), 1))):
+        reason[flag] = code
+    return result, reason
+
+
+def theta_at(config: Config, params, point) -> float:
+    """theta (deg) of one design (a batch of one through :func:`evaluate_points`); NaN if masked."""
+    return float(evaluate_points(config, params, [np.atleast_1d(float(v)) for v in point]).theta_deg[0])
+
+
+# ---------------------------------------------------------------------------------------------
+# the map
+
+@dataclass(frozen=True)
+class MapResult:
+    """theta over a grid.  Arrays are indexed ``[i1, i2]`` along ``axes[0]``, ``axes[1]``."""
+
+    config: Config
+    params: tuple[str, ...]
+    ranges: tuple[tuple[float, float], ...]
+    axes: tuple[np.ndarray, ...]
+    theta_deg: np.ndarray
+    theta_parts_deg: np.ndarray | None  # grid shape + (5,), in the order of joints.PARTS
+    reason: np.ndarray                  # grid shape, int8 codes (0 valid, k: MASK_REASONS[k - 1])
+    seconds: float                      # evaluation time of the grid
+
+    @property
+    def resolution(self) -> tuple[int, ...]:
+        return self.theta_deg.shape
+
+    @property
+    def points(self) -> int:
+        return int(self.theta_deg.size)
+
+    @property
+    def masked(self) -> int:
+        return int(np.count_nonzero(self.reason))
+
+    def masked_by_reason(self) -> dict[str, int]:
+        counts = np.bincount(self.reason.ravel(), minlength=len(MASK_REASONS) + 1)
+        return {name: int(counts[k + 1]) for k, name in enumerate(MASK_REASONS) if counts[k + 1]}
+
+    def point(self, index) -> dict[str, float]:
+        """Parameter values of the grid point at ``index`` (a tuple of axis indices)."""
+        return {name: float(axis[i]) for name, axis, i in zip(self.params, self.axes, index)}
+
+    def best_index(self) -> tuple[int, ...] | None:
+        if self.masked == self.points:
+            return None
+        return tuple(int(i) for i in np.unravel_index(np.nanargmin(self.theta_deg), self.theta_deg.shape))
+
+    def spacing(self) -> tuple[float, ...]:
+        return tuple(float(axis[1] - axis[0]) for axis in self.axes)
+
+
+def grid_axes(ranges, resolution) -> tuple[np.ndarray, ...]:
+    return tuple(np.linspace(low, high, count) for (low, high), count in zip(ranges, resolution))
+
+
+def coupling_map(config: Config, params, ranges=None, resolution=201, parts: bool = False,
+                 chunk: int = CHUNK, progress: Callable[[int, int], None] | None = None) -> MapResult:
+    """theta (deg) of ``config`` over a grid of ``params`` (one or two names of :data:`PARAMETERS`).
+
+    ``ranges``: ``{name: (low, high)}`` overriding the defaults (:func:`default_range`);
+    ``resolution``: points per axis (an int, a tuple or ``"N1xN2"``); ``parts``: also theta of each
+    joint part alone (the paper's Figs. 3, 4).  The grid is evaluated in batches of ``chunk`` designs;
+    ``progress(done, total)`` is called after each.
+    """
+    params = check_params(config, params)
+    ranges = resolve_ranges(config, params, ranges)
+    shape = parse_resolution(resolution, len(params))
+    total = math.prod(shape)
+    limit = MAX_POINTS_PARTS if parts else MAX_POINTS
+    if total > limit:
+        raise MapInputError(f"--resolution {'x'.join(map(str, shape))}: {total:,} points is more than the "
+                            f"{limit:,} this command holds in memory{' with --parts' if parts else ''}; "
+                            f"lower the resolution")
+    axes = grid_axes(ranges, shape)
+    theta = np.empty(total)
+    theta_parts = np.empty((total, len(PARTS))) if parts else None
+    reason = np.empty(total, dtype=np.int8)
+    start = time.perf_counter()
+    for begin in range(0, total, chunk):
+        index = np.arange(begin, min(begin + chunk, total))
+        columns = [axis[i] for axis, i in zip(axes, np.unravel_index(index, shape))]
+        values = evaluate_points(config, params, columns, parts)
+        theta[index[0]:index[-1] + 1] = values.theta_deg
+        reason[index[0]:index[-1] + 1] = values.reason
+        if parts:
+            theta_parts[index[0]:index[-1] + 1] = values.theta_parts_deg
+        if progress is not None:
+            progress(index[-1] + 1, total)
+    seconds = time.perf_counter() - start
+    return MapResult(config=config, params=params, ranges=ranges, axes=axes, theta_deg=theta.reshape(shape),
+                     theta_parts_deg=None if theta_parts is None else theta_parts.reshape(shape + (len(PARTS),)),
+                     reason=reason.reshape(shape), seconds=seconds)
+
+
+# ---------------------------------------------------------------------------------------------
+# refinement of the best grid point
+#
+# Both stages work in normalised coordinates u in [0, 1]^d (u = (x - low) / span).
+# 1. A batched zoom search from the grid point (no smoothness assumed).
+# 2. An exact polish that knows where theta is not smooth.  D's off-diagonal entries come in two
+#    pairs, one per coupled block ((y, rx) and (x, ry)), and the two entries of a pair are
+#    cross * ratio and cross / ratio with ratio > 0 (modal.modal_damping), so eq. 17 is
+#    tan(theta) = |G_1| + |G_2| with G_k = (D_pair_k_a + D_pair_k_b) / sum_i D_ii smooth.  The V
+#    of a minimum is a zero of G_1 or G_2.  Minimising t_1 + t_2 subject to t_k >= +-G_k (the
+#    epigraph of |G_1| + |G_2|) is a smooth problem that SLSQP solves to full precision at the V.
+
+#: Points per axis of each window of the zoom search (odd: the centre is a grid point).
+ZOOM_POINTS = 21
+#: The window shrinks to this many of its cells when its best point lies within them (else it moves).
+ZOOM_KEEP_CELLS = 4
+#: The zoom stops at this half-width (in u); the polish takes it from there to ``XTOL``.
+ZOOM_TOL = 1e-7
+#: Central-difference step (in u) of the polish's constraint Jacobian.
+FD_STEP = 1e-7
+#: How many of the grid's local minima are refined (theta has many narrow valleys; the deepest
+#: refined minimum is not always in the best grid cell).
+REFINE_STARTS = 6
+
+
+class _Objective:
+    """theta and the smooth pieces G_1, G_2 of a design family on normalised points u (M, d)."""
+
+    def __init__(self, config: Config, params, low, span, transform=None):
+        self.config, self.params = config, params
+        self.low, self.span = np.asarray(low, dtype=float), np.asarray(span, dtype=float)
+        self.transform = transform
+
+    def x(self, u):
+        return self.low + np.atleast_2d(u) * self.span
+
+    def _result(self, u):
+        x = self.x(np.clip(np.atleast_2d(u), 0.0, 1.0))
+        columns = [x[:, k] for k in range(x.shape[1])] if self.transform is None else self.transform(x)
+        return _evaluate(self.config, self.params, columns)
+
+    def theta(self, u):
+        """theta (deg) at each point; masked points are +inf (never chosen)."""
+        result, reason = self._result(u)
+        return np.where(reason == 0, np.degrees(result.theta), np.inf)
+
+    def pieces(self, u):
+        """G (M, 2): tan(theta) = |G_1| + |G_2| (NaN where masked)."""
+        result, reason = self._result(u)
+        coupling = result.D.coupling
+        total = result.D.diagonal.sum(axis=-1)
+        G = np.stack([coupling[:, 0] + coupling[:, 1], coupling[:, 2] + coupling[:, 3]], axis=-1) / total[:, None]
+        return np.where((reason == 0)[:, None], G, np.nan)
+
+
+def _zoom_search(objective: _Objective, start, half, tolerance=ZOOM_TOL):
+    """Minimise theta from ``start`` (u) with a moving, shrinking window of grid points.
+
+    Each step evaluates ``ZOOM_POINTS`` per axis over ``centre +- half`` (clipped to the box) in
+    one batch.  The centre moves to the window's best point; the window shrinks to
+    ``ZOOM_KEEP_CELLS`` of its cells when that point is near the centre, and keeps its size when it
+    is near the edge (following a valley).  Stops when the half-width is below ``tolerance``.
+    """
+    x = np.array(start, dtype=float)
+    fx = float(objective.theta(x)[0])
+    half = float(half)
+    dims = x.size
+    offsets = np.stack([g.ravel() for g in np.meshgrid(*[np.linspace(-1, 1, ZOOM_POINTS)] * dims,
+                                                       indexing="ij")], axis=-1)
+    cells = (ZOOM_POINTS - 1) / 2
+    for _ in range(400):
+        if half <= tolerance:
+            break
+        points = np.clip(x + half * offsets, 0.0, 1.0)
+        values = objective.theta(points)
+        k = int(np.argmin(values))
+        if values[k] < fx:
+            x, fx = points[k], float(values[k])
+        if np.max(np.abs(offsets[k])) * cells <= ZOOM_KEEP_CELLS:
+            half *= ZOOM_KEEP_CELLS / cells
+    return x, fx
+
+
+def _epigraph_polish(objective: _Objective, start):
+    """Minimise |G_1| + |G_2| from ``start`` (u) as the smooth problem min t_1 + t_2, t_k >= +-G_k."""
+    dims = len(start)
+    eye = np.eye(dims)
+    cache = {}
+
+    def jacobian_batch(u):
+        key = tuple(u)
+        if key not in cache:
+            points = np.vstack([u[None], np.clip(u + FD_STEP * eye, 0, 1), np.clip(u - FD_STEP * eye, 0, 1)])
+            G = objective.pieces(points)
+            step = points[1:dims + 1] - points[dims + 1:]
+            dG = (G[1:dims + 1] - G[dims + 1:]) / np.diag(step)[:, None]  # (dims, 2)
+            cache.clear()
+            cache[key] = (G[0], dG.T)  # (2,), (2, dims)
+        return cache[key]
+
+    def constraints(z):
+        G, _ = jacobian_batch(z[:dims])
+        t = z[dims:]
+        return np.concatenate([t - G, t + G])
+
+    def constraints_jacobian(z):
+        _, dG = jacobian_batch(z[:dims])
+        top = np.hstack([-dG, np.eye(2)])
+        bottom = np.hstack([dG, np.eye(2)])
+        return np.vstack([top, bottom])
+
+    G0, _ = jacobian_batch(np.asarray(start, dtype=float))
+    if not np.all(np.isfinite(G0)):
+        return None
+    z0 = np.concatenate([start, np.abs(G0)])
+    gradient = np.concatenate([np.zeros(dims), np.ones(2)])
+    from scipy.optimize import minimize  # imported here: keeps `sspm --help` fast
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        result = minimize(lambda z: z[dims] + z[dims + 1], z0, jac=lambda z: gradient, method="SLSQP",
+                          bounds=[(0.0, 1.0)] * dims + [(0.0, None)] * 2,
+                          constraints=[{"type": "ineq", "fun": constraints, "jac": constraints_jacobian}],
+                          options={"ftol": 1e-16, "maxiter": 200})
+    u = np.clip(result.x[:dims], 0.0, 1.0)
+    return u if np.all(np.isfinite(u)) else None
+
+
+def _refine(objective: _Objective, start_u, half):
+    """Zoom, then the exact polish; the lower of the two (by theta as the model computes it)."""
+    x, fx = _zoom_search(objective, start_u, half)
+    polished = _epigraph_polish(objective, x)
+    if polished is not None:
+        fp = float(objective.theta(polished)[0])
+        if fp <= fx:
+            x, fx = polished, fp
+    # an optimum within round-off of the box's edge is on it (0.0 reads better than 3.7e-17)
+    snapped = np.where(x < XTOL, 0.0, np.where(x > 1.0 - XTOL, 1.0, x))
+    if np.any(snapped != x):
+        fs = float(objective.theta(snapped)[0])
+        if fs <= fx:
+            x, fx = snapped, fs
+    return x, fx
+
+
+def refine_optimum(config: Config, params, ranges, start, step=None) -> dict:
+    """Refine a (grid) optimum of theta to about ``XTOL`` times each range's span.
+
+    ``ranges``: one (low, high) per parameter (or ``{name: (low, high)}``); ``start``: the starting
+    point ({name: value} or a sequence in the order of ``params``); ``step``: the grid spacing there
+    (default 1/200 of each range), which sizes the first search window.
+    Returns ``{name: value, ..., "theta_deg": ..., "start_theta_deg": ...}``.
+    An (alpha, beta) pair is refined along alpha + beta only (:func:`refine_alpha_beta`).
+    """
+    params = check_params(config, params)
+    ranges = resolve_ranges(config, params, ranges if isinstance(ranges, dict) else dict(zip(params, ranges)))
+    if set(params) == {"alpha", "beta"}:
+        return refine_alpha_beta(config, params, ranges, start, step)
+    x0 = np.array([start[name] for name in params] if isinstance(start, dict) else start, dtype=float)
+    low = np.array([r[0] for r in ranges])
+    span = np.array([r[1] for r in ranges]) - low
+    step = span / 200 if step is None else np.asarray(step, dtype=float)
+    objective = _Objective(config, params, low, span)
+    u0 = (x0 - low) / span
+    f0 = float(objective.theta(u0)[0])
+    u, fu = _refine(objective, u0, 2 * float(np.max(step / span)))
+    x = objective.x(u)[0]
+    return {name: float(v) for name, v in zip(params, x)} | {
+        "theta_deg": fu if math.isfinite(fu) else math.nan, "start_theta_deg": f0 if math.isfinite(f0) else math.nan}
+
+
+def alpha_beta_segment(s, ranges, toward):
+    """The point of ``alpha + beta = s`` inside the box ``ranges`` ((alpha range), (beta range))
+    nearest to ``toward`` = (alpha, beta); ``s`` may be an array.  Returns (alpha, beta)."""
+    (a_lo, a_hi), (b_lo, b_hi) = ranges
+    s = np.asarray(s, dtype=float)
+    alpha = np.clip((s + toward[0] - toward[1]) / 2, np.maximum(a_lo, s - b_hi), np.minimum(a_hi, s - b_lo))
+    return alpha, s - alpha
+
+
+def refine_alpha_beta(config: Config, params, ranges, start=None, step=None) -> dict:
+    """The optimal line ``alpha + beta = s*`` of an (alpha, beta) map.
+
+    theta depends on alpha and beta only through s = alpha + beta (MODEL.md), so the search is 1-D
+    over s in [alpha_lo + beta_lo, alpha_hi + beta_hi]: a batched profile of s, then the zoom and
+    exact polish from its lowest local minima.  Returns ``alpha_plus_beta`` and the line's two ends
+    inside the box, ``theta_deg``, and under the names alpha, beta the point of the line nearest to
+    the config's own (alpha, beta) (a representative: every point of the line has the same theta).
+    """
+    order = [params.index("alpha"), params.index("beta")]
+    box = [ranges[order[0]], ranges[order[1]]]
+    point = config_point(config)
+    toward = (point["alpha"], point["beta"])
+    s_low, s_high = box[0][0] + box[1][0], box[0][1] + box[1][1]
+
+    def transform(x):
+        alpha, beta = alpha_beta_segment(x[:, 0], box, toward)
+        return [alpha, beta] if order == [0, 1] else [beta, alpha]
+
+    objective = _Objective(config, params, [s_low], [s_high - s_low], transform)
+    profile_u = np.linspace(0.0, 1.0, 4001)
+    profile = objective.theta(profile_u[:, None])
+    f0 = math.nan
+    if start is not None:
+        s0 = (start["alpha"] + start["beta"]) if isinstance(start, dict) else float(start[order[0]] + start[order[1]])
+        f0 = float(objective.theta(np.array([[(s0 - s_low) / (s_high - s_low)]]))[0])
+    best_u, best_f = None, math.inf
+    for k in _local_minima(np.where(np.isinf(profile), np.nan, profile), REFINE_STARTS):
+        u, f = _refine(objective, profile_u[k:k + 1], 2 * (profile_u[1] - profile_u[0]))
+        if f < best_f:
+            best_u, best_f = u, f
+    if best_u is None:
+        return {"alpha": math.nan, "beta": math.nan, "theta_deg": math.nan, "start_theta_deg": f0,
+                "alpha_plus_beta": math.nan, "line": None}
+    s = float(objective.x(best_u)[0, 0])
+    ends = [max(box[0][0], s - box[1][1]), min(box[0][1], s - box[1][0])]
+    alpha, beta = alpha_beta_segment(s, box, toward)
+    return {"alpha": float(alpha), "beta": float(beta), "theta_deg": best_f, "start_theta_deg": f0,
+            "alpha_plus_beta": s,
+            "line": {"alpha_plus_beta": s, "from": {"alpha": ends[0], "beta": s - ends[0]},
+                     "to": {"alpha": ends[1], "beta": s - ends[1]}}}
+
+
+def _local_minima(values, count):
+    """Flat indices of up to ``count`` grid points no higher than any neighbour, lowest first
+    (NaN cells excluded)."""
+    values = np.where(np.isnan(values), np.inf, values)
+    padded = np.pad(values, 1, mode="constant", constant_values=np.inf)
+    is_min = np.isfinite(values)
+    for offset in np.ndindex(*(3,) * values.ndim):
+        if any(o != 1 for o in offset):
+            is_min &= values <= padded[tuple(slice(o, o + s) for o, s in zip(offset, values.shape))]
+    flat = np.flatnonzero(is_min)
+    return flat[np.argsort(values.ravel()[flat], kind="stable")[:count]]
+
+
+def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
+    """The refined optimum of a map: :func:`refine_optimum` from each of the ``starts`` lowest local
+    minima of the grid, the lowest result kept, with ``grid`` (the best grid point) added.  None
+    when every grid point is masked."""
+    best_index = result.best_index()
+    if best_index is None:
+        return None
+    grid_best = result.point(best_index) | {"theta_deg": float(result.theta_deg[best_index])}
+    step = result.spacing()
+    if set(result.params) == {"alpha", "beta"}:
+        best = refine_alpha_beta(result.config, result.params, result.ranges, grid_best, step)
+    else:
+        best = None
+        for flat in _local_minima(result.theta_deg, starts):
+            start = result.point(np.unravel_index(flat, result.theta_deg.shape))
+            candidate = refine_optimum(result.config, result.params, result.ranges, start, step)
+            if best is None or candidate["theta_deg"] < best["theta_deg"]:
+                best = candidate
+        best["start_theta_deg"] = grid_best["theta_deg"]
+    best["grid"] = grid_best
+    return best
+
+
+# ---------------------------------------------------------------------------------------------
+# the acceptable region and the report
+
+ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (MODEL.md, the alpha + beta "
+                   "theorem): the map is constant along alpha + beta = const and its optimum is the line "
+                   "alpha + beta = s*, not a point")
+
+
+def acceptable_region(result: MapResult, threshold_deg: float) -> dict:
+    """Where theta <= threshold: the fraction of grid points (masked points count as not acceptable),
+    the fraction of the valid ones, and the extent along each axis (None when empty)."""
+    acceptable = result.theta_deg <= threshold_deg  # NaN compares False
+    count = int(np.count_nonzero(acceptable))
+    valid = result.points - result.masked
+    extent = {}
+    for k, (name, axis) in enumerate(zip(result.params, result.axes)):
+        other = tuple(j for j in range(acceptable.ndim) if j != k)
+        along = np.any(acceptable, axis=other) if other else acceptable
+        extent[name] = [float(axis[along].min()), float(axis[along].max())] if along.any() else None
+    return {"acceptable_fraction": count / result.points,
+            "acceptable_fraction_of_valid": count / valid if valid else None,
+            "acceptable_points": count, "acceptable_extent": extent}
+
+
+def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> dict:
+    """The plain-data summary of a map (the ``sspm map --json`` object, ``files`` added by the caller)."""
+    config = result.config
+    point = config_point(config)
+    config_values = {name: point[name] for name in result.params}
+    at_config = evaluate_points(config, result.params, [np.atleast_1d(config_values[name]) for name in result.params],
+                                parts=True)
+    theta_config = float(at_config.theta_deg[0])
+    inside = all(low <= config_values[name] <= high for name, (low, high) in zip(result.params, result.ranges))
+    line = set(result.params) == {"alpha", "beta"}
+    report = {
+        "name": config.display_name,
+        "limb": config.limb,
+        "struts": config.struts,
+        "constraint": config.geometry.constraint,
+        "params": list(result.params),
+        "units": {name: PARAMETERS[name].plain_unit for name in result.params},
+        "ranges": {name: list(r) for name, r in zip(result.params, result.ranges)},
+        "resolution": list(result.resolution),
+        "points": result.points,
+        "threshold_deg": threshold_deg,
+        "theta_at_config_deg": theta_config,
+        "theta_parts_at_config_deg": {part: float(at_config.theta_parts_deg[0, k]) for k, part in enumerate(PARTS)},
+        "config_point": config_values | {"inside_map": inside},
+        "grid_best": None if best is None else best["grid"],
+        "best": None if best is None else ({name: best[name] for name in result.params}
+                                           | {"theta_deg": best["theta_deg"]}
+                                           | ({"alpha_plus_beta": best["alpha_plus_beta"]} if line else {})),
+        "optimum_is_line": line,
+        "alpha_plus_beta_line": best.get("line") if (line and best) else None,
+        "note": ALPHA_BETA_NOTE if line else None,
+        "masked": result.masked,
+        "masked_by_reason": result.masked_by_reason(),
+        "seconds": result.seconds,
+        "designs_per_second": result.points / result.seconds if result.seconds > 0 else None,
+    }
+    report |= acceptable_region(result, threshold_deg)
+    return report

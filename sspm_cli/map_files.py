@@ -1,0 +1,138 @@
+"""The files of ``sspm map``: the grid as data (CSV and/or NPZ), the figures and the summary JSON.
+
+Every file is written through :func:`sspm_cli.output.atomic_path` (complete or absent).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from .coupling_map import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
+from .joints import PART_NAMES, PARTS
+from .output import atomic_path, write_json, write_text
+
+#: Grids up to this many points are also written as CSV (one row per point); NPZ is always written.
+CSV_MAX_POINTS = 250_000
+
+
+def _status_names(reason: np.ndarray) -> np.ndarray:
+    return np.array(("ok",) + MASK_REASONS, dtype=object)[reason]
+
+
+def grid_csv_text(result: MapResult) -> str:
+    """One row per grid point: the parameters, theta (deg, ``nan`` where masked), each part's theta
+    (with ``--parts``) and the point's status (``ok`` or the mask reason)."""
+    axes = np.meshgrid(*result.axes, indexing="ij")
+    columns = [a.ravel() for a in axes] + [result.theta_deg.ravel()]
+    header = list(result.params) + ["theta_deg"]
+    if result.theta_parts_deg is not None:
+        columns += [result.theta_parts_deg[..., k].ravel() for k in range(len(PARTS))]
+        header += [f"theta_{part}_deg" for part in PARTS]
+    numbers = np.column_stack(columns)
+    buffer = io.StringIO()
+    np.savetxt(buffer, numbers, fmt="%.17g", delimiter=",")
+    rows = buffer.getvalue().splitlines()
+    status = _status_names(result.reason.ravel())
+    return ",".join(header + ["status"]) + "\n" + "".join(f"{row},{s}\n" for row, s in zip(rows, status))
+
+
+def write_grid_npz(path: Path, result: MapResult) -> Path:
+    """The grid as NumPy arrays: one axis per parameter (by name), ``theta_deg`` (N1, N2; NaN where
+    masked), ``mask_code`` (0 valid, k: ``mask_reasons[k - 1]``), with ``--parts`` ``theta_parts_deg``
+    (N1, N2, 5) in the order of ``parts``."""
+    arrays = {name: axis for name, axis in zip(result.params, result.axes)}
+    arrays |= {"params": np.array(result.params), "theta_deg": result.theta_deg, "mask_code": result.reason,
+               "mask_reasons": np.array(MASK_REASONS)}
+    if result.theta_parts_deg is not None:
+        arrays |= {"theta_parts_deg": result.theta_parts_deg, "parts": np.array(PARTS)}
+    with atomic_path(path) as temporary, open(temporary, "wb") as handle:
+        np.savez(handle, **arrays)
+    return path
+
+
+SYMBOLS = {"alpha": "α", "beta": "β"}
+
+
+def _subtitle(result: MapResult) -> str:
+    config = result.config
+    point = config_point(config)
+    held = "H" if config.geometry.constraint == "fixed_H" else "L"
+    fixed = [f"{SYMBOLS.get(name, name)} = {point[name]:.4g}" + (f" {PARAMETERS[name].plain_unit}" if PARAMETERS[name].unit else "")
+             for name in ("n", "alpha", "beta", "h", held) if name not in result.params]
+    return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(fixed)
+
+
+def _markers(report: dict, result: MapResult, best_label="refined optimum"):
+    from .plots_map import Marker
+
+    p1, p2 = result.params
+    point = report["config_point"]
+    config = Marker(point[p1], point[p2], report["theta_at_config_deg"], "config")
+    best = report["best"]
+    optimum = None if best is None else Marker(best[p1], best[p2], best["theta_deg"], best_label)
+    return config, optimum
+
+
+def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, surface: bool) -> list[dict]:
+    """Write the figures and data files of a 2-parameter map into ``folder``; returns one
+    ``{"path", "kind", ...}`` entry per file (figures carry ``width``, ``height`` in pixels)."""
+    from . import plots_map
+
+    p1, p2 = result.params
+    x, y = result.axes
+    labels = {"xlabel": PARAMETERS[p1].axis_label, "ylabel": PARAMETERS[p2].axis_label}
+    title = (f"{result.config.display_name}: damping coupling angle θ (eq. 17) over "
+             f"({SYMBOLS.get(p1, p1)}, {SYMBOLS.get(p2, p2)})")
+    mask = result.reason != 0
+    reasons = report["masked_by_reason"]
+    mask_label = "; ".join(MASK_DESCRIPTIONS[name] for name in reasons) or "no design"
+    config_marker, optimum_marker = _markers(report, result)
+    files = []
+
+    def figure(kind: str, name: str):
+        width, height = plots_map.pixel_size(kind)
+        files.append({"path": str(folder / name), "kind": f"{kind} figure (PNG)", "width": width, "height": height})
+        return folder / name
+
+    line, line_label = None, ""
+    if report["alpha_plus_beta_line"]:
+        ends = report["alpha_plus_beta_line"]
+        line = tuple((end[p1], end[p2]) for end in (ends["from"], ends["to"]))
+        line_label = f"α + β = {ends['alpha_plus_beta']:.6g} rad"
+    note = ("θ depends on α + β only (constant along α + β = const): the optimum is a line"
+            if report["optimum_is_line"] else None)
+    plots_map.map_figure(figure("map", "map.png"), x, y, result.theta_deg, mask, title=title,
+                         subtitle=_subtitle(result), threshold_deg=report["threshold_deg"], config=config_marker,
+                         optimum=optimum_marker, line=line, line_label=line_label, mask_label=mask_label,
+                         note=note, **labels)
+    if parts and result.theta_parts_deg is not None:
+        weights = ", ".join(f"{w:g}" for w in result.config.effective_weights())
+        panels = []
+        for k, part in enumerate(PARTS):
+            value = report["theta_parts_at_config_deg"][part]
+            panels.append({"title": f"$C_{{{part}}}$ alone: {PART_NAMES[part]}",
+                           "theta_deg": result.theta_parts_deg[..., k],
+                           "config": plots_map.Marker(config_marker.x, config_marker.y, value, "config")})
+        panels.append({"title": f"weighted sum $B_t$ (w = {weights})", "theta_deg": result.theta_deg,
+                       "config": config_marker, "optimum": optimum_marker})
+        plots_map.parts_figure(figure("parts", "map-parts.png"), x, y, panels, threshold_deg=report["threshold_deg"],
+                               mask=mask, title=f"{result.config.display_name}: θ of each passive-joint part alone "
+                                                f"and of their sum (Figs. 3, 4)", **labels)
+    if surface:
+        plots_map.surface_figure(figure("surface", "map-surface.png"), x, y, result.theta_deg, title=title,
+                                 threshold_deg=report["threshold_deg"], config=config_marker,
+                                 optimum=optimum_marker, **labels)
+    if result.points <= CSV_MAX_POINTS:
+        path = write_text(folder / "map-grid.csv", grid_csv_text(result))
+        files.append({"path": str(path), "kind": "grid data (CSV)"})
+    path = write_grid_npz(folder / "map-grid.npz", result)
+    files.append({"path": str(path), "kind": "grid data (NPZ)"})
+    files.append({"path": str(folder / "map.json"), "kind": "summary (JSON)"})
+    return files
+
+
+def write_summary(folder: Path, report: dict) -> Path:
+    return write_json(folder / "map.json", report)
