@@ -142,10 +142,15 @@ def quadratic_modes(M, B, K, reference) -> DampedModes:
     unit = reference / np.sqrt(np.einsum("...ij,...ik,...kj->...j", reference, M, reference))[..., None, :]
     share = np.abs(np.swapaxes(unit, -1, -2) @ (M @ phi)) ** 2          # (..., n modes, 2n roots)
     share = np.swapaxes(share / share.sum(axis=-2, keepdims=True), -1, -2)  # (..., 2n roots, n modes)
-    # conjugate partner of each root (itself for a real root)
-    distance = np.abs(roots[..., None, :] - np.conj(roots)[..., :, None])
-    complex_root = np.abs(roots.imag) > 0
-    partner = np.where(complex_root, np.argmin(distance, axis=-1), np.arange(2 * n))
+    # conjugate partner of each root (itself for a real root): for a real matrix LAPACK's geev returns
+    # each complex pair consecutively, Im > 0 first, as exact conjugates (eigenvectors too), which holds
+    # even for repeated roots, where matching by distance would be ambiguous
+    complex_root = roots.imag != 0
+    position = np.arange(2 * n)
+    partner = np.where(complex_root, np.where(roots.imag > 0, position + 1, position - 1), position)
+    partner = np.clip(partner, 0, 2 * n - 1)
+    if np.any(np.take_along_axis(roots, partner, axis=-1) != np.conj(roots)):
+        raise ArithmeticError("the eigensolver did not return complex roots as consecutive conjugate pairs")
 
     stack = roots.shape[:-1]
     assigned = np.full(stack + (2 * n,), -1)
@@ -226,9 +231,16 @@ class DampedModeAnalysis:
 
 def damped_modes(evaluation: Evaluation, leg_stiffness: float) -> DampedModeAnalysis:
     """Exact damped modes of each symmetry block (see the module docstring), the proportional
-    approximation from ``diag(D)`` and the commutator, for the whole batch."""
-    M, B, K = dense_matrices(evaluation, leg_stiffness)
-    U = evaluation.basis.U
+    approximation from ``diag(D)`` and the commutator, for the whole batch.  Invalid designs
+    (``evaluation.valid`` False: no geometry, a singular K) get NaN everywhere."""
+    valid = evaluation.valid[:, None, None]
+    # invalid members are solved with stand-ins (an eigensolver rejects NaN) and masked: identity
+    # matrices, and modes that map each mode column onto its block's twist coordinates
+    stand_in_modes = np.zeros((6, 6))
+    for columns, indices in SYMMETRY_BLOCKS:
+        stand_in_modes[indices, columns] = 1.0
+    M, B, K = (np.where(valid, X, np.eye(6)) for X in dense_matrices(evaluation, leg_stiffness))
+    U = np.where(valid, evaluation.basis.U, stand_in_modes)
     N = M.shape[0]
     eigenvalues = np.zeros((N, 6), dtype=complex)
     partners = np.zeros((N, 6), dtype=complex)
@@ -241,12 +253,16 @@ def damped_modes(evaluation: Evaluation, leg_stiffness: float) -> DampedModeAnal
         eigenvalues[:, cols] = modes.eigenvalues
         partners[:, cols] = modes.partners
         shapes[:, idx[:, None], cols[None, :]] = modes.shapes
-    exact = DampedModes(eigenvalues=eigenvalues, partners=partners, shapes=shapes,
-                        mpc=mode_phase_collinearity(shapes, M))
-    omega = np.sqrt(leg_stiffness * evaluation.eigenvalues)
-    proportional, proportional_partner = proportional_roots(evaluation.D.diagonal, omega)
-    return DampedModeAnalysis(exact=exact, proportional=proportional, proportional_partner=proportional_partner,
-                              omega=omega, commutator=normalized_commutator(M, B, K))
+    ok = evaluation.valid
+    mask = lambda X: np.where(ok.reshape(ok.shape + (1,) * (X.ndim - 1)), X, np.nan)  # noqa: E731
+    exact = DampedModes(eigenvalues=mask(eigenvalues), partners=mask(partners), shapes=mask(shapes),
+                        mpc=mask(mode_phase_collinearity(shapes, M)))
+    with np.errstate(invalid="ignore"):
+        omega = mask(np.sqrt(leg_stiffness * evaluation.eigenvalues))
+        proportional, proportional_partner = proportional_roots(evaluation.D.diagonal, omega)
+    return DampedModeAnalysis(exact=exact, proportional=mask(proportional),
+                              proportional_partner=mask(proportional_partner), omega=omega,
+                              commutator=mask(normalized_commutator(M, B, K)))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 
 from sspm_cli.dynamics import (DampedModes, damped_modes, dense_matrices, free_response, modal_free_response,
                                mode_phase_collinearity, normalized_commutator, quadratic_modes, state_matrix)
+from sspm_cli.design import make_design
 from sspm_cli.matrices import SymmetricTaskMatrix, mass_matrix
 from sspm_cli.modal import modal_damping
 from sspm_cli.model import evaluate
@@ -58,6 +59,20 @@ def test_rayleigh_damping_exact_modes_equal_the_decoupled_roots(rng):
     assert np.max(analysis.commutator) < 1e-14
     response = modal_free_response(e, K_LEG, 1, np.linspace(0, 0.5, 400))
     assert np.max(response.cross_talk) < 1e-10
+
+
+def test_invalid_members_of_a_batch_get_nan(rng):
+    design = random_designs(rng, 4)
+    design = make_design(p=3, r_a=design.r_a, r_b=design.r_b, alpha=design.alpha, beta=design.beta, h=design.h,
+                         mass=design.mass, Ixx=design.Ixx, Iyy=design.Iyy, Izz=design.Izz, weights=design.weights,
+                         constraint="fixed_L", L=np.array([3.0, 0.01, 3.0, 3.0]))  # member 1: L < chord
+    e = evaluate(design)
+    assert list(e.valid) == [True, False, True, True]
+    analysis = damped_modes(e, K_LEG)
+    assert np.all(np.isnan(analysis.exact.eigenvalues[1])) and np.isnan(analysis.commutator[1])
+    assert np.all(np.isfinite(analysis.exact.eigenvalues[[0, 2, 3]]))
+    alone = damped_modes(evaluate(design.take(np.array([2]))), K_LEG)
+    assert np.allclose(alone.exact.eigenvalues[0], analysis.exact.eigenvalues[2], rtol=1e-13)
 
 
 def test_generic_damping_is_not_classical(rng):
