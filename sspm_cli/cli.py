@@ -104,6 +104,15 @@ def emit(report: dict, as_json: bool, tables) -> None:
         stdout.print(table)
 
 
+def exit_on_failed_specs(report: dict) -> None:
+    """Exit with :data:`EXIT_SPECS_FAILED` when the reported design fails a step (e) specification."""
+    summary = report.get("specs_summary") or {}
+    if summary.get("failed"):
+        stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
+                     f"(exit code {EXIT_SPECS_FAILED})")
+        raise typer.Exit(EXIT_SPECS_FAILED)
+
+
 @app.command()
 @user_errors
 def evaluate(
@@ -116,7 +125,8 @@ def evaluate(
     out: Optional[Path] = OutOption,
 ):
     """Everything about one design: resolved geometry, theta and delta, each joint part's theta,
-    the modes and the modal damping matrix D.
+    the modes and the modal damping matrix D, and the step (e) specifications (exit code 3 when one
+    fails).
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
@@ -132,6 +142,7 @@ def evaluate(
         if not as_json:
             stderr.print(f"wrote {path}")
     emit(report, as_json, evaluate_tables)
+    exit_on_failed_specs(report)
 
 
 @app.command()
@@ -332,7 +343,7 @@ def simulate(
     names = [d["name"] + (" (compare)" if k and d["name"] == report["designs"][0]["name"] else "")
              for k, d in enumerate(report["designs"])]
     figure = folder / "simulate.png"
-    title = (f"Free response from q[{report['excited_mode']}](0) = 1 (stiffness-normalised modal coordinates, "
+    title = (f"Free response from q[{report['excited_mode']}](0) = 1\n(stiffness-normalised modal coordinates, "
              f"exact matrix exponential)")
     modal_response_figure(figure, times, [
         {"label": f"{name}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}

@@ -154,3 +154,13 @@ def test_unwritable_out_is_bad_input(tmp_path):
     blocker.write_text("x")
     result = run_sspm("evaluate", "case_a", "--out", str(blocker / "sub"))
     assert result.returncode == 2 and "--out" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_failing_specification_exits_3_after_reporting():
+    result = run_sspm("evaluate", "case_a", "--json", "--set", "specs.condition_number=2")
+    assert result.returncode == 3
+    report = json.loads(result.stdout)
+    assert report["specs"]["condition_number"]["ok"] is False
+    assert report["specs"]["condition_number"]["value"] > 2
+    assert "condition_number" in result.stderr
+    assert run_sspm("evaluate", "case_a").returncode == 0
