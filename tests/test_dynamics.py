@@ -247,8 +247,15 @@ def test_damped_modes_dataclass_definitions():
 # ---------------------------------------------------------------------------------------------
 # CLI
 
+def _evaluate_json(*args):
+    """``sspm evaluate --json``; exit code 3 (the design fails a step (e) specification) still reports."""
+    result = run_sspm("evaluate", *args, "--json")
+    assert result.returncode in (0, 3), result.stderr
+    return json.loads(result.stdout)
+
+
 def test_evaluate_json_has_damped_modes_and_commutator():
-    _, report = run_sspm("evaluate", "case_a", "--json", check_json=True)
+    report = _evaluate_json("case_a")
     assert len(report["damped_modes"]) == 6
     keys = {"eigenvalue_re", "eigenvalue_im", "frequency_hz", "damping_ratio", "mpc"}
     for row, undamped in zip(report["damped_modes"], report["modes"]):
@@ -259,9 +266,9 @@ def test_evaluate_json_has_damped_modes_and_commutator():
         assert row["frequency_hz"] == pytest.approx(undamped["frequency_hz"], rel=1e-4)
     assert 0 < report["commutator"] < 2
     # without legs.stiffness: no damped modes, the commutator (independent of k) still there
-    _, report_b = run_sspm("evaluate", "case_b", "--json", check_json=True)
+    report_b = _evaluate_json("case_b")
     assert report_b["damped_modes"] is None
-    _, report_b_k = run_sspm("evaluate", "case_b", "--set", "legs.stiffness=1e7", "--json", check_json=True)
+    report_b_k = _evaluate_json("case_b", "--set", "legs.stiffness=1e7")
     assert report_b["commutator"] == pytest.approx(report_b_k["commutator"], rel=1e-12)
     assert "Damped modes" in run_sspm("evaluate", "case_a").stdout
     assert "Damped modes" not in run_sspm("evaluate", "case_b").stdout
