@@ -121,6 +121,16 @@ def _representatives(roots):
     return np.where(swap, second, first), np.where(swap, first, second), swap
 
 
+def _take(array, index):
+    """``array[..., index]`` per stack member (``index`` shaped like ``array[..., 0]``)."""
+    return np.take_along_axis(array, index[..., None], axis=-1)[..., 0]
+
+
+def _put(array, index, value, where):
+    """``array[..., index] = value`` per stack member, only where ``where`` is true."""
+    np.put_along_axis(array, index[..., None], np.where(where, value, _take(array, index))[..., None], axis=-1)
+
+
 def quadratic_modes(M, B, K, reference) -> DampedModes:
     """Exact modes of ``M x'' + B x' + K x = 0`` (stacks (..., n, n)), matched to reference modes.
 
@@ -168,14 +178,9 @@ def quadratic_modes(M, B, K, reference) -> DampedModes:
         best = np.argmax(flat, axis=-1)
         found = np.take_along_axis(flat, best[..., None], axis=-1)[..., 0] > -np.inf
         root, mode = np.divmod(best, n)
-        root_partner = np.take_along_axis(partner, root[..., None], axis=-1)[..., 0]
-        for index in (root, root_partner):
-            np.put_along_axis(assigned, index[..., None],
-                              np.where(found, mode, np.take_along_axis(assigned, index[..., None], -1)[..., 0])[..., None],
-                              axis=-1)
-        taken = np.take_along_axis(need, root[..., None], axis=-1)[..., 0] * found
-        np.put_along_axis(capacity, mode[..., None],
-                          (np.take_along_axis(capacity, mode[..., None], -1)[..., 0] - taken)[..., None], axis=-1)
+        for index in (root, _take(partner, root)):
+            _put(assigned, index, mode, found)
+        _put(capacity, mode, _take(capacity, mode) - _take(need, root), found)
     if np.any(assigned < 0):
         raise ArithmeticError("could not pair the damped eigenvalues with the undamped modes")
     # the two roots of each mode, in root order: a stable sort of the assignment
