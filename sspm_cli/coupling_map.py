@@ -248,22 +248,28 @@ def _evaluate(config: Config, params, columns, parts: bool = False):
     """The model's :class:`~sspm_cli.model.Evaluation` of the designs and each one's mask reason."""
     design = design_from_config(config, **design_values(params, [np.asarray(c, dtype=float) for c in columns]))
     result = evaluate(design, parts=parts)
+    lam = result.eigenvalues
     with np.errstate(invalid="ignore"):
-        no_geometry = ~(np.isfinite(design.H) & (design.H > 0))
-        vertical = ~no_geometry & ~design.exists
-        lam = result.eigenvalues
         low, high = lam[:, 0], lam[:, 0]
         for k in range(1, lam.shape[1]):  # column by column: a small-axis reduction is slow on big batches
             low, high = np.minimum(low, lam[:, k]), np.maximum(high, lam[:, k])
-        singular = ~(low > SINGULAR_RCOND * high)
-        inertia = np.zeros(design.size, dtype=bool)
+        ok = result.valid & (low > SINGULAR_RCOND * high)
         if {"Ixx", "Iyy", "Izz"} & set(params):
             ixx, iyy, izz = design.Ixx, design.Iyy, design.Izz
-            inertia = (ixx + iyy < izz) | (iyy + izz < ixx) | (izz + ixx < iyy)
+            ok &= (ixx + iyy >= izz) & (iyy + izz >= ixx) & (izz + ixx >= iyy)
     reason = np.zeros(design.size, dtype=np.int8)
-    # the first reason that applies, in the order of MASK_REASONS
-    for code, flag in reversed(list(enumerate((no_geometry, vertical, singular, inertia, ~result.valid), 1))):
-        reason[flag] = code
+    bad = np.flatnonzero(~ok)
+    if bad.size:  # why, for the few that failed: the first reason that applies, in the order of MASK_REASONS
+        sub = design.take(bad)
+        with np.errstate(invalid="ignore"):
+            no_geometry = ~(np.isfinite(sub.H) & (sub.H > 0))
+            flags = (no_geometry, ~no_geometry & ~sub.exists, ~(low[bad] > SINGULAR_RCOND * high[bad]),
+                     (sub.Ixx + sub.Iyy < sub.Izz) | (sub.Iyy + sub.Izz < sub.Ixx) | (sub.Izz + sub.Ixx < sub.Iyy),
+                     np.ones(bad.size, dtype=bool))
+        codes = np.zeros(bad.size, dtype=np.int8)
+        for code, flag in reversed(list(enumerate(flags, 1))):
+            codes[flag] = code
+        reason[bad] = codes
     return result, reason
 
 
@@ -321,6 +327,23 @@ def grid_axes(ranges, resolution) -> tuple[np.ndarray, ...]:
     return tuple(np.linspace(low, high, count) for (low, high), count in zip(ranges, resolution))
 
 
+def _grid_chunks(axes, shape, chunk):
+    """(begin, end, columns) of consecutive batches of at most ``chunk`` grid points in C order:
+    whole rows at a time when a row fits (no index arithmetic), else flat index ranges."""
+    total = math.prod(shape)
+    if len(shape) == 2 and shape[1] <= chunk:
+        rows = chunk // shape[1]
+        for first in range(0, shape[0], rows):
+            last = min(first + rows, shape[0])
+            yield (first * shape[1], last * shape[1],
+                   [np.repeat(axes[0][first:last], shape[1]), np.tile(axes[1], last - first)])
+        return
+    for begin in range(0, total, chunk):
+        end = min(begin + chunk, total)
+        index = np.unravel_index(np.arange(begin, end), shape)
+        yield begin, end, [axis[i] for axis, i in zip(axes, index)]
+
+
 def coupling_map(config: Config, params, ranges=None, resolution=201, parts: bool = False,
                  chunk: int = CHUNK, progress: Callable[[int, int], None] | None = None) -> MapResult:
     """theta (deg) of ``config`` over a grid of ``params`` (one or two names of :data:`PARAMETERS`).
@@ -344,16 +367,14 @@ def coupling_map(config: Config, params, ranges=None, resolution=201, parts: boo
     theta_parts = np.empty((total, len(PARTS))) if parts else None
     reason = np.empty(total, dtype=np.int8)
     start = time.perf_counter()
-    for begin in range(0, total, chunk):
-        index = np.arange(begin, min(begin + chunk, total))
-        columns = [axis[i] for axis, i in zip(axes, np.unravel_index(index, shape))]
+    for begin, end, columns in _grid_chunks(axes, shape, chunk):
         values = evaluate_points(config, params, columns, parts)
-        theta[index[0]:index[-1] + 1] = values.theta_deg
-        reason[index[0]:index[-1] + 1] = values.reason
+        theta[begin:end] = values.theta_deg
+        reason[begin:end] = values.reason
         if parts:
-            theta_parts[index[0]:index[-1] + 1] = values.theta_parts_deg
+            theta_parts[begin:end] = values.theta_parts_deg
         if progress is not None:
-            progress(index[-1] + 1, total)
+            progress(end, total)
     seconds = time.perf_counter() - start
     return MapResult(config=config, params=params, ranges=ranges, axes=axes, theta_deg=theta.reshape(shape),
                      theta_parts_deg=None if theta_parts is None else theta_parts.reshape(shape + (len(PARTS),)),
