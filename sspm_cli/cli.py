@@ -443,7 +443,7 @@ def map_(
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from .coupling_map import (MapInputError, check_params, coupling_map, map_report, parse_range,
+    from .coupling_map import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
                                parse_resolution, refine_map, resolve_ranges)
     from .map_files import write_map_files, write_summary
     from .tables import map_tables
@@ -462,15 +462,16 @@ def map_(
             raise MapInputError(f"--range {name}: given twice; give each parameter's range once")
         ranges[name] = (low, high)
     resolve_ranges(cfg, names, ranges)
-    shape = parse_resolution(resolution, 2)
+    shape = check_points(parse_resolution(resolution, 2), parts)
     if not 0 < threshold < 90:
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
     folder = prepare_folder(out if out is not None else _default_folder(config, f"map-{names[0]}-{names[1]}"))
 
     total = shape[0] * shape[1]
-    if total > 1_000_000 and not stderr.quiet and not stderr.is_terminal:
+    announce = total > 1_000_000 and not stderr.quiet
+    if announce and not stderr.is_terminal:  # no live bar into a file or pipe: one line instead
         stderr.print(f"map: evaluating {total:,} designs ...", highlight=False)
-    if total > 1_000_000 and not stderr.quiet and stderr.is_terminal:
+    if announce and stderr.is_terminal:
         from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
         with Progress(TextColumn("map"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} designs"),
@@ -480,6 +481,9 @@ def map_(
                                   progress=lambda done, _: bar.update(task, completed=done))
     else:
         result = coupling_map(cfg, names, ranges, shape, parts=parts)
+    if result.masked == result.points:
+        stderr.print("warning: every grid point is masked (no machine exists there); change --range",
+                     highlight=False)
     best = refine_map(result)
     report = map_report(result, best, threshold)
     details = write_map_files(folder, result, report, parts, surface)

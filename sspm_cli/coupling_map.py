@@ -323,6 +323,17 @@ class MapResult:
         return tuple(float(axis[1] - axis[0]) for axis in self.axes)
 
 
+def check_points(shape, parts: bool = False) -> tuple[int, ...]:
+    """``shape``, if a grid of that many points (with ``parts``: and its five part maps) fits in memory."""
+    total = math.prod(shape)
+    limit = MAX_POINTS_PARTS if parts else MAX_POINTS
+    if total > limit:
+        raise MapInputError(f"--resolution {'x'.join(map(str, shape))}: {total:,} points is more than the "
+                            f"{limit:,} this command holds in memory{' with --parts' if parts else ''}; "
+                            f"lower the resolution")
+    return tuple(shape)
+
+
 def grid_axes(ranges, resolution) -> tuple[np.ndarray, ...]:
     return tuple(np.linspace(low, high, count) for (low, high), count in zip(ranges, resolution))
 
@@ -355,13 +366,8 @@ def coupling_map(config: Config, params, ranges=None, resolution=201, parts: boo
     """
     params = check_params(config, params)
     ranges = resolve_ranges(config, params, ranges)
-    shape = parse_resolution(resolution, len(params))
+    shape = check_points(parse_resolution(resolution, len(params)), parts)
     total = math.prod(shape)
-    limit = MAX_POINTS_PARTS if parts else MAX_POINTS
-    if total > limit:
-        raise MapInputError(f"--resolution {'x'.join(map(str, shape))}: {total:,} points is more than the "
-                            f"{limit:,} this command holds in memory{' with --parts' if parts else ''}; "
-                            f"lower the resolution")
     axes = grid_axes(ranges, shape)
     theta = np.empty(total)
     theta_parts = np.empty((total, len(PARTS))) if parts else None

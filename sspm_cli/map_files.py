@@ -119,7 +119,7 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
         panels.append({"title": f"weighted sum $B_t$ (w = {weights})", "theta_deg": result.theta_deg,
                        "config": config_marker, "optimum": optimum_marker})
         plots_map.parts_figure(figure("parts", "map-parts.png"), x, y, panels, threshold_deg=report["threshold_deg"],
-                               mask=mask, title=f"{result.config.display_name}: θ of each passive-joint part alone "
+                               mask=mask, mask_label=mask_label, title=f"{result.config.display_name}: θ of each passive-joint part alone "
                                                 f"and of their sum (Figs. 3, 4)", **labels)
     if surface:
         plots_map.surface_figure(figure("surface", "map-surface.png"), x, y, result.theta_deg, title=title,

@@ -176,7 +176,7 @@ def map_figure(path, x, y, theta_deg, mask, *, xlabel: str, ylabel: str, title: 
 
 
 def parts_figure(path, x, y, panels: list[dict], *, xlabel: str, ylabel: str, title: str,
-                 threshold_deg: float, mask) -> None:
+                 threshold_deg: float, mask, mask_label: str = "no design") -> None:
     """Six panels (Figs. 3, 4): theta of each joint part alone and of their weighted sum.
 
     Each entry of ``panels``: ``title``, ``theta_deg`` (len(x), len(y)), ``config`` (a Marker or
@@ -199,7 +199,7 @@ def parts_figure(path, x, y, panels: list[dict], *, xlabel: str, ylabel: str, ti
     bar = figure.colorbar(image, ax=axes, shrink=0.9, pad=0.01)
     _label_bar(bar, norm, threshold_deg)
     figure.suptitle(title, fontsize=12)
-    handles = _legend_handles(threshold_deg, int(mask.sum()), "no design", None,
+    handles = _legend_handles(threshold_deg, int(mask.sum()), mask_label, None,
                               panels[0].get("config"), panels[-1].get("optimum"))
     figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=9, frameon=False)
     _save(figure, path)

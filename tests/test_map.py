@@ -272,5 +272,7 @@ def test_cli_bad_input(tmp_path):
     assert_bad_input(run_sspm("map", "--params", "n,h", "--resolution", "1x9", "--out", str(out)),
                      "--resolution", out)
     assert_bad_input(run_sspm("map", "--params", "n,h", "--threshold", "-3", "--out", str(out)), "--threshold", out)
+    assert_bad_input(run_sspm("map", "--params", "n,h", "--resolution", "6000", "--out", str(out)),
+                     "lower the resolution", out)
     assert_bad_input(run_sspm("map", "case_a", "--config", "case_b", "--params", "n,h", "--out", str(out)),
                      "two configs", out)
