@@ -648,6 +648,9 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
 # ---------------------------------------------------------------------------------------------
 # the acceptable region and the report
 
+EQUAL_INERTIA_NOTE = ("Ixx = Iyy: the (y, rx) and (x, ry) blocks are alike, both off-diagonal pairs of D vanish "
+                      "together and theta = 0 along whole curves (the valleys): the refined optimum is one point "
+                      "of many")
 ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (MODEL.md, the alpha + beta "
                    "theorem): the map is constant along alpha + beta = const and its optimum is the line "
                    "alpha + beta = s*, not a point")
@@ -679,6 +682,8 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
     theta_config = float(at_config.theta_deg[0])
     inside = all(low <= config_values[name] <= high for name, (low, high) in zip(result.params, result.ranges))
     line = set(result.params) == {"alpha", "beta"}
+    ixx, iyy, _ = config.payload.inertia
+    equal_inertia = ixx == iyy and not {"Ixx", "Iyy"} & set(result.params)
     report = {
         "name": config.display_name,
         "limb": config.limb,
@@ -699,7 +704,9 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
                                            | ({"alpha_plus_beta": best["alpha_plus_beta"]} if line else {})),
         "optimum_is_line": line,
         "alpha_plus_beta_line": best.get("line") if (line and best) else None,
-        "note": ALPHA_BETA_NOTE if line else None,
+        "zero_curves": equal_inertia,
+        "note": "; ".join(note for note, applies in ((ALPHA_BETA_NOTE, line), (EQUAL_INERTIA_NOTE, equal_inertia))
+                          if applies) or None,
         "masked": result.masked,
         "masked_by_reason": result.masked_by_reason(),
         "seconds": result.seconds,

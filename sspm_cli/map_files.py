@@ -102,8 +102,11 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
         ends = report["alpha_plus_beta_line"]
         line = tuple((end[p1], end[p2]) for end in (ends["from"], ends["to"]))
         line_label = f"α + β = {ends['alpha_plus_beta']:.6g} rad"
-    note = ("θ depends on α + β only (constant along α + β = const): the optimum is a line"
-            if report["optimum_is_line"] else None)
+    notes = [text for text, applies in (
+        ("θ depends on α + β only (constant along α + β = const): the optimum is a line", report["optimum_is_line"]),
+        ("Ixx = Iyy: θ = 0 along whole curves (the valleys); the red point is one of many", report["zero_curves"]))
+        if applies]
+    note = "\n".join(notes) or None
     plots_map.map_figure(figure("map", "map.png"), x, y, result.theta_deg, mask, title=title,
                          subtitle=_subtitle(result), threshold_deg=report["threshold_deg"], config=config_marker,
                          optimum=optimum_marker, line=line, line_label=line_label, mask_label=mask_label,

@@ -276,3 +276,19 @@ def test_cli_bad_input(tmp_path):
                      "lower the resolution", out)
     assert_bad_input(run_sspm("map", "case_a", "--config", "case_b", "--params", "n,h", "--out", str(out)),
                      "two configs", out)
+
+
+def test_equal_inertia_gives_curves_of_zeros_and_says_so():
+    """SIMONA (Ixx = Iyy): the two coupled blocks are alike, so theta reaches 0 at one h for each of
+    several H (a curve of optima), and the report says the optimum is not unique."""
+    for H in (1.5, 2.0, 2.5):
+        config = load_config("simona", [f"geometry.H={H}"])
+        result = coupling_map(config, ("h",), {"h": (-1.5, -0.6)}, resolution=401)
+        best = refine_map(result)
+        assert best["theta_deg"] < 1e-9 < result.theta_deg.min()
+    from sspm_cli.coupling_map import map_report
+    config = load_config("simona")
+    result = coupling_map(config, ("H", "h"), resolution=21)
+    report = map_report(result, refine_map(result), 10.0)
+    assert report["zero_curves"] and "Ixx = Iyy" in report["note"]
+    assert not map_report(coupling_map(load_config("case_a"), ("n", "h"), resolution=11), None, 10.0)["zero_curves"]
