@@ -109,7 +109,7 @@ def exit_on_failed_specs(report: dict) -> None:
     summary = report.get("specs_summary") or {}
     if summary.get("failed"):
         stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
-                     f"(exit code {EXIT_SPECS_FAILED})")
+                     f"(exit code {EXIT_SPECS_FAILED})", soft_wrap=True, highlight=False)
         raise typer.Exit(EXIT_SPECS_FAILED)
 
 
@@ -492,6 +492,63 @@ def map_(
     write_summary(folder, report)
     stderr.print(f"wrote {len(details)} files into {folder}", highlight=False)
     emit(report, as_json, map_tables)
+
+
+@app.command()
+@user_errors
+def optimize(
+    config: Optional[str] = ConfigArgument,
+    set_: List[str] = SetOption,
+    as_json: bool = JsonOption,
+    out: Optional[Path] = typer.Option(
+        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/ here."),
+):
+    """The paper's design procedure (section 5.2), steps (a)-(e): (c) theta over (n, h) at alpha = beta = 0,
+    h free and h held, refined; (d) the optimal line alpha + beta = s*, split by a step (e) criterion;
+    (e) the specifications, and while one fails, theta minimised with the failing ones as constraints.
+    Settings in the config's optimize: section (README). Writes the optimised design as a config that
+    sspm evaluate loads, the two maps, a before/after drawing and a JSON summary. Exit code 3 when no
+    design meets every specification.
+
+    Example: sspm optimize case_a --set optimize.h=free --out my_run/
+    """
+    from .config import find_config, read_config_data, apply_overrides, validate_config
+    from .optimize import run_optimize
+    from .optimize_files import optimised_config_path, write_optimize_files, write_summary
+    from .optimize_report import load_optimised, optimize_report, optimised_config_data, optimised_config_text
+    from .report import evaluate_config
+    from .tables import optimize_tables
+
+    source_path = Path(find_config(config))
+    raw, source = read_config_data(config)
+    if set_ and isinstance(raw, dict):
+        raw = apply_overrides(raw, set_, source)
+    cfg = validate_config(raw, source)
+    if cfg.name is None:
+        cfg = cfg.model_copy(update={"name": Path(source).stem})
+    folder = out if out is not None else Path("sspm-out") / source_path.stem
+    stderr.print(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2", highlight=False)
+    run = run_optimize(cfg, progress=lambda text: stderr.print(text, highlight=False))
+
+    folder = prepare_folder(folder)
+    yaml_path = optimised_config_path(folder, source_path)
+    data = optimised_config_data(raw, cfg, run.final)
+    start_report = evaluate_config(cfg)
+    header = [f"{data['name']}: written by sspm optimize from {source} (section 5.2, steps a-e).",
+              f"Check it with: sspm evaluate {yaml_path}"]
+    text = optimised_config_text(data, header)
+    final = load_optimised(text, str(yaml_path))
+    report = optimize_report(run, start_report, final)
+    details = write_optimize_files(folder, run, report, final, yaml_path, text)
+    report["files"] = [entry["path"] for entry in details]
+    report["file_details"] = details
+    write_summary(folder, report)
+    stderr.print(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
+                 f"{report['verdict']}; {run.seconds:.1f} s", highlight=False)
+    stderr.print(f"wrote {len(details)} files into {folder}", highlight=False)
+    emit(report, as_json, optimize_tables)
+    if not run.specs_ok:
+        raise typer.Exit(EXIT_SPECS_FAILED)
 
 
 def main() -> None:

@@ -13,8 +13,12 @@ CASE_A = (bundled_configs()["case_a"]).read_text()
 
 
 def test_json_report_has_the_documented_keys(tmp_path):
-    result, report = run_sspm("evaluate", "case_a", "--json", "--set", "geometry.alpha=0",
-                              "--set", "geometry.beta=0", cwd=tmp_path, check_json=True)
+    result = run_sspm("evaluate", "case_a", "--json", "--set", "geometry.alpha=0",
+                      "--set", "geometry.beta=0", cwd=tmp_path)
+    # alpha = beta = 0 makes neighbouring struts share a joint: the clearance spec fails (exit 3)
+    assert result.returncode == 3, result.stderr
+    report = json.loads(result.stdout)
+    assert "strut_clearance" in report["specs_summary"]["failed"]
     for key in ("name", "limb", "struts", "design", "payload", "weights", "theta_deg", "delta",
                 "theta_parts_deg", "M", "K_unit", "B", "U", "D", "modes"):
         assert key in report
@@ -32,7 +36,7 @@ def test_json_report_has_the_documented_keys(tmp_path):
     D = np.asarray(report["D"])
     off = np.abs(D).sum() - np.abs(np.diag(D)).sum()
     assert np.degrees(np.arctan(off / np.trace(D))) == pytest.approx(report["theta_deg"], rel=1e-12)
-    assert result.stderr == ""
+    assert "Traceback" not in result.stderr
 
 
 def test_table_output_and_default_config(tmp_path):

@@ -330,12 +330,12 @@ def test_evaluate_json_has_specs_and_a_failing_one_fails():
     z = specs["excursions.z"]
     assert z["ok"] is False and z["required"] == 1.0 and "stroke" in z["limited_by"]
     assert report["specs_summary"]["failed"] == ["excursions.z"] and report["specs_summary"]["passed"] is False
-    assert result.returncode == 0  # a failing spec is reported, not (yet) an error
+    assert result.returncode == 3  # reported in full, then the exit code for failing specifications
 
 
 def test_evaluate_table_shows_step_e():
     result = run_sspm("evaluate", "case_a", "--set", "specs.frequency_spread=2")
-    assert result.returncode == 0
+    assert result.returncode == 3
     assert "Step (e)" in result.stdout and "FAIL" in result.stdout and "frequency_spread" in result.stdout
 
 
