@@ -15,14 +15,16 @@ from sspm_cli.config import design_from_config, load_config
 from sspm_cli.design import make_design
 
 
-def run_sspm(*args, cwd=None, check_json=False):
-    """Run the installed ``sspm`` console script (falling back to ``python -m sspm_cli.cli``)."""
+def run_sspm(*args, cwd=None, check_json=False, expect=0):
+    """Run the installed ``sspm`` console script (falling back to ``python -m sspm_cli.cli``).
+
+    With ``check_json`` the exit code must be ``expect`` and stdout one JSON object: returns both."""
     exe = shutil.which("sspm")
     command = [exe, *args] if exe else [sys.executable, "-m", "sspm_cli.cli", *args]
     env = dict(os.environ, COLUMNS="200")
     result = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=env, timeout=300)
     if check_json:
-        assert result.returncode == 0, result.stderr
+        assert result.returncode == expect, result.stderr
         return result, json.loads(result.stdout)
     return result
 

@@ -147,7 +147,7 @@ def test_bundled_config_found_by_bare_name_from_any_folder(tmp_path):
 
 def test_set_switches_alternatives(tmp_path):
     _, report = run_sspm("evaluate", "case_a", "--json", "--set", "geometry.n=0.95",
-                         "--set", "geometry.H=1.5", check_json=True)
+                         "--set", "geometry.H=1.5", "--set", "specs={}", check_json=True)
     assert report["design"]["n"] == pytest.approx(0.95)
     assert report["design"]["r_a"] == pytest.approx(0.95 * 1.2)
     assert report["constraint"] == "fixed_H" and report["design"]["H"] == 1.5

@@ -320,7 +320,7 @@ def test_bad_limits_exit_2_without_output():
 
 
 def test_evaluate_json_has_specs_and_a_failing_one_fails():
-    result, report = run_sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True)
+    result, report = run_sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True, expect=3)
     specs = report["specs"]
     assert set(specs) == {q.name for q in QUANTITIES}
     for name, entry in specs.items():
