@@ -10,6 +10,7 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from . import __version__
 from .config import ConfigError, load_config
@@ -75,7 +76,8 @@ def user_errors(function):
         try:
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
-            errors.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True, markup=True)
+            # escaped: messages quote values like [min, max], which are not markup
+            errors.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
             errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "

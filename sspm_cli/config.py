@@ -275,6 +275,59 @@ class Specs(BaseModel):
         return out
 
 
+#: Step (e) quantities ``sspm optimize`` can split an alpha + beta line by, and whether more is better.
+OPTIMIZE_TIE_BREAKS = {"strut_clearance": "max", "condition_number": "min", "global_conditioning": "max",
+                       "singularity_margin": "max", "workspace_volume": "max"}
+
+
+class OptimizeBounds(BaseModel):
+    """Search ranges of ``sspm optimize``, each ``[lo, hi]`` (the paper's map ranges by default)."""
+    model_config = _FIELD
+    n: list[float] = Field([0.2, 1.0], description="radius ratio r_a / r_b, 0 < lo < hi")
+    h: list[float] | None = Field(None, description="payload COG height above the upper joint plane, m "
+                                                    "(default +-|H|/2 of the config's design)")
+    alpha: list[float] = Field([0.0, 0.5], description="rad, 0 <= lo < hi (hi is clipped to 0.99 pi/p)")
+    beta: list[float] = Field([0.0, 0.5], description="rad, 0 <= lo < hi (hi is clipped to 0.99 pi/p)")
+
+    @field_validator("n", "h", "alpha", "beta")
+    @classmethod
+    def _range(cls, value, info):
+        if value is None:
+            return value
+        if len(value) != 2 or not all(math.isfinite(v) for v in value) or not value[0] < value[1]:
+            raise ValueError(f"give [lo, hi] with finite lo < hi, got {value!r}")
+        if info.field_name == "n" and value[0] <= 0:
+            raise ValueError(f"n = r_a / r_b must be > 0: give lo > 0, got {value!r}")
+        if info.field_name in ("alpha", "beta") and value[0] < 0:
+            raise ValueError(f"{info.field_name} >= 0: give lo >= 0, got {value!r}")
+        return [float(v) for v in value]
+
+
+class Optimize(BaseModel):
+    """The design procedure of ``sspm optimize`` (section 5.2); the defaults are the paper's setting."""
+    model_config = _FIELD
+    h: Literal["held", "free"] = Field("held", description="which step (c) variant carries on to steps (d), (e): "
+                                                          "h held at the config's value, or h free")
+    alpha_beta: list[float] = Field([0.0, 0.0], min_length=2, max_length=2,
+                                    description="alpha, beta during step (c), rad")
+    bounds: OptimizeBounds = Field(default_factory=OptimizeBounds)
+    threshold: float = Field(10.0, gt=0, lt=90, allow_inf_nan=False,
+                             description="acceptable coupling angle, deg: theta <= threshold")
+    resolution: int = Field(201, ge=11, le=2001, description="map points per axis (steps c and d)")
+    tie_break: Literal[tuple(OPTIMIZE_TIE_BREAKS)] = Field(
+        "strut_clearance", description="the step (e) quantity that chooses the split of alpha + beta = s*")
+    max_iterations: int = Field(5, ge=1, le=50, description="design iterations (b)-(e), the first included")
+    minimizer: Literal["COBYQA", "COBYLA"] = Field("COBYQA", description="scipy.optimize.minimize method of the "
+                                                                         "constrained iterations")
+
+    @field_validator("alpha_beta")
+    @classmethod
+    def _angles(cls, value):
+        if not all(math.isfinite(v) and v >= 0 for v in value):
+            raise ValueError(f"give [alpha, beta] in rad, each a finite number >= 0, got {value!r}")
+        return [float(v) for v in value]
+
+
 class Config(BaseModel):
     model_config = _FIELD
     name: str | None = Field(None, description="a name for tables and titles")
@@ -287,6 +340,7 @@ class Config(BaseModel):
     tolerance: Tolerance = Field(default_factory=Tolerance)
     limits: Limits = Field(default_factory=Limits)
     specs: Specs = Field(default_factory=Specs)
+    optimize: Optimize = Field(default_factory=Optimize)
 
     @field_validator("struts")
     @classmethod
@@ -334,6 +388,22 @@ class Config(BaseModel):
             raise _KeyError(f"tolerance.{other}", f"this design is {g.constraint}: {other} follows from the "
                             f"geometry, so perturb tolerance.{held} instead (or set geometry.constraint: "
                             f"fixed_{other})")
+        return self
+
+    @model_validator(mode="after")
+    def _optimize_fits_the_machine(self):
+        top = math.pi / self.p
+        alpha, beta = self.optimize.alpha_beta
+        for key, value in (("alpha", alpha), ("beta", beta)):
+            if value >= top:
+                raise _KeyError("optimize.alpha_beta", f"{key} = {value:g} must be < pi/p = {top:.6g} rad")
+        if abs(math.sin(top - alpha - beta)) < 1e-9:
+            raise _KeyError("optimize.alpha_beta", "alpha + beta = pi/p puts every strut in a plane through the "
+                            "vertical axis (singular K); make alpha + beta < pi/p")
+        for key in ("alpha", "beta"):
+            low = getattr(self.optimize.bounds, key)[0]
+            if low >= 0.99 * top:
+                raise _KeyError(f"optimize.bounds.{key}", f"lo = {low:g} must be < 0.99 pi/p = {0.99 * top:.6g} rad")
         return self
 
     @model_validator(mode="after")

@@ -342,3 +342,141 @@ def map_files_table(report: dict) -> Table:
 
 def map_tables(report: dict) -> list[Table]:
     return [map_summary_table(report), map_files_table(report)]
+
+
+# ---------------------------------------------------------------------------------------------
+# sspm optimize
+
+_OPTIMIZE_UNITS = {"n": "", "r_a": "m", "r_b": "m", "alpha": "rad", "beta": "rad", "h": "m", "H": "m", "L": "m"}
+
+
+def _optimize_point(params: dict, names=("n", "h", "alpha", "beta")) -> str:
+    return ", ".join(f"{name} = {params[name]:.6g}" + (f" {_OPTIMIZE_UNITS[name]}" if _OPTIMIZE_UNITS[name] else "")
+                     for name in names)
+
+
+def _optimize_theta(value) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.4f} deg" if value >= 1e-3 else f"{value:.3e} deg"
+
+
+def _optimize_step_table(title: str, rows) -> Table:
+    table = Table(title=title, title_justify="left")
+    table.add_column("")
+    table.add_column("value")
+    for label, value in rows:
+        table.add_row(label, value)
+    return table
+
+
+def _acceptable_rows(step: dict) -> list:
+    threshold = step["threshold_deg"]
+    rows = [(f"acceptable (theta <= {threshold:g} deg)", f"{100 * step['acceptable_fraction']:.4g} % of the map")]
+    for name, extent in step["acceptable_extent"].items():
+        rows.append((f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]"))
+    return rows
+
+
+def _optimize_specs_table(title: str, specs: dict) -> Table:
+    table = Table(title=title, title_justify="left")
+    for column in ("spec", "value", "required", "margin", ""):
+        table.add_column(column, justify="left" if column in ("spec", "") else "right")
+    for name, entry in specs.items():
+        table.add_row(name, _number(entry["value"], 5), _number(entry["required"], 5),
+                      "-" if entry["margin"] is None else f"{100 * entry['margin']:+.3g} %",
+                      "[green]pass[/]" if entry["ok"] else "[bold red]FAIL[/]")
+    table.caption = "margin: value / required - 1 (at least) or 1 - value / required (at most); >= 0 when met"
+    return table
+
+
+def optimize_step_tables(report: dict) -> list[Table]:
+    """One table per step of the procedure (a), (b), (c) both variants, (d), (e) and each iteration."""
+    tables = []
+    for step in report["steps"]:
+        key = step["step"]
+        head = f"Step ({key})" if ":" not in key else f"Step ({key.split(':')[0]}), {key.split(':', 1)[1]}"
+        title = f"{head}: {step['title']}"
+        theta = ("theta", f"{_optimize_theta(step['theta_deg'])} (delta {step['delta']:.4g})")
+        if key == "a":
+            rows = [("limb", step["limb"]),
+                    ("weights given", ", ".join("null" if w is None else f"{w:g}" for w in step["weights"])),
+                    ("w1..w5 after the ties", ", ".join(f"{w:.6g}" for w in step["effective_weights"])),
+                    ("independent weights", ", ".join(step["free_weights"])), ("start design", _optimize_point(step["params"])),
+                    theta]
+        elif key == "b":
+            rows = [("held", f"{step['held']} = {step['held_value']:.6g} m ({step['constraint']})"),
+                    ("payload", f"m = {step['mass']:.6g} kg, I = " + ", ".join(f"{v:.6g}" for v in step["inertia"])
+                     + " kg m^2")]
+        elif key.startswith("c:"):
+            ranges = ", ".join(f"{name} in [{low:.6g}, {high:.6g}]" for name, (low, high) in step["ranges"].items())
+            grid = step["grid_best"]
+            rows = [("map", f"{ranges}, {' x '.join(map(str, step['resolution']))} designs"),
+                    ("start on this map", _optimize_theta(step["theta_at_start_deg"])),
+                    ("best grid point", ", ".join(f"{name} = {grid[name]:.6g}" for name in step["free"])
+                     + f": {_optimize_theta(grid['theta_deg'])}"),
+                    ("refined optimum", _optimize_point(step["params"], step["free"])), theta,
+                    *_acceptable_rows(step),
+                    ("carries on to (d)", "yes" if step["carried"] else "no")]
+        elif key == "d":
+            line, tie = step["line"], step["tie_break"]
+            values = [s["value"] for s in tie["splits"] if s["value"] is not None]
+            rows = [("optimal line", f"alpha + beta = {step['alpha_plus_beta']:.8g} rad, from (alpha, beta) = "
+                                     f"({line['from']['alpha']:.6g}, {line['from']['beta']:.6g}) to "
+                                     f"({line['to']['alpha']:.6g}, {line['to']['beta']:.6g})"),
+                    ("theta on the line", _optimize_theta(step["line_theta_deg"])),
+                    ("tie-break", f"{tie['quantity']} ({'largest' if tie['sense'] == 'max' else 'least'}) over "
+                                  f"{len(tie['splits'])} splits" + (f": {min(values):.4g} to {max(values):.4g}"
+                                                                    if values else "")),
+                    ("chosen split", f"alpha = {tie['chosen']['alpha']:.6g}, beta = {tie['chosen']['beta']:.6g} rad: "
+                                     f"{tie['quantity']} = {_number(tie['chosen']['value'], 5)}"),
+                    ("design", _optimize_point(step["params"])), theta, *_acceptable_rows(step)]
+            if tie["note"]:
+                rows.append(("note", tie["note"]))
+        else:
+            if key != "e":
+                rows = [("constraints", ", ".join(step["constraints"])),
+                        ("free", ", ".join(step["free"]) + f" ({step['minimizer']}, {step['evaluations']} designs)"),
+                        ("design", _optimize_point(step["params"])), theta]
+                tables.append(_optimize_step_table(title, rows))
+            specs = _optimize_specs_table(title if key == "e" else f"Step (e) after iteration {step['iteration']}",
+                                          step["specs"])
+            tables.append(specs)
+            continue
+        tables.append(_optimize_step_table(title, rows))
+    return tables
+
+
+def optimize_before_after_table(report: dict) -> Table:
+    """Every design parameter, theta, delta, each part's theta and each spec, start vs final."""
+    start, final = report["start"], report["final"]
+    table = Table(title=f"{report['name']}: before and after ({report['iterations']} iteration"
+                        f"{'s' if report['iterations'] != 1 else ''}; {report['stop_reason']})", title_justify="left")
+    for column in ("", "start", "final", "change"):
+        table.add_column(column, justify="left" if column == "" else "right")
+    for key, unit in _OPTIMIZE_UNITS.items():
+        a, b = start["design"][key], final["design"][key]
+        table.add_row(key + (f" ({unit})" if unit else ""), f"{a:.6g}", f"{b:.6g}", f"{b - a:+.4g}")
+    table.add_row("theta (eq. 17)", _optimize_theta(start["theta_deg"]), _optimize_theta(final["theta_deg"]),
+                  f"{final['theta_deg'] - start['theta_deg']:+.4g} deg")
+    table.add_row("delta (eq. 4)", f"{start['delta']:.6f}", f"{final['delta']:.6f}",
+                  f"{final['delta'] - start['delta']:+.4g}")
+    for part, value in start["theta_parts_deg"].items():
+        table.add_row(f"theta, {part} alone", _optimize_theta(value), _optimize_theta(final["theta_parts_deg"][part]), "")
+    for name, entry in start["specs"].items():
+        if entry["required"] is None:
+            continue
+        after = final["specs"][name]
+        sense = ">=" if entry["sense"] == "at least" else "<="
+
+        def cell(e):
+            verdict = "[green]pass[/]" if e["ok"] else "[bold red]FAIL[/]"
+            return f"{_number(e['value'], 5)} {verdict}"
+
+        table.add_row(f"{name} ({sense} {entry['required']:.4g})", cell(entry), cell(after), "")
+    table.caption = report["verdict"] + (f"; at their limit: {', '.join(report['binding'])}" if report["binding"] else "")
+    return table
+
+
+def optimize_tables(report: dict) -> list[Table]:
+    return optimize_step_tables(report) + [optimize_before_after_table(report), map_files_table(report)]

@@ -1,0 +1,127 @@
+"""The files of ``sspm optimize``: the optimised config (YAML), the (n, h) and (alpha, beta) maps
+(Figs. 5-7), the before/after drawing of the mechanism and the summary JSON.
+
+Every file is written through :mod:`sspm_cli.output` (complete or absent).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .config import Config, design_from_config
+from .coupling_map import MASK_DESCRIPTIONS, PARAMETERS
+from .geometry import joint_points
+from .map_files import SYMBOLS
+from .optimize import OptimizeRun, design_summary
+from .output import write_json, write_text
+
+YAML_NAME = "optimised.yaml"
+
+
+def optimised_config_path(folder: Path, source: Path | None) -> Path:
+    """``folder/optimised.yaml``, or ``folder/<stem>_optimised.yaml`` when that would be the input
+    config itself (sspm never overwrites a config)."""
+    path = folder / YAML_NAME
+    if source is not None and path.exists() and os.path.samefile(path, source):
+        path = folder / f"{source.stem}_optimised.yaml"
+    return path
+
+
+def _mask_label(result) -> str:
+    return "; ".join(MASK_DESCRIPTIONS[name] for name in result.masked_by_reason()) or "no design"
+
+
+def _fixed_text(config: Config, point: dict, mapped) -> str:
+    held = "H" if config.geometry.constraint == "fixed_H" else "L"
+    summary = design_summary(config, point)["params"]
+    parts = [f"{SYMBOLS.get(name, name)} = {summary[name]:.4g}" + (" rad" if name in ("alpha", "beta") else
+                                                                   "" if name == "n" else " m")
+             for name in ("n", "alpha", "beta", "h", held) if name not in mapped]
+    return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(parts)
+
+
+def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, white, red, note: str,
+             **line) -> Path:
+    """One map of the run (``run.maps[key]``) through :func:`sspm_cli.plots_map.map_figure`."""
+    from .plots_map import map_figure
+
+    result = run.maps[key]
+    x, y = result.axes
+    p1, p2 = result.params
+    map_figure(path, x, y, result.theta_deg, result.reason != 0, xlabel=PARAMETERS[p1].axis_label,
+               ylabel=PARAMETERS[p2].axis_label, title=f"{run.config.display_name}, {title}",
+               subtitle=_fixed_text(run.config, design, result.params), threshold_deg=run.settings.threshold,
+               config=white, optimum=red, mask_label=_mask_label(result), note=note, **line)
+    return path
+
+
+def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path]:
+    """map-n-h.png (step c, white: the start's (n, h), red: the carried optimum) and
+    map-alpha-beta.png (step d, white: the start's (alpha, beta), red: the chosen split, dashed: the
+    optimal line)."""
+    from .plots_map import Marker
+
+    start, settings = run.start, run.settings
+    steps = {step["step"]: step for step in run.steps}
+    alpha0, beta0 = settings.alpha_beta
+    carried = steps[f"c:h-{settings.h}"]
+    other = steps["c:h-free" if settings.h == "held" else "c:h-held"]
+    n_h = _map_png(
+        folder / "map-n-h.png", run, "n_h", carried["params"],
+        f"step (c): θ over (n, h) at α = {alpha0:g}, β = {beta0:g} rad (Figs. 5, 6)",
+        Marker(start["n"], start["h"], carried["theta_at_start_deg"], "start"),
+        Marker(carried["params"]["n"], carried["params"]["h"], carried["theta_deg"], f"step (c), h {settings.h}"),
+        f"h {'free' if settings.h == 'held' else 'held'}: n = {other['params']['n']:.6g}, "
+        f"h = {other['params']['h']:.4g} m, θ = {other['theta_deg']:.3g}°; acceptable "
+        f"(θ ≤ {settings.threshold:g}°): {100 * steps['c:h-free']['acceptable_fraction']:.3g} % of the map")
+
+    d = steps["d"]
+    line, quantity = d["line"], d["tie_break"]["quantity"].replace("_", " ")
+    start_d = design_summary(run.config, carried["params"] | {"alpha": start["alpha"], "beta": start["beta"]})
+    alpha_beta = _map_png(
+        folder / "map-alpha-beta.png", run, "alpha_beta", carried["params"],
+        "step (d): θ over (α, β) at the step (c) design (Fig. 7)",
+        Marker(start["alpha"], start["beta"], start_d["theta_deg"], "start α, β"),
+        Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"], f"step (d): best {quantity}"),
+        f"θ depends on α + β only: the optimum is a line; red: its best split by {quantity}",
+        line=((line["from"]["alpha"], line["from"]["beta"]), (line["to"]["alpha"], line["to"]["beta"])),
+        line_label=f"α + β = {d['alpha_plus_beta']:.6g} rad")
+    return [n_h, alpha_beta]
+
+
+def _drawn(config: Config, label: str, theta_deg: float) -> dict:
+    design = design_from_config(config)
+    a, b = joint_points(design)
+    g = {key: float(getattr(design, key)[0]) for key in ("r_a", "r_b", "h", "H", "L", "alpha", "beta")}
+    subtitle = (f"θ = {theta_deg:.4g}°; n = {g['r_a'] / g['r_b']:.4g}, r_a = {g['r_a']:.4g} m, α = {g['alpha']:.4g}, "
+                f"β = {g['beta']:.4g} rad, L = {g['L']:.4g} m")
+    return {"label": label, "subtitle": subtitle, "a": a[0], "b": b[0]} | g
+
+
+def write_mechanism_figure(folder: Path, start: Config, final: Config, report: dict) -> Path:
+    from .plots_mechanism import mechanism_figure
+
+    path = folder / "mechanism.png"
+    mechanism_figure(path, [_drawn(start, "before", report["theta_start_deg"]),
+                            _drawn(final, "after", report["theta_final_deg"])],
+                     f"{start.display_name}: the mechanism before and after sspm optimize (neutral pose)")
+    return path
+
+
+def write_optimize_files(folder: Path, run: OptimizeRun, report: dict, final: Config, yaml_path: Path,
+                         yaml_text: str) -> list[dict]:
+    """Write every file; returns one ``{"path", "kind"}`` entry per file (the JSON summary last)."""
+    files = [{"path": str(write_text(yaml_path, yaml_text)), "kind": "optimised design (YAML config)"}]
+    n_h, alpha_beta = write_map_figures(folder, run, report)
+    files.append({"path": str(n_h), "kind": "step (c) map over (n, h) (PNG)"})
+    files.append({"path": str(alpha_beta), "kind": "step (d) map over (alpha, beta) (PNG)"})
+    mechanism = write_mechanism_figure(folder, run.config, final, report)
+    files.append({"path": str(mechanism), "kind": "before/after drawing, top and side view (PNG)"})
+    files.append({"path": str(folder / "optimize.json"), "kind": "summary (JSON)"})
+    return files
+
+
+def write_summary(folder: Path, report: dict) -> Path:
+    return write_json(folder / "optimize.json", report)
+

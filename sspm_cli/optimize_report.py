@@ -1,0 +1,107 @@
+"""Plain-data report and the optimised config of ``sspm optimize`` (no rendering library here).
+
+The optimised design is written as a copy of the input config's data (after ``--set``) with only
+``geometry`` replaced, floats in full precision (``repr``), so ``sspm evaluate`` of the file gives
+bit-identical numbers; the ``final`` report is computed from that very text, parsed back.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import yaml
+
+from .config import Config, parse_yaml, validate_config
+from .design import FIXED_H
+from .optimize import NEUTRAL_IN_STROKE, OptimizeRun
+from .report import evaluate_config
+
+NEUTRAL_IN_STROKE_LABEL = "neutral strut length within limits.stroke"
+
+
+def optimised_config_data(raw: dict, config: Config, point: dict) -> dict:
+    """The input config's data with its geometry at ``point`` (r_b kept, r_a = n r_b, the held length
+    kept) and the name ``<name> (optimised)``; every other section as given."""
+    g = config.geometry
+    held = "H" if g.constraint == FIXED_H else "L"
+    data = copy.deepcopy(raw)
+    data["name"] = f"{config.display_name} (optimised)"
+    data["geometry"] = {"r_b": float(g.r_b), "r_a": float(point["n"] * g.r_b), "alpha": float(point["alpha"]),
+                        "beta": float(point["beta"]), "h": float(point["h"]), "constraint": g.constraint,
+                        held: float(getattr(g, held))}
+    return data
+
+
+class _Dumper(yaml.SafeDumper):
+    """Sections as blocks, lists of numbers on one line (``inertia: [36.7, 40.0, 67.1]``)."""
+
+
+_Dumper.add_representer(list, lambda dumper, value: dumper.represent_sequence(
+    "tag:yaml.org,2002:seq", value, flow_style=True))
+
+
+def optimised_config_text(data: dict, header: list[str]) -> str:
+    """YAML text of ``data`` (PyYAML writes floats as ``repr``, which reads back exactly) under ``#``
+    header lines."""
+    body = yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=False, allow_unicode=True, width=100)
+    return "".join(f"# {line}\n" for line in header) + body
+
+
+def load_optimised(text: str, source: str) -> Config:
+    """The optimised config from its YAML text, validated as ``sspm evaluate`` would load it."""
+    return validate_config(parse_yaml(text, source), source)
+
+
+def _number(value):
+    return value if value is None or math.isfinite(value) else None
+
+
+def spec_shortfalls(specs: dict) -> list[dict]:
+    """The failing specs of a step's ``specs`` entry: name, value, required, relative margin."""
+    return [{"spec": name, "label": NEUTRAL_IN_STROKE_LABEL if name == NEUTRAL_IN_STROKE else name,
+             "value": entry["value"], "required": entry["required"], "margin": entry["margin"]}
+            for name, entry in specs.items() if not entry["ok"]]
+
+
+def optimize_report(run: OptimizeRun, start_report: dict, final_config: Config) -> dict:
+    """The ``sspm optimize --json`` object (``files`` added by the caller)."""
+    s = run.settings
+    final_report = evaluate_config(final_config)
+    last_specs = next((step["specs"] for step in reversed(run.steps) if "specs" in step), {})
+    binding = [name for name, entry in last_specs.items()
+               if entry["ok"] and entry["margin"] is not None and entry["margin"] < 1e-3]
+    verdict = ("all specifications met" if run.specs_ok and last_specs else
+               "no specifications given" if not last_specs else
+               "no design met every specification: " + "; ".join(
+                   f"{f['label']} {_format(f['value'])} vs required {_format(f['required'])} "
+                   f"(margin {100 * f['margin']:.3g} %)" if f["margin"] is not None else
+                   f"{f['label']} cannot be computed" for f in spec_shortfalls(last_specs)))
+    tie_break = next(step["tie_break"] for step in run.steps if step["step"] == "d")
+    return {
+        "name": run.config.display_name,
+        "limb": run.config.limb,
+        "struts": run.config.struts,
+        "constraint": run.config.geometry.constraint,
+        "settings": {"h": s.h, "alpha_beta": list(s.alpha_beta), "bounds": {k: list(v) for k, v in s.bounds.items()},
+                     "threshold_deg": s.threshold, "resolution": s.resolution, "tie_break": s.tie_break,
+                     "tie_break_used": tie_break["quantity"], "max_iterations": s.max_iterations,
+                     "minimizer": s.minimizer, "free_in_iterations": list(s.free)},
+        "start": start_report,
+        "final": final_report,
+        "theta_start_deg": start_report["theta_deg"],
+        "theta_final_deg": final_report["theta_deg"],
+        "steps": run.steps,
+        "iterations": run.iterations,
+        "iteration_log": run.iteration_log,
+        "stop_reason": run.stop_reason,
+        "specs_ok": run.specs_ok,
+        "failing": spec_shortfalls(last_specs),
+        "binding": binding,
+        "verdict": verdict,
+        "seconds": run.seconds,
+    }
+
+
+def _format(value) -> str:
+    return "-" if value is None else f"{value:.4g}"

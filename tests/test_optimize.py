@@ -1,0 +1,259 @@
+"""sspm optimize: the procedure (a)-(e) end to end, checked against direct evaluations of the designs
+it reports (theta by hand-built designs, specs of configs loaded from scratch), the written config
+reloaded by ``sspm evaluate``, and the exit codes."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from conftest import assert_bad_input, run_sspm
+from sspm_cli.config import bundled_configs, load_config, parse_yaml
+from sspm_cli.design import make_design
+from sspm_cli.model import evaluate
+from sspm_cli.optimize import NAN_MARGIN, best_split, line_splits, violation
+from sspm_cli.optimize_report import optimised_config_text
+from sspm_cli.spec_report import config_specs
+
+FAST = ["--set", "optimize.resolution=61"]
+NO_SPECS = ["--set", "specs={}"]
+
+
+def direct_theta_deg(config, **values):
+    """theta (deg) of one design built by hand from the config's numbers and ``values`` (n, alpha, beta, h)."""
+    g = config.geometry
+    ixx, iyy, izz = config.payload.inertia
+    n = values.get("n", g.radius_a / g.r_b)
+    held = {"H": g.H} if g.constraint == "fixed_H" else {"L": g.L}
+    design = make_design(config.p, r_a=n * g.r_b, r_b=g.r_b, alpha=values.get("alpha", g.alpha),
+                         beta=values.get("beta", g.beta), h=values.get("h", g.h), mass=config.payload.mass,
+                         Ixx=ixx, Iyy=iyy, Izz=izz, weights=np.asarray(config.effective_weights()),
+                         constraint=g.constraint, **held)
+    return np.degrees(evaluate(design, parts=False).theta)
+
+
+def optimize(tmp_path, *args, expect=0):
+    out = tmp_path / "run"
+    result = run_sspm("optimize", *args, "--out", str(out), "--json")
+    assert result.returncode == expect, result.stderr
+    return json.loads(result.stdout), out, result
+
+
+def steps_by_name(report):
+    return {step["step"]: step for step in report["steps"]}
+
+
+def evaluate_written(path):
+    result = run_sspm("evaluate", str(path), "--json")
+    assert result.returncode in (0, 3), result.stderr
+    return json.loads(result.stdout)
+
+
+def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(tmp_path):
+    """Without specs the procedure stops at step (d); the h-held optimum of step (c) is below the
+    paper's 1.40 deg (n = 0.95), it is a minimum of theta along n (a dense grid does no better, its
+    neighbours are higher), and ``sspm evaluate`` of the written YAML gives the reported theta exactly."""
+    report, out, _ = optimize(tmp_path, "case_a", *FAST, *NO_SPECS)
+    step = steps_by_name(report)["c:h-held"]
+    config = load_config("case_a", ["geometry.alpha=0", "geometry.beta=0"])
+    n = step["params"]["n"]
+    assert step["params"]["h"] == -0.16 and step["params"]["alpha"] == 0 and step["params"]["beta"] == 0
+    assert step["theta_deg"] < 1.40 and 0.95 < n < 1.0
+    assert float(direct_theta_deg(config, n=0.95)[0]) == pytest.approx(1.406, abs=5e-4)  # the paper's point
+    assert abs(float(direct_theta_deg(config, n=n)[0]) - step["theta_deg"]) < 1e-12
+    grid = direct_theta_deg(config, n=np.linspace(0.9, 1.0, 20001))
+    assert step["theta_deg"] <= np.nanmin(grid) + 1e-12
+    assert np.all(direct_theta_deg(config, n=np.array([n - 1e-5, n + 1e-5])) > step["theta_deg"])
+    # the map's start point is the paper's white point (26.38 deg in this model, MODEL.md)
+    assert step["theta_at_start_deg"] == pytest.approx(26.38, abs=5e-3)
+
+    written = out / "optimised.yaml"
+    assert str(written) in report["files"]
+    reloaded = evaluate_written(written)
+    assert reloaded["theta_deg"] == report["final"]["theta_deg"] == report["steps"][-1]["theta_deg"]
+    assert reloaded["name"] == "Case A (optimised)"
+    # the written config is the input with only the geometry changed
+    data = parse_yaml(written.read_text(), "written")
+    original = parse_yaml(bundled_configs()["case_a"].read_text(), "bundled")
+    assert {k: v for k, v in data.items() if k not in ("name", "geometry", "specs", "optimize")} == \
+           {k: v for k, v in original.items() if k not in ("name", "geometry", "specs")}
+    assert data["specs"] == {} and data["optimize"] == {"resolution": 61}  # the --set values travel with it
+    assert data["geometry"]["r_b"] == 1.2 and data["geometry"]["L"] == 1.83 and "n" not in data["geometry"]
+    assert report["specs_ok"] and report["iterations"] == 1
+
+
+def test_h_free_variant_is_reported_and_not_worse(tmp_path):
+    report, _, _ = optimize(tmp_path, "case_a", *FAST, *NO_SPECS, "--set", "optimize.h=free")
+    steps = steps_by_name(report)
+    free, held = steps["c:h-free"], steps["c:h-held"]
+    assert free["carried"] and not held["carried"]
+    assert free["theta_deg"] <= held["theta_deg"]
+    config = load_config("case_a", ["geometry.alpha=0", "geometry.beta=0"])
+    assert abs(float(direct_theta_deg(config, n=free["params"]["n"], h=free["params"]["h"])[0])
+               - free["theta_deg"]) < 1e-12
+    # step (d) starts from the h-free design
+    assert steps["d"]["params"]["n"] == free["params"]["n"] and steps["d"]["params"]["h"] == free["params"]["h"]
+    # the acceptable region: a fraction of the (n, h) map with its extent
+    assert 0 < free["acceptable_fraction"] < 1 and free["acceptable_extent"]["n"][1] == 1.0
+
+
+def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(tmp_path):
+    """Case B: theta is constant along the reported line (direct evaluation at its ends), the chosen
+    split lies on it, and it has the largest strut clearance of the splits (specs of configs loaded
+    from scratch)."""
+    report, _, _ = optimize(tmp_path, "case_b", *FAST)
+    d = steps_by_name(report)["d"]
+    line, tie = d["line"], d["tie_break"]
+    s = d["alpha_plus_beta"]
+    assert 0.1 < s < 0.6 and line["alpha_plus_beta"] == s
+    assert tie["quantity"] == "strut_clearance" and tie["sense"] == "max"
+    chosen = d["params"]
+    assert chosen["alpha"] + chosen["beta"] == pytest.approx(s, abs=1e-15)
+    config = load_config("case_b")
+    n = chosen["n"]
+    ends = [direct_theta_deg(config, n=n, alpha=end["alpha"], beta=end["beta"])[0] for end in (line["from"], line["to"])]
+    assert ends == pytest.approx([d["line_theta_deg"]] * 2, rel=1e-9)
+    assert d["theta_deg"] == pytest.approx(d["line_theta_deg"], rel=1e-9)
+    # every split of the line, evaluated independently: the chosen one has the largest clearance
+    alpha = np.array([split["alpha"] for split in tie["splits"]])
+    assert alpha[0] == pytest.approx(line["from"]["alpha"]) and alpha[-1] == pytest.approx(line["to"]["alpha"])
+    clearance = []
+    for split in tie["splits"][::4] + [tie["chosen"]]:
+        cfg = load_config("case_b", [f"geometry.n={n!r}", f"geometry.alpha={split['alpha']!r}",
+                                     f"geometry.beta={split['beta']!r}"])
+        clearance.append(float(config_specs(cfg).values["strut_clearance"][0]))
+    assert clearance[-1] == pytest.approx(tie["chosen"]["value"], abs=1e-12)
+    assert clearance[-1] >= max(clearance[:-1]) - 1e-12
+    assert tie["chosen"]["value"] == max(split["value"] for split in tie["splits"])
+
+
+def test_a_failing_spec_forces_a_second_iteration(tmp_path):
+    """Case A's step (d) design has condition number 2.02: asking for at most 2.0 makes step (e)
+    fail, and the constrained iteration finds a design that meets it (checked by loading it)."""
+    report, out, _ = optimize(tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}")
+    steps = steps_by_name(report)
+    assert steps["e"]["failing"] == ["condition_number"] and steps["e"]["specs"]["condition_number"]["value"] > 2.0
+    assert report["iterations"] == 2 and "e:iteration-2" in steps
+    assert steps["e:iteration-2"]["constraints"] == ["condition_number"]
+    assert report["specs_ok"] and report["failing"] == []
+    reloaded = evaluate_written(out / "optimised.yaml")
+    assert reloaded["specs"]["condition_number"]["value"] <= 2.0
+    assert reloaded["theta_deg"] == report["final"]["theta_deg"]
+    # the constraint costs some decoupling, but far less than the start design has
+    assert steps["d"]["theta_deg"] < reloaded["theta_deg"] < report["start"]["theta_deg"]
+    assert [entry["iteration"] for entry in report["iteration_log"]] == [1, 2]
+
+
+def test_a_spec_that_cannot_be_met_says_so_and_exits_3(tmp_path):
+    report, out, result = optimize(tmp_path, "case_a", *FAST, "--set", "specs={workspace_volume: 1000}",
+                                   "--set", "optimize.max_iterations=3", expect=3)
+    assert not report["specs_ok"]
+    assert [f["spec"] for f in report["failing"]] == ["workspace_volume"]
+    failing = report["failing"][0]
+    assert failing["required"] == 1000 and failing["margin"] == pytest.approx(failing["value"] / 1000 - 1)
+    # the constrained iterations pushed the volume well beyond the start's, as far as they could
+    assert report["start"]["specs"]["workspace_volume"]["value"] < failing["value"] < 1000
+    assert "workspace_volume" in report["verdict"] and "no design met" in report["verdict"]
+    assert "no design met" in result.stderr
+    assert 2 <= report["iterations"] <= 3
+    # the best design found is still written, and is what the report says
+    reloaded = evaluate_written(out / "optimised.yaml")
+    assert reloaded["specs"]["workspace_volume"]["value"] == pytest.approx(failing["value"], rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["case_b", "simona"])
+def test_bundled_cases_run_end_to_end(tmp_path, name):
+    report, out, result = optimize(tmp_path, name, *FAST)
+    assert {"start", "final", "steps", "iterations", "specs_ok", "files"} <= set(report)
+    assert [s["step"] for s in report["steps"]][:6] == ["a", "b", "c:h-free", "c:h-held", "d", "e"]
+    assert all(s["step"].startswith("e:iteration-") for s in report["steps"][6:])
+    assert report["specs_ok"] and report["final"]["specs_summary"]["passed"]
+    assert report["theta_final_deg"] < report["theta_start_deg"]
+    reloaded = evaluate_written(out / "optimised.yaml")
+    assert reloaded["theta_deg"] == report["final"]["theta_deg"] == report["steps"][-1]["theta_deg"]
+    assert reloaded["design"] == report["final"]["design"]
+    for suffix in ("optimised.yaml", "map-n-h.png", "map-alpha-beta.png", "mechanism.png", "optimize.json"):
+        assert (out / suffix).stat().st_size > 0 and str(out / suffix) in report["files"]
+    for png in ("map-n-h.png", "map-alpha-beta.png", "mechanism.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads((out / "optimize.json").read_text())["final"]["theta_deg"] == report["final"]["theta_deg"]
+    assert "step (c)" in result.stderr and "step (d)" in result.stderr  # progress on stderr
+    # the start is the config itself (the evaluate JSON of it)
+    assert report["start"]["theta_deg"] == evaluate_written(bundled_configs()[name])["theta_deg"]
+
+
+def test_tables_and_default_folder(tmp_path):
+    result = run_sspm("optimize", "case_b", *FAST, *NO_SPECS, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    for text in ("Step (a)", "Step (b)", "Step (c), h-free", "Step (c), h-held", "Step (d)", "before and after",
+                 "optimal line"):
+        assert text in result.stdout
+    assert (tmp_path / "sspm-out" / "case_b" / "optimised.yaml").exists()
+
+
+def test_never_overwrites_the_input_config(tmp_path):
+    config = tmp_path / "optimised.yaml"
+    shutil.copy(bundled_configs()["case_b"], config)
+    before = config.read_bytes()
+    result = run_sspm("optimize", str(config), *FAST, *NO_SPECS, "--out", str(tmp_path), "--json")
+    assert result.returncode == 0, result.stderr
+    assert config.read_bytes() == before
+    assert (tmp_path / "optimised_optimised.yaml").exists()
+    assert str(tmp_path / "optimised_optimised.yaml") in json.loads(result.stdout)["files"]
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("optimize.tie_break=clearance", "optimize.tie_break: Input should be"),
+    ("optimize.h=fixed", "optimize.h: Input should be 'held' or 'free'"),
+    ("optimize.bounds.n=[1, 0.5]", "optimize.bounds.n: give [lo, hi] with finite lo < hi"),
+    ("optimize.bounds.n=[0, 1]", "optimize.bounds.n: n = r_a / r_b must be > 0"),
+    ("optimize.bounds.alpha=[1.2, 1.3]", "optimize.bounds.alpha: lo = 1.2 must be < 0.99 pi/p"),
+    ("optimize.alpha_beta=[0.5, 0.5471975511965976]", "optimize.alpha_beta: alpha + beta = pi/p"),
+    ("optimize.alpha_beta=[0.1]", "optimize.alpha_beta"),
+    ("optimize.max_iterations=0", "optimize.max_iterations: Input should be greater than or equal to 1"),
+    ("optimize.resolution=5", "optimize.resolution: Input should be greater than or equal to 11"),
+    ("optimize.minimizer=SLSQP", "optimize.minimizer: Input should be 'COBYQA' or 'COBYLA'"),
+    ("optimize.threshold=95", "optimize.threshold: Input should be less than 90"),
+    ("optimize.treshold=5", "optimize.treshold: unknown key; did you mean 'threshold'?"),
+])
+def test_bad_optimize_input(tmp_path, setting, message):
+    out = tmp_path / "never"
+    result = run_sspm("optimize", "case_a", "--set", setting, "--out", str(out))
+    assert_bad_input(result, message, out)
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_best_split_sense_nan_and_ties():
+    assert best_split([1.0, 3.0, 2.0], "max") == 1
+    assert best_split([1.0, 3.0, 2.0], "min") == 0
+    assert best_split([np.nan, 1.0, np.nan], "min") == 1
+    assert best_split([5.0, 5.0, 5.0, 5.0, 5.0], "max") == 2          # ties: the middle of the line
+    assert best_split([1.0, 9.0, 2.0], "max", np.array([True, False, True])) == 2
+
+
+def test_line_splits_stay_in_the_box():
+    bounds = {"alpha": (0.0, 0.5), "beta": (0.1, 0.5)}
+    alpha, beta = line_splits(0.7, bounds, 11)
+    assert alpha[0] == pytest.approx(0.2) and alpha[-1] == pytest.approx(0.5)
+    np.testing.assert_allclose(alpha + beta, 0.7, atol=1e-15)
+    assert np.all((beta >= 0.1 - 1e-15) & (beta <= 0.5 + 1e-15))
+    corner, _ = line_splits(0.1, bounds, 11)  # the line touches the box in one corner
+    assert corner.tolist() == [0.0]
+
+
+def test_violation_sums_shortfalls_and_counts_nan():
+    margins = {"a": np.array([0.1, -0.2, np.nan]), "b": np.array([-0.05, 0.0, 0.3])}
+    np.testing.assert_allclose(violation(margins), [0.05, 0.2, -NAN_MARGIN])
+    np.testing.assert_allclose(violation(margins, ["b"]), [0.05, 0.0, 0.0])
+
+
+def test_config_text_reads_back_bit_for_bit(rng):
+    values = rng.uniform(-3, 3, 200) * 10.0 ** rng.integers(-12, 12, 200)
+    data = {"name": "x", "geometry": {f"v{k}": float(v) for k, v in enumerate(values)}, "list": [float(v) for v in values[:5]]}
+    back = parse_yaml(optimised_config_text(data, ["header"]), "test")
+    assert back == data and all(math.copysign(1, a) == math.copysign(1, b) for a, b in zip(
+        back["geometry"].values(), data["geometry"].values()))
