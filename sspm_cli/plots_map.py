@@ -84,8 +84,7 @@ def _label_bar(bar, norm, threshold_deg) -> None:
 def _heat(ax, x, y, theta, norm, threshold_deg, mask):
     """One heatmap panel: theta (len(x), len(y)) as colour, masked cells grey and hatched, and the
     threshold contour drawn white over black so it reads on any colour."""
-    cmap = plt.get_cmap(CMAP).copy()
-    cmap.set_bad(MASK_COLOR)
+    cmap = plt.get_cmap(CMAP).with_extremes(bad=MASK_COLOR)
     image = ax.imshow(np.ma.masked_invalid(theta.T), origin="lower", extent=_extent(x, y), aspect="auto",
                       interpolation="nearest", cmap=cmap, norm=norm)
     X, Y = np.meshgrid(x, y, indexing="ij")

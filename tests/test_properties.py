@@ -1,6 +1,7 @@
 """Property-based tests over random valid and invalid configs (hypothesis), in-process for speed."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import yaml
@@ -89,3 +90,26 @@ def test_invalid_configs_are_bad_input(tmp_path, config, corruption):
     result = _run(tmp_path, config)
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output
+
+
+COMMAND_ARGS = {
+    "map": ["map", "--config", "{path}", "--params", "n,h", "--resolution", "7", "--json", "--out", "{out}"],
+    "tolerance": ["tolerance", "{path}", "--samples", "30", "--json", "--out", "{out}"],
+    "simulate": ["simulate", "{path}", "--duration", "0.05", "--json", "--out", "{out}"],
+    "export": ["export", "{path}", "--json", "--out", "{out}"],
+}
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(config=valid_configs(), command=st.sampled_from(sorted(COMMAND_ARGS)))
+def test_no_command_crashes_on_valid_configs(tmp_path, config, command):
+    config["legs"] = {"stiffness": 1e6}
+    path = tmp_path / "random.yaml"
+    path.write_text(yaml.safe_dump(config))
+    args = [a.replace("{path}", str(path)).replace("{out}", str(tmp_path / "out")) for a in COMMAND_ARGS[command]]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, (result.exit_code, result.output[-2000:], repr(result.exception))
+    report = json.loads(result.stdout)
+    files = report["files"]
+    files = files if isinstance(files, list) else list(files.values())
+    assert files and all(Path(str(f)).exists() for f in files)
