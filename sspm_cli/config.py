@@ -317,7 +317,7 @@ class Optimize(BaseModel):
     tie_break: Literal[tuple(OPTIMIZE_TIE_BREAKS)] = Field(
         "strut_clearance", description="the step (e) quantity that chooses the split of alpha + beta = s*")
     max_iterations: int = Field(5, ge=1, le=50, description="design iterations (b)-(e), the first included")
-    minimizer: Literal["COBYQA", "COBYLA"] = Field("COBYQA", description="scipy.optimize.minimize method of the "
+    minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
                                                                          "constrained iterations")
 
     @field_validator("alpha_beta")

@@ -13,7 +13,8 @@
 - (e): the step (e) specifications (:mod:`sspm_cli.specs`).  If one fails, the procedure returns to
   (b)-(d) as one constrained problem: minimise theta over the free parameters (n, [h], alpha, beta)
   within ``optimize.bounds`` subject to ``margin >= 0`` of every spec that has failed so far
-  (constraints accumulate), with SciPy's derivative-free ``COBYQA`` (or ``COBYLA``).  theta has
+  (constraints accumulate), with SciPy's derivative-free ``COBYLA`` (or ``COBYQA``; its quadratic
+  models cope worse with the kinks of the specs, which are minima over struts and poses).  theta has
   V-shaped minima (the ``|D_ij|`` of eq. 17), so the minimiser works on the smooth epigraph form
   ``min t_1 + t_2`` with ``t_k >= +-G_k``, ``tan(theta) = |G_1| + |G_2|`` (as the map's polish).
   Each iteration starts from the best point of everything evaluated so far: a batched screen over
@@ -358,7 +359,7 @@ class _Problem:
 
 def constrained_minimum(problem: _Problem, start: dict, method: str) -> dict:
     """Minimise theta subject to ``margin >= MARGIN_TARGET`` of ``problem.names`` from ``start``
-    (SciPy ``COBYQA`` or ``COBYLA`` on the epigraph ``min t_1 + t_2``, ``t_k >= +-G_k``)."""
+    (SciPy ``COBYLA`` or ``COBYQA`` on the epigraph ``min t_1 + t_2``, ``t_k >= +-G_k``)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
 
     d = len(problem.free)
@@ -445,8 +446,8 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
                 "held": start | {"n": held_best["n"], "alpha": alpha0, "beta": beta0}}
     for name, best, result in (("free", free_best, free_map), ("held", held_best, held_map)):
         region = acceptable_region(result, settings.threshold)
-        steps.append(_step(f"c:h-{name}", f"theta over (n, h), h {name}" + (
-            f" at {start['h']:.6g} m" if name == "held" else ""), config, variants[name],
+        steps.append(_step(f"c:h-{name}", f"theta over (n, h) at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
+                           + (f" at {start['h']:.6g} m" if name == "held" else ""), config, variants[name],
             free=["n", "h"] if name == "free" else ["n"], carried=name == settings.h,
             grid_best=best["grid"], refined_theta_deg=best["theta_deg"],
             theta_at_start_deg=theta_flat_start,
@@ -520,8 +521,8 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
                     "minimizer_violation": float(violation(pool.margins)[result_index]),
                     "evaluations": problem.evaluations, "design": point, "theta_deg": float(pool.theta_deg[best]),
                     "failing": failing, "violation": v, "seconds": time.perf_counter() - t0})
-        steps.append(_step(f"e:iteration-{iteration}", f"iteration {iteration}: theta minimised subject to "
-                           f"{', '.join(constraints)}", config, point, free=list(settings.free),
+        steps.append(_step(f"e:iteration-{iteration}", f"theta minimised subject to {', '.join(constraints)}",
+                           config, point, free=list(settings.free),
                            constraints=list(constraints), specs=specs, failing=failing, iteration=iteration,
                            minimizer=settings.minimizer, evaluations=problem.evaluations))
         final_index = best

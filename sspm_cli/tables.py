@@ -395,7 +395,7 @@ def optimize_step_tables(report: dict) -> list[Table]:
     tables = []
     for step in report["steps"]:
         key = step["step"]
-        head = f"Step ({key})" if ":" not in key else f"Step ({key.split(':')[0]}), {key.split(':', 1)[1]}"
+        head = f"Step ({key})" if ":" not in key else (f"Step ({key[0]}), " + key.split(":", 1)[1].replace("-", " "))
         title = f"{head}: {step['title']}"
         theta = ("theta", f"{_optimize_theta(step['theta_deg'])} (delta {step['delta']:.4g})")
         if key == "a":

@@ -131,10 +131,13 @@ def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(tmp_path)
     assert tie["chosen"]["value"] == max(split["value"] for split in tie["splits"])
 
 
-def test_a_failing_spec_forces_a_second_iteration(tmp_path):
+@pytest.mark.parametrize("minimizer", ["COBYLA", "COBYQA"])
+def test_a_failing_spec_forces_a_second_iteration(tmp_path, minimizer):
     """Case A's step (d) design has condition number 2.02: asking for at most 2.0 makes step (e)
     fail, and the constrained iteration finds a design that meets it (checked by loading it)."""
-    report, out, _ = optimize(tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}")
+    report, out, _ = optimize(tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}",
+                              "--set", f"optimize.minimizer={minimizer}")
+    assert report["settings"]["minimizer"] == minimizer
     steps = steps_by_name(report)
     assert steps["e"]["failing"] == ["condition_number"] and steps["e"]["specs"]["condition_number"]["value"] > 2.0
     assert report["iterations"] == 2 and "e:iteration-2" in steps
@@ -189,7 +192,7 @@ def test_bundled_cases_run_end_to_end(tmp_path, name):
 def test_tables_and_default_folder(tmp_path):
     result = run_sspm("optimize", "case_b", *FAST, *NO_SPECS, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    for text in ("Step (a)", "Step (b)", "Step (c), h-free", "Step (c), h-held", "Step (d)", "before and after",
+    for text in ("Step (a)", "Step (b)", "Step (c), h free", "Step (c), h held", "Step (d)", "before and after",
                  "optimal line"):
         assert text in result.stdout
     assert (tmp_path / "sspm-out" / "case_b" / "optimised.yaml").exists()
@@ -216,7 +219,7 @@ def test_never_overwrites_the_input_config(tmp_path):
     ("optimize.alpha_beta=[0.1]", "optimize.alpha_beta"),
     ("optimize.max_iterations=0", "optimize.max_iterations: Input should be greater than or equal to 1"),
     ("optimize.resolution=5", "optimize.resolution: Input should be greater than or equal to 11"),
-    ("optimize.minimizer=SLSQP", "optimize.minimizer: Input should be 'COBYQA' or 'COBYLA'"),
+    ("optimize.minimizer=SLSQP", "optimize.minimizer: Input should be 'COBYLA' or 'COBYQA'"),
     ("optimize.threshold=95", "optimize.threshold: Input should be less than 90"),
     ("optimize.treshold=5", "optimize.treshold: unknown key; did you mean 'threshold'?"),
 ])
