@@ -514,25 +514,21 @@ def optimize(
 
     Example: sspm optimize case_a --set optimize.h=free --out my_run/
     """
-    from .config import find_config, read_config_data, apply_overrides, validate_config
+    from .config import apply_overrides, find_config, read_config_data
     from .optimize import run_optimize
     from .optimize_files import optimised_config_path, write_optimize_files, write_summary
     from .optimize_report import load_optimised, optimize_report, optimised_config_data, optimised_config_text
     from .report import evaluate_config
     from .tables import optimize_tables
 
+    cfg = load_config(config, set_)
     source_path = Path(find_config(config))
     raw, source = read_config_data(config)
-    if set_ and isinstance(raw, dict):
-        raw = apply_overrides(raw, set_, source)
-    cfg = validate_config(raw, source)
-    if cfg.name is None:
-        cfg = cfg.model_copy(update={"name": Path(source).stem})
-    folder = out if out is not None else Path("sspm-out") / source_path.stem
+    raw = apply_overrides(raw, set_, source)  # the data the optimised config is a copy of
+    folder = prepare_folder(out if out is not None else Path("sspm-out") / source_path.stem)
     stderr.print(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2", highlight=False)
     run = run_optimize(cfg, progress=lambda text: stderr.print(text, highlight=False))
 
-    folder = prepare_folder(folder)
     yaml_path = optimised_config_path(folder, source_path)
     data = optimised_config_data(raw, cfg, run.final)
     start_report = evaluate_config(cfg)

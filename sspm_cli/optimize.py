@@ -37,8 +37,8 @@ from typing import Callable
 
 import numpy as np
 
-from .config import OPTIMIZE_TIE_BREAKS, Config, design_from_config
-from .coupling_map import (MapResult, acceptable_region, alpha_beta_segment, config_point, coupling_map,
+from .config import OPTIMIZE_TIE_BREAKS, Config, ConfigError, design_from_config
+from .coupling_map import (acceptable_region, alpha_beta_segment, config_point, coupling_map,
                            design_values, refine_map)
 from .design import FIXED_H, Design
 from .joints import PARTS
@@ -408,6 +408,84 @@ def _resplit(pool: Pool, config: Config, index: int, settings: Settings, tie: st
     return int(indices[best_split(pool.tie_value[indices], OPTIMIZE_TIE_BREAKS[tie], allowed)])
 
 
+class OptimizeError(ConfigError):
+    """A run that cannot proceed, phrased as the one line the user sees."""
+
+
+def _steps_a_b(config: Config, start: dict) -> list[dict]:
+    """(a) limb type and weights, (b) the optimisation constraint: both from the config."""
+    held = "H" if config.geometry.constraint == FIXED_H else "L"
+    return [_step("a", "limb type and joint weights", config, start, limb=config.limb,
+                  weights=[None if w is None else float(w) for w in config.damping.weights],
+                  effective_weights=config.effective_weights(), free_weights=list(FREE_WEIGHTS[config.limb])),
+            _step("b", f"optimisation constraint: option {'a' if held == 'H' else 'b'} ({held} held)", config,
+                  start, constraint=config.geometry.constraint, held=held,
+                  held_value=float(getattr(config.geometry, held)), mass=config.payload.mass,
+                  inertia=list(config.payload.inertia))]
+
+
+def _step_c(config: Config, settings: Settings, start: dict, maps: dict, say) -> tuple[list[dict], dict]:
+    """(c) theta over (n, h) at alpha, beta = alpha_beta, h free (2-D map) and h held (1-D map over n),
+    each refined; returns the two step records and the two designs by variant."""
+    alpha0, beta0 = settings.alpha_beta
+    flat_point = start | {"alpha": alpha0, "beta": beta0}
+    flat = point_config(config, flat_point)
+    ranges = {name: settings.bounds[name] for name in ("n", "h")}
+    say(f"step (c): theta over (n, h) at alpha = {alpha0:g}, beta = {beta0:g} rad, "
+        f"{settings.resolution} x {settings.resolution} designs")
+    maps["n_h"] = coupling_map(flat, ("n", "h"), ranges, settings.resolution)
+    maps["n"] = coupling_map(flat, ("n",), {"n": ranges["n"]}, settings.resolution)
+    bests = {"free": refine_map(maps["n_h"]), "held": refine_map(maps["n"])}
+    if bests["free"] is None or bests["held"] is None:
+        raise OptimizeError(f"{config.display_name}: every design of the step (c) map is masked (no valid "
+                            f"geometry); widen optimize.bounds.n or optimize.bounds.h")
+    theta_at_start = design_summary(flat, flat_point)["theta_deg"]
+    variants = {"free": flat_point | {"n": bests["free"]["n"], "h": bests["free"]["h"]},
+                "held": flat_point | {"n": bests["held"]["n"]}}
+    steps = []
+    for name, result in (("free", maps["n_h"]), ("held", maps["n"])):
+        best = bests[name]
+        steps.append(_step(
+            f"c:h-{name}", f"theta over (n, h) at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
+            + (f" at {start['h']:.6g} m" if name == "held" else ""), config, variants[name],
+            free=list(result.params), carried=name == settings.h, grid_best=best["grid"],
+            refined_theta_deg=best["theta_deg"], theta_at_start_deg=theta_at_start,
+            ranges={k: list(ranges[k]) for k in result.params}, resolution=list(result.resolution),
+            threshold_deg=settings.threshold, **acceptable_region(result, settings.threshold)))
+    return steps, variants
+
+
+def _step_d(config: Config, settings: Settings, carried: dict, tie: str, tie_note, pool: Pool, maps: dict,
+            say) -> tuple[dict, int]:
+    """(d) theta over (alpha, beta) at the step (c) design: the line alpha + beta = s*, split by the
+    tie-break at :data:`SPLITS` points; returns the step record and the chosen design's pool index."""
+    say(f"step (d): theta over (alpha, beta) at n = {carried['n']:.6g}, h = {carried['h']:.6g} m")
+    ranges = {name: settings.bounds[name] for name in ("alpha", "beta")}
+    maps["alpha_beta"] = result = coupling_map(point_config(config, carried), ("alpha", "beta"), ranges,
+                                               settings.resolution)
+    best = refine_map(result)
+    if best is None or best["line"] is None:
+        raise OptimizeError(f"{config.display_name}: every design of the step (d) map is masked; narrow "
+                            f"optimize.bounds.alpha and optimize.bounds.beta")
+    s_star = best["alpha_plus_beta"]
+    alpha, beta = line_splits(s_star, settings.bounds)
+    say(f"step (d): alpha + beta = {s_star:.6g} rad; splitting it by {tie} at {alpha.size} point"
+        + ("s" if alpha.size > 1 else ""))
+    indices = _evaluate_into(pool, config, _with_split(carried, alpha, beta), tie, "d:split")
+    chosen = int(indices[best_split(pool.tie_value[indices], OPTIMIZE_TIE_BREAKS[tie])])
+    point = pool.point(chosen)
+    tie_break = {"quantity": tie, "sense": OPTIMIZE_TIE_BREAKS[tie], "note": tie_note,
+                 "splits": [{"alpha": float(a), "beta": float(b), "value": _finite(v)}
+                            for a, b, v in zip(alpha, beta, pool.tie_value[indices])],
+                 "chosen": {"alpha": point["alpha"], "beta": point["beta"], "value": _finite(pool.tie_value[chosen])}}
+    step = _step("d", "theta over (alpha, beta): the optimal line alpha + beta = s*, split by the tie-break",
+                 config, point, line=best["line"], alpha_plus_beta=s_star, line_theta_deg=best["theta_deg"],
+                 tie_break=tie_break, ranges={k: list(v) for k, v in ranges.items()},
+                 resolution=list(result.resolution), threshold_deg=settings.threshold,
+                 **acceptable_region(result, settings.threshold))
+    return step, chosen
+
+
 def run_optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeRun:
     """Steps (a)-(e) of section 5.2 on ``config`` (module docstring)."""
     say = progress or (lambda text: None)
@@ -415,128 +493,69 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     settings = resolve_settings(config)
     start = start_point(config)
     tie, tie_note = tie_break_name(config, settings)
-    required = required_specs(config)
-    steps, maps = [], {}
-
-    # (a) limb type and weights, (b) the optimisation constraint
-    steps.append(_step("a", "limb type and joint weights", config, start, limb=config.limb,
-                       weights=[None if w is None else float(w) for w in config.damping.weights],
-                       effective_weights=config.effective_weights(), free_weights=list(FREE_WEIGHTS[config.limb])))
-    held = "H" if config.geometry.constraint == FIXED_H else "L"
-    steps.append(_step("b", f"optimisation constraint: option {'a' if held == 'H' else 'b'} ({held} held)", config,
-                       start, constraint=config.geometry.constraint, held=held,
-                       held_value=float(getattr(config.geometry, held)), mass=config.payload.mass,
-                       inertia=list(config.payload.inertia)))
-
-    # (c) theta over (n, h) at alpha, beta = alpha_beta: h free (2-D) and h held (1-D over n)
-    alpha0, beta0 = settings.alpha_beta
-    flat = point_config(config, start | {"alpha": alpha0, "beta": beta0})
-    ranges = {name: settings.bounds[name] for name in ("n", "h")}
-    say(f"step (c): theta over (n, h) at alpha = {alpha0:g}, beta = {beta0:g} rad, "
-        f"{settings.resolution} x {settings.resolution} designs")
-    free_map = coupling_map(flat, ("n", "h"), ranges, settings.resolution)
-    free_best = refine_map(free_map)
-    held_map = coupling_map(flat, ("n",), {"n": ranges["n"]}, settings.resolution)
-    held_best = refine_map(held_map)
-    maps["n_h"], maps["n"] = free_map, held_map
-    if free_best is None or held_best is None:
-        raise ValueError("every design of the step (c) map is invalid")  # the config's own design is valid
-    theta_flat_start = design_summary(flat, start | {"alpha": alpha0, "beta": beta0})["theta_deg"]
-    variants = {"free": start | {"n": free_best["n"], "h": free_best["h"], "alpha": alpha0, "beta": beta0},
-                "held": start | {"n": held_best["n"], "alpha": alpha0, "beta": beta0}}
-    for name, best, result in (("free", free_best, free_map), ("held", held_best, held_map)):
-        region = acceptable_region(result, settings.threshold)
-        steps.append(_step(f"c:h-{name}", f"theta over (n, h) at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
-                           + (f" at {start['h']:.6g} m" if name == "held" else ""), config, variants[name],
-            free=["n", "h"] if name == "free" else ["n"], carried=name == settings.h,
-            grid_best=best["grid"], refined_theta_deg=best["theta_deg"],
-            theta_at_start_deg=theta_flat_start,
-            ranges={k: list(ranges[k]) for k in result.params}, resolution=list(result.resolution),
-            threshold_deg=settings.threshold, **region))
-
-    # (d) theta over (alpha, beta) at the carried step (c) design: the line alpha + beta = s*
+    maps, pool = {}, Pool()
+    steps = _steps_a_b(config, start)
+    c_steps, variants = _step_c(config, settings, start, maps, say)
+    steps += c_steps
     carried = variants[settings.h]
-    design_c = point_config(config, carried)
-    say(f"step (d): theta over (alpha, beta) at n = {carried['n']:.6g}, h = {carried['h']:.6g} m")
-    ab_ranges = {name: settings.bounds[name] for name in ("alpha", "beta")}
-    ab_map = coupling_map(design_c, ("alpha", "beta"), ab_ranges, settings.resolution)
-    ab_best = refine_map(ab_map)
-    maps["alpha_beta"] = ab_map
-    s_star = ab_best["alpha_plus_beta"]
-    alpha, beta = line_splits(s_star, settings.bounds)
-    pool = Pool()
-    say(f"step (d): alpha + beta = {s_star:.6g} rad; splitting it by {tie} at {alpha.size} points")
-    split_indices = _evaluate_into(pool, config, _with_split(carried, alpha, beta), tie, "d:split")
-    chosen = int(split_indices[best_split(pool.tie_value[split_indices], OPTIMIZE_TIE_BREAKS[tie])])
-    point_d = pool.point(chosen)
-    steps.append(_step("d", "theta over (alpha, beta): the optimal line alpha + beta = s*, split by the tie-break",
-                       config, point_d, line=ab_best["line"], alpha_plus_beta=s_star,
-                       line_theta_deg=ab_best["theta_deg"],
-                       tie_break={"quantity": tie, "sense": OPTIMIZE_TIE_BREAKS[tie], "note": tie_note,
-                                  "splits": [{"alpha": float(a), "beta": float(b), "value": _finite(v)}
-                                             for a, b, v in zip(alpha, beta, pool.tie_value[split_indices])],
-                                  "chosen": {"alpha": point_d["alpha"], "beta": point_d["beta"],
-                                             "value": _finite(pool.tie_value[chosen])}},
-                       ranges={k: list(v) for k, v in ab_ranges.items()}, resolution=list(ab_map.resolution),
-                       threshold_deg=settings.threshold, **acceptable_region(ab_map, settings.threshold)))
+    d_step, chosen = _step_d(config, settings, carried, tie, tie_note, pool, maps, say)
+    steps.append(d_step)
 
     # (e) the specifications; while one fails, back to (b)-(d) with the failing ones as constraints
-    final_index, iteration, stop = chosen, 1, "all specifications met"
-    specs = _specs_entry(config, point_d)
+    point = pool.point(chosen)
+    specs = _specs_entry(config, point)
     failing = [name for name, entry in specs.items() if not entry["ok"]]
-    log = [{"iteration": 1, "constraints": [], "design": point_d, "theta_deg": float(pool.theta_deg[chosen]),
-            "failing": failing, "violation": float(violation(pool.margins)[chosen]) if required else 0.0}]
-    steps.append(_step("e", "step (e) specifications at the step (d) design", config, point_d, specs=specs,
+    total = float(violation(pool.margins)[chosen]) if pool.margins else 0.0
+    log = [{"iteration": 1, "constraints": [], "design": point, "theta_deg": float(pool.theta_deg[chosen]),
+            "failing": failing, "violation": total}]
+    steps.append(_step("e", "step (e) specifications at the step (d) design", config, point, specs=specs,
                        failing=failing, iteration=1))
-    if not required:
-        stop = "no specifications given"
-    constraints: list[str] = []
+    stop = "all specifications met" if specs else "no specifications given"
+    final_index, iteration, best_violation, constraints = chosen, 1, total, []
     if failing:
         say(f"step (e): fails {', '.join(failing)}; constrained iterations with {settings.minimizer}")
         _evaluate_into(pool, config, {name: [start[name]] for name in ORDER}, tie, "start")
         _evaluate_into(pool, config, screen_points(settings, carried), tie, "screen")
         stop = f"iteration limit ({settings.max_iterations}) reached"
-    best_violation = float(violation(pool.margins)[final_index]) if required else 0.0
     while failing and iteration < settings.max_iterations:
         iteration += 1
         added = [name for name in failing if name not in constraints]
         constraints += added
         t0 = time.perf_counter()
-        fixed = {} if settings.h == "free" else {"h": carried["h"]}
-        problem = _Problem(config, settings.free, settings.bounds, fixed, constraints)
-        begin = pool.point(pool.best(constraints))
+        problem = _Problem(config, settings.free, settings.bounds, {} if settings.h == "free" else
+                           {"h": carried["h"]}, constraints)
+        begin_index = pool.best(constraints)
+        begin = pool.point(begin_index)
         say(f"iteration {iteration}: minimise theta subject to {', '.join(constraints)} "
-            f"(from theta = {design_summary(config, begin)['theta_deg']:.4g} deg)")
+            f"(from theta = {pool.theta_deg[begin_index]:.4g} deg)")
         found = constrained_minimum(problem, begin, settings.minimizer)
-        result_index = _evaluate_into(pool, config, {name: [found[name]] for name in ORDER}, tie,
-                                      f"iteration {iteration}")[0]
-        best = pool.best()
-        best = _resplit(pool, config, best, settings, tie, f"iteration {iteration}: split")
-        point = pool.point(best)
+        found_index = _evaluate_into(pool, config, {name: [found[name]] for name in ORDER}, tie,
+                                     f"iteration {iteration}")[0]
+        final_index = _resplit(pool, config, pool.best(), settings, tie, f"iteration {iteration}: split")
+        point = pool.point(final_index)
         specs = _specs_entry(config, point)
         failing = [name for name, entry in specs.items() if not entry["ok"]]
-        v = float(violation(pool.margins)[best])
+        total = float(violation(pool.margins)[final_index])
         log.append({"iteration": iteration, "constraints": list(constraints), "added": added, "start": begin,
-                    "minimizer_result": found, "minimizer_theta_deg": float(pool.theta_deg[result_index]),
-                    "minimizer_violation": float(violation(pool.margins)[result_index]),
-                    "evaluations": problem.evaluations, "design": point, "theta_deg": float(pool.theta_deg[best]),
-                    "failing": failing, "violation": v, "seconds": time.perf_counter() - t0})
+                    "minimizer_result": found, "minimizer_theta_deg": float(pool.theta_deg[found_index]),
+                    "minimizer_violation": float(violation(pool.margins)[found_index]),
+                    "evaluations": problem.evaluations, "design": point,
+                    "theta_deg": float(pool.theta_deg[final_index]), "failing": failing, "violation": total,
+                    "seconds": time.perf_counter() - t0})
         steps.append(_step(f"e:iteration-{iteration}", f"theta minimised subject to {', '.join(constraints)}",
-                           config, point, free=list(settings.free),
-                           constraints=list(constraints), specs=specs, failing=failing, iteration=iteration,
-                           minimizer=settings.minimizer, evaluations=problem.evaluations))
-        final_index = best
+                           config, point, free=list(settings.free), constraints=list(constraints), specs=specs,
+                           failing=failing, iteration=iteration, minimizer=settings.minimizer,
+                           evaluations=problem.evaluations))
         if not failing:
             stop = "all specifications met"
             break
-        if not [name for name in failing if name not in constraints] and best_violation - v < STALL_TOLERANCE:
+        if set(failing) <= set(constraints) and best_violation - total < STALL_TOLERANCE:
             stop = f"no progress in iteration {iteration} (no new constraint, violation not reduced)"
             break
-        best_violation = min(best_violation, v)
-    final = pool.point(final_index)
-    return OptimizeRun(config=config, settings=settings, start=start, steps=steps, maps=maps, final=final,
-                       iterations=iteration, specs_ok=not failing, failing=failing, stop_reason=stop,
-                       iteration_log=log, seconds=time.perf_counter() - clock)
+        best_violation = min(best_violation, total)
+    return OptimizeRun(config=config, settings=settings, start=start, steps=steps, maps=maps,
+                       final=pool.point(final_index), iterations=iteration, specs_ok=not failing, failing=failing,
+                       stop_reason=stop, iteration_log=log, seconds=time.perf_counter() - clock)
 
 
 def _finite(value):

@@ -459,7 +459,7 @@ def optimize_before_after_table(report: dict) -> Table:
         table.add_row(key + (f" ({unit})" if unit else ""), f"{a:.6g}", f"{b:.6g}", f"{b - a:+.4g}")
     table.add_row("theta (eq. 17)", _optimize_theta(start["theta_deg"]), _optimize_theta(final["theta_deg"]),
                   f"{final['theta_deg'] - start['theta_deg']:+.4g} deg")
-    table.add_row("delta (eq. 4)", f"{start['delta']:.6f}", f"{final['delta']:.6f}",
+    table.add_row("delta (eq. 4)", f"{start['delta']:.6g}", f"{final['delta']:.6g}",
                   f"{final['delta'] - start['delta']:+.4g}")
     for part, value in start["theta_parts_deg"].items():
         table.add_row(f"theta, {part} alone", _optimize_theta(value), _optimize_theta(final["theta_parts_deg"][part]), "")
