@@ -100,14 +100,18 @@ def _heat(ax, x, y, theta, norm, threshold_deg, mask):
     return image
 
 
-def _mark(ax, marker: Marker, style: str, x_range, y_range, fontsize=9):
-    """A marker with a value label placed towards the middle of the axes."""
+def _mark(ax, marker: Marker, style: str, x_range, y_range, fontsize=9, away_from: Marker | None = None):
+    """A marker with a value label placed towards the middle of the axes; with ``away_from`` (an
+    already labelled marker near this one) the label goes to the other vertical side so the two
+    labels do not overlap."""
     if style == "config":
         ax.plot(marker.x, marker.y, "o", ms=10, mfc="white", mec="black", mew=1.6, zorder=6)
     else:
         ax.plot(marker.x, marker.y, "*", ms=17, mfc="#e41a1c", mec="white", mew=1.2, zorder=7)
     right = marker.x > (x_range[0] + x_range[1]) / 2
     top = marker.y > (y_range[0] + y_range[1]) / 2
+    if away_from is not None and _close(marker, away_from, x_range, y_range):
+        top = not top
     ax.annotate(f"{marker.label}\nθ = {_degrees(marker.theta_deg)}", (marker.x, marker.y),
                 xytext=(-14 if right else 14, -16 if top else 16), textcoords="offset points",
                 ha="right" if right else "left", va="top" if top else "bottom", fontsize=fontsize, zorder=8,
@@ -115,6 +119,12 @@ def _mark(ax, marker: Marker, style: str, x_range, y_range, fontsize=9):
                 bbox={"boxstyle": "round,pad=0.3", "fc": "white", "ec": "black" if style == "config" else "#e41a1c",
                       "alpha": 0.9},
                 arrowprops={"arrowstyle": "-", "color": "black", "lw": 0.8})
+
+
+def _close(a: Marker, b: Marker, x_range, y_range, fraction=0.2) -> bool:
+    """Whether two markers are within ``fraction`` of the axes' spans of each other (labels would collide)."""
+    return (abs(a.x - b.x) < fraction * abs(x_range[1] - x_range[0])
+            and abs(a.y - b.y) < fraction * abs(y_range[1] - y_range[0]))
 
 
 def _inside(marker: Marker | None, x, y) -> bool:
@@ -164,7 +174,7 @@ def map_figure(path, x, y, theta_deg, mask, *, xlabel: str, ylabel: str, title: 
     if shown_config is not None:
         _mark(ax, shown_config, "config", (x[0], x[-1]), (y[0], y[-1]))
     if shown_optimum is not None:
-        _mark(ax, shown_optimum, "optimum", (x[0], x[-1]), (y[0], y[-1]))
+        _mark(ax, shown_optimum, "optimum", (x[0], x[-1]), (y[0], y[-1]), away_from=shown_config)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title("\n".join([title, subtitle] + ([note] if note else [])), fontsize=11)
@@ -186,10 +196,12 @@ def parts_figure(path, x, y, panels: list[dict], *, xlabel: str, ylabel: str, ti
     image = None
     for ax, panel in zip(axes.flat, panels):
         image = _heat(ax, x, y, panel["theta_deg"], norm, threshold_deg, mask)
+        shown = None
         for key, style in (("config", "config"), ("optimum", "optimum")):
             marker = panel.get(key)
             if _inside(marker, x, y):
-                _mark(ax, marker, style, (x[0], x[-1]), (y[0], y[-1]), fontsize=8)
+                _mark(ax, marker, style, (x[0], x[-1]), (y[0], y[-1]), fontsize=8, away_from=shown)
+                shown = marker
         ax.set_title(panel["title"], fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel(xlabel)
