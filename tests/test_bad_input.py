@@ -15,6 +15,7 @@ COMMANDS = {
     "tolerance": ["tolerance", "{config}", "--samples", "50"],
     "simulate": ["simulate", "{config}", "--duration", "0.1"],
     "export": ["export", "{config}"],
+    "optimize": ["optimize", "{config}", "--set", "optimize.resolution=21"],
 }
 
 

@@ -97,10 +97,11 @@ COMMAND_ARGS = {
     "tolerance": ["tolerance", "{path}", "--samples", "30", "--json", "--out", "{out}"],
     "simulate": ["simulate", "{path}", "--duration", "0.05", "--json", "--out", "{out}"],
     "export": ["export", "{path}", "--json", "--out", "{out}"],
+    "optimize": ["optimize", "{path}", "--set", "optimize.resolution=15", "--json", "--out", "{out}"],
 }
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(config=valid_configs(), command=st.sampled_from(sorted(COMMAND_ARGS)))
 def test_no_command_crashes_on_valid_configs(tmp_path, config, command):
     config["legs"] = {"stiffness": 1e6}
