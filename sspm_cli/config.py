@@ -645,6 +645,24 @@ def design_from_config(config: Config, **values) -> Design:
                        constraint=g.constraint, **{held: held_value})
 
 
+#: Optional sections shown commented out in a starter config (README: tolerance, optimize).
+_STARTER_EXTRAS = [
+    "# tolerance:             # sspm tolerance: random build and payload tolerances, each uniform or normal",
+    "#   r_a: {uniform: 0.002}        # m: r_a uniform on nominal +- 2 mm",
+    "#   alpha: {normal: 0.005}       # rad: standard deviation",
+    "#   mass: {uniform: 0.1, relative: true}   # +- 10 % of the nominal mass",
+    "# optimize:              # sspm optimize: the paper's procedure (a)-(e); these are the defaults",
+    "#   h: held                      # held | free: which step (c) variant carries on",
+    "#   alpha_beta: [0, 0]           # alpha, beta during step (c), rad",
+    "#   bounds: {n: [0.2, 1.0], h: null, alpha: [0, 0.5], beta: [0, 0.5]}",
+    "#   threshold: 10                # deg: acceptable region theta <= threshold",
+    "#   resolution: 201              # map points per axis",
+    "#   tie_break: strut_clearance   # how step (d) splits alpha + beta",
+    "#   max_iterations: 5",
+    "#   minimizer: COBYLA            # COBYLA | COBYQA",
+]
+
+
 def starter_config_text(name: str) -> str:
     """A commented starter config (the bundled Case A with every key explained), named ``name``."""
     text = bundled_configs()[DEFAULT_CONFIG].read_text(encoding="utf-8")
@@ -654,7 +672,7 @@ def starter_config_text(name: str) -> str:
     header = [f"# {name}: an sspm design config (started from the paper's Case A, Table II).",
               "# Units SI, angles in rad.  Check it with:  sspm evaluate <this file>",
               "# Editors with YAML language support can validate it against:  sspm schema"]
-    return "\n".join(header + body) + "\n"
+    return "\n".join(header + body + _STARTER_EXTRAS) + "\n"
 
 
 def config_schema() -> dict:
