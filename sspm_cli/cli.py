@@ -95,6 +95,42 @@ SetOption = typer.Option(
     help="Override a config key, e.g. --set geometry.h=-0.2 (repeatable; VALUE is YAML).")
 JsonOption = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
 OutOption = typer.Option(None, "--out", help="Folder to write result files into.")
+ConfigOption = typer.Option(
+    None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a.")
+
+
+def out_option(default: str):
+    """``--out`` of a command that writes into ``sspm-out/<config name>/<default>`` unless told."""
+    return typer.Option(None, "--out", help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
+
+
+def chosen_config(argument: Optional[str], option: Optional[str]) -> Optional[str]:
+    """The config given as the CONFIG argument or as --config (both only when they name the same)."""
+    if argument is not None and option is not None and argument != option:
+        raise ConfigError(f"two configs given ({argument} and --config {option}): give one")
+    return argument if argument is not None else option
+
+
+def config_stem(config: Optional[str]) -> str:
+    """The file stem of the config ``config`` names (``case_a`` when none is given)."""
+    from .config import find_config
+
+    return Path(find_config(config)).stem
+
+
+def result_folder(out: Optional[Path], config: Optional[str], subfolder: str = "") -> Path:
+    """The folder a command writes into, created: ``--out``, else ``sspm-out/<config file
+    stem>/<subfolder>`` in the working directory."""
+    return prepare_folder(out if out is not None else Path("sspm-out") / config_stem(config) / subfolder)
+
+
+def say(text: str) -> None:
+    """A progress line or message on stderr (silenced by --quiet)."""
+    stderr.print(text, highlight=False)
+
+
+def say_wrote(paths) -> None:
+    say(f"wrote {', '.join(str(path) for path in paths)}")
 
 
 def emit(report: dict, as_json: bool, tables) -> None:
@@ -202,8 +238,7 @@ class WeightDistribution(str, Enum):
 @user_errors
 def tolerance(
     config_argument: Optional[str] = ConfigArgument,
-    config_option: Optional[str] = typer.Option(
-        None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a."),
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     samples: str = typer.Option(
         "1000", "--samples", metavar="N",
@@ -224,8 +259,7 @@ def tolerance(
         help="A second design run on the same draws (same weights and perturbations); --set applies to the "
              "first design only, and the tolerance section of the first config is used for both."),
     as_json: bool = JsonOption,
-    out: Optional[Path] = typer.Option(
-        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/tolerance/ here."),
+    out: Optional[Path] = out_option("tolerance/"),
 ):
     """How robust a design's decoupling is (the paper's Fig. 9): theta for random combinations of the
     joint weights (the limb type's free ones), and with a tolerance: section in the config also for random
@@ -233,64 +267,34 @@ def tolerance(
 
     Example: sspm tolerance case_b --samples 1e5 --compare case_a
     """
-    from .config import find_config
-    from .plots import tolerance_figure
-    from .sample_files import samples_file_name, write_table
     from .tables import tolerance_tables
-    from .tolerance import (Draws, ToleranceError, check_seed, check_threshold, check_tolerance_applies,
-                            parse_samples, parse_weight_range, run_tolerance, sample_column, sample_columns,
-                            tolerance_report)
+    from .tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies, design_summaries,
+                            parse_samples, parse_weight_range, run_tolerance_designs, tolerance_report)
+    from .tolerance_files import write_tolerance_files
 
-    if config_argument is not None and config_option is not None and config_argument != config_option:
-        raise ToleranceError(f"two configs given ({config_argument} and --config {config_option}): give one")
-    config = config_argument if config_argument is not None else config_option
+    config = chosen_config(config_argument, config_option)
     draws = Draws(parse_samples(samples), check_seed(seed))
     threshold = check_threshold(threshold)
     sampling = parse_weight_range(weight_range, weights.value)
     cfg = load_config(config, set_)
-    sources = [Path(find_config(config)).stem]
+    sources = [config_stem(config)]
     configs = [cfg]
     if compare is not None:
         other = load_config(compare)
         check_tolerance_applies(cfg.tolerance, other, f"--compare {compare}")
         if other.tolerance.items() and other.tolerance != cfg.tolerance:
-            stderr.print(f"note: the tolerance section of {compare} is not used; both designs get the "
-                         f"perturbations of {config or 'the first config'}", highlight=False)
+            say(f"note: the tolerance section of {compare} is not used; both designs get the "
+                f"perturbations of {config or 'the first config'}")
         configs.append(other)
-        sources.append(Path(find_config(compare)).stem)
-    folder = out if out is not None else Path("sspm-out") / sources[0] / "tolerance"
+        sources.append(config_stem(compare))
 
-    runs = []
-    for design, source in zip(configs, sources):
-        if draws.samples >= 200_000:
-            stderr.print(f"evaluating {draws.samples:,} samples of {design.display_name} ...", highlight=False)
-        runs.append(run_tolerance(design, sampling, cfg.tolerance, draws, source=source))
+    runs = run_tolerance_designs(configs, sources, sampling, draws, progress=say)
     report = tolerance_report(runs, threshold)
-    for summary in [report] + ([report["compare"]] if report["compare"] else []):
+    for summary in design_summaries(report):
         if not summary["evaluated"]:
-            stderr.print(f"warning: no sample of {summary['name']} is a buildable machine, so there are no "
-                         f"statistics; reduce the tolerances", highlight=False)
-
-    folder = prepare_folder(folder)
-    files = []
-    for run, stem in zip(runs, ("samples", "samples_compare")):
-        path = folder / samples_file_name(stem, draws.samples)
-        write_table(path, sample_columns(run), draws.samples, draws.blocks,
-                    lambda name, block, run=run: sample_column(run, name, block), ("sample", "status"))
-        files.append(path)
-    figure = folder / "tolerance.png"
-    names = [run.config.display_name for run in runs]
-    title = (f"{' vs '.join(names)}: {draws.samples:,} samples (seed {draws.seed}), weights "
-             f"{sampling.describe()}" + (", with build tolerances" if cfg.tolerance.items() else ""))
-    summaries = [report] + ([report["compare"]] if report["compare"] else [])
-    tolerance_figure(figure, [{"label": s["name"], "theta_deg": run.theta_deg, "fraction_below": s["fraction_below"],
-                               "ci": s["fraction_below_ci95"], "not_buildable": s["not_buildable"]["count"]}
-                              for s, run in zip(summaries, runs)], threshold, title)
-    files.append(figure)
-    files.append(folder / "tolerance.json")
-    report["files"] = [str(path) for path in files]
-    write_json(folder / "tolerance.json", report)
-    stderr.print(f"wrote {', '.join(str(path) for path in files)}", highlight=False)
+            say(f"warning: no sample of {summary['name']} is a buildable machine, so there are no "
+                f"statistics; reduce the tolerances")
+    say_wrote(write_tolerance_files(result_folder(out, config, "tolerance"), runs, report))
     emit(report, as_json, tolerance_tables)
 
 

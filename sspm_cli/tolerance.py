@@ -320,6 +320,25 @@ def run_tolerance(config: Config, weights: WeightSampling, tolerance: Tolerance,
                         tolerance=tolerance, draws=draws, theta_deg=theta, status=status)
 
 
+#: From this many samples on, each design's evaluation is announced (it takes seconds).
+ANNOUNCE_SAMPLES = 200_000
+
+
+def run_tolerance_designs(configs: list[Config], sources: list[str], weights: WeightSampling, draws: Draws,
+                          progress=None) -> list[ToleranceRun]:
+    """:func:`run_tolerance` for each design on the same draws and with the first config's
+    ``tolerance:`` section (``--compare`` perturbs both designs alike).
+
+    ``progress(text)`` announces each design of a run of :data:`ANNOUNCE_SAMPLES` samples or more.
+    """
+    runs = []
+    for config, source in zip(configs, sources):
+        if progress is not None and draws.samples >= ANNOUNCE_SAMPLES:
+            progress(f"evaluating {draws.samples:,} samples of {config.display_name} ...")
+        runs.append(run_tolerance(config, weights, configs[0].tolerance, draws, source=source))
+    return runs
+
+
 # ---------------------------------------------------------------------------------------------
 # statistics
 
@@ -409,6 +428,11 @@ def tolerance_report(runs: list[ToleranceRun], threshold_deg: float) -> dict:
     if report["compare"] is not None and report["compare"]["name"] == report["name"]:
         report["compare"]["name"] += " (compare)"  # two columns, two curves: keep them apart
     return report
+
+
+def design_summaries(report: dict) -> list[dict]:
+    """The per-design summaries of a :func:`tolerance_report`: the first design's, then the compared one's."""
+    return [report] + ([report["compare"]] if report["compare"] else [])
 
 
 # ---------------------------------------------------------------------------------------------

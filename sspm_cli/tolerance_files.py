@@ -1,0 +1,59 @@
+"""The files of ``sspm tolerance``: each design's samples (CSV or NPZ, :mod:`sspm_cli.sample_files`),
+the figure in the spirit of the paper's Fig. 9 and the summary JSON.
+
+Every file is written through :mod:`sspm_cli.output` (complete or absent).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .output import write_json
+from .sample_files import samples_file_name, write_table
+from .tolerance import ToleranceRun, design_summaries, sample_column, sample_columns
+
+#: The samples file of each design: the config's, then the --compare one's.
+SAMPLE_STEMS = ("samples", "samples_compare")
+#: Sample columns written as integers.
+INTEGER_COLUMNS = ("sample", "status")
+
+
+def write_sample_files(folder: Path, runs: list[ToleranceRun]) -> list[Path]:
+    """One samples table per run (``samples``, ``samples_compare``), block by block in bounded memory."""
+    paths = []
+    for run, stem in zip(runs, SAMPLE_STEMS):
+        path = folder / samples_file_name(stem, run.draws.samples)
+        write_table(path, sample_columns(run), run.draws.samples, run.draws.blocks,
+                    lambda name, block, run=run: sample_column(run, name, block), INTEGER_COLUMNS)
+        paths.append(path)
+    return paths
+
+
+def figure_title(runs: list[ToleranceRun]) -> str:
+    """The designs, the sample count and seed, the weight distribution and whether the build is perturbed."""
+    first = runs[0]
+    names = [run.config.display_name for run in runs]
+    return (f"{' vs '.join(names)}: {first.draws.samples:,} samples (seed {first.draws.seed}), weights "
+            f"{first.weights.describe()}" + (", with build tolerances" if first.tolerance.items() else ""))
+
+
+def write_tolerance_figure(path: Path, runs: list[ToleranceRun], report: dict) -> Path:
+    """theta per sample, its histogram and its empirical CDF, one colour per design."""
+    from .plots import tolerance_figure
+
+    series = [{"label": s["name"], "theta_deg": run.theta_deg, "fraction_below": s["fraction_below"],
+               "ci": s["fraction_below_ci95"], "not_buildable": s["not_buildable"]["count"]}
+              for s, run in zip(design_summaries(report), runs)]
+    tolerance_figure(path, series, report["threshold_deg"], figure_title(runs))
+    return path
+
+
+def write_tolerance_files(folder: Path, runs: list[ToleranceRun], report: dict) -> list[Path]:
+    """Write every file into ``folder``: the samples, the figure and last ``tolerance.json`` (the
+    report, whose ``files`` lists them all); returns their paths."""
+    files = write_sample_files(folder, runs)
+    files.append(write_tolerance_figure(folder / "tolerance.png", runs, report))
+    files.append(folder / "tolerance.json")
+    report["files"] = [str(path) for path in files]
+    write_json(folder / "tolerance.json", report)
+    return files
