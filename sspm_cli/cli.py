@@ -322,8 +322,7 @@ def simulate(
     compare_set: List[str] = typer.Option(
         [], "--compare-set", metavar="KEY.PATH=VALUE", help="Override a key of OTHER (repeatable)."),
     as_json: bool = JsonOption,
-    out: Optional[Path] = typer.Option(
-        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/simulate/ here."),
+    out: Optional[Path] = out_option("simulate/"),
 ):
     """Free response of M x'' + B x' + K x = 0 from a unit displacement in one modal coordinate
     (exact matrix exponential): all six modal coordinates against time and the cross-talk ratio.
@@ -331,10 +330,8 @@ def simulate(
 
     Example: sspm simulate case_a --mode 2 --compare case_a --compare-set geometry.alpha=0
     """
-    from .dynamics_report import parse_mode, response_csv, simulate_configs
-    from .modal import MODE_LABELS
-    from .output import write_text
-    from .plots import modal_response_figure
+    from .dynamics_report import parse_mode, simulate_configs
+    from .simulate_files import write_simulate_files
     from .tables import simulate_table
 
     column = parse_mode(mode)
@@ -344,21 +341,7 @@ def simulate(
     elif compare_set:
         raise ConfigError("--compare-set needs --compare OTHER")
     report, times, responses = simulate_configs(configs, column, duration)
-
-    folder = prepare_folder(out if out is not None else _default_folder(config, "simulate"))
-    names = [d["name"] + (" (compare)" if k and d["name"] == report["designs"][0]["name"] else "")
-             for k, d in enumerate(report["designs"])]
-    figure = folder / "simulate.png"
-    title = (f"Free response from q[{report['excited_mode']}](0) = 1\n(stiffness-normalised modal coordinates, "
-             f"exact matrix exponential)")
-    modal_response_figure(figure, times, [
-        {"label": f"{name}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}
-        for name, d, r in zip(names, report["designs"], responses)], column, MODE_LABELS, title)
-    csv = write_text(folder / "response.csv", response_csv(times, names, responses))
-    files = [figure, csv, folder / "simulate.json"]
-    report["files"] = [str(path) for path in files]
-    write_json(folder / "simulate.json", report)
-    stderr.print(f"wrote {', '.join(str(path) for path in files)}", highlight=False)
+    say_wrote(write_simulate_files(result_folder(out, config, "simulate"), report, times, responses, column))
     emit(report, as_json, lambda r: [simulate_table(r)])
 
 
@@ -375,8 +358,7 @@ def export(
     set_: List[str] = SetOption,
     format_: ExportFormat = typer.Option(ExportFormat.json, "--format", help="json (default), csv or npz."),
     as_json: bool = JsonOption,
-    out: Optional[Path] = typer.Option(
-        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/export/ here."),
+    out: Optional[Path] = out_option("export/"),
 ):
     """The matrices a modal-space controller needs (README "Dynamics"): J and its (pseudo-)inverse,
     U and its inverse, Omega, M_d, D, and the transforms from strut length errors to modal coordinates
@@ -384,31 +366,13 @@ def export(
 
     Example: sspm export case_a --format csv --out controller/
     """
-    from .config import design_from_config
-    from .dynamics_report import require_leg_stiffness
-    from .export import MATRICES, controller_matrices, write_controller_files
-    from .model import evaluate
+    from .export import config_controller_matrices, export_report, write_controller_files
     from .tables import export_table
 
-    cfg = load_config(config, set_)
-    k = require_leg_stiffness(cfg, "export")
-    evaluation = evaluate(design_from_config(cfg))
-    if not evaluation.valid[0]:
-        raise ConfigError(f"{cfg.display_name}: the design has no valid modes (no geometry or a singular K)")
-    matrices = controller_matrices(evaluation, k)
-    header = {"name": cfg.display_name, "limb": cfg.limb, "struts": cfg.struts, "leg_stiffness": k,
-              "theta_deg": float(evaluation.theta[0] * 180.0 / 3.141592653589793),
-              "normalization": "stiffness (U^T J^T J U = I, eq. 14)",
-              "pose_order": "x, y, z, rx, ry, rz (m, rad); origin at the payload COG at the neutral pose",
-              "strut_order": "s0 .. s(2p-1): strut 2k from the upper joint at azimuth 2 pi k/p + alpha, "
-                             "strut 2k+1 its mirror image (MODEL.md)"}
-    folder = prepare_folder(out if out is not None else _default_folder(config, "export"))
-    paths = write_controller_files(folder, format_.value, header, matrices)
-    report = header | {"format": format_.value,
-                       "matrices": {name: {"shape": list(matrices[name].shape[1:]), "unit": info.unit,
-                                           "definition": info.definition} for name, info in MATRICES.items()},
-                       "files": [str(path) for path in paths]}
-    stderr.print(f"wrote {', '.join(report['files'])}", highlight=False)
+    header, matrices = config_controller_matrices(load_config(config, set_))
+    paths = write_controller_files(result_folder(out, config, "export"), format_.value, header, matrices)
+    report = export_report(header, format_.value, matrices, paths)
+    say_wrote(report["files"])
     emit(report, as_json, lambda r: [export_table(r)])
 
 

@@ -24,9 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .config import Config, ConfigError, design_from_config
+from .dynamics_report import require_leg_stiffness
 from .matrices import strut_jacobian
 from .modal import MODE_LABELS
-from .model import Evaluation
+from .model import Evaluation, evaluate
 from .output import atomic_path, dumps, write_text
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -92,6 +94,32 @@ def controller_matrices(evaluation: Evaluation, leg_stiffness: float) -> dict[st
         "T_lq": U_inv @ J_pinv,
         "T_fq": np.swapaxes(J_pinv, -1, -2) @ np.swapaxes(U_inv, -1, -2),
     }
+
+
+def config_controller_matrices(config: Config) -> tuple[dict, dict[str, np.ndarray]]:
+    """One config's design: the header of every exported file (design, leg stiffness, theta, the
+    normalisation and the pose and strut orders) and its :func:`controller_matrices`."""
+    k = require_leg_stiffness(config, "export")
+    evaluation = evaluate(design_from_config(config))
+    if not evaluation.valid[0]:
+        raise ConfigError(f"{config.display_name}: the design has no valid modes (no geometry or a singular K)")
+    matrices = controller_matrices(evaluation, k)
+    header = {"name": config.display_name, "limb": config.limb, "struts": config.struts, "leg_stiffness": k,
+              "theta_deg": float(evaluation.theta[0] * 180.0 / 3.141592653589793),
+              "normalization": "stiffness (U^T J^T J U = I, eq. 14)",
+              "pose_order": "x, y, z, rx, ry, rz (m, rad); origin at the payload COG at the neutral pose",
+              "strut_order": "s0 .. s(2p-1): strut 2k from the upper joint at azimuth 2 pi k/p + alpha, "
+                             "strut 2k+1 its mirror image (MODEL.md)"}
+    return header, matrices
+
+
+def export_report(header: dict, fmt: str, matrices: dict[str, np.ndarray], paths) -> dict:
+    """The ``sspm export`` report: the header, the format, each matrix's shape, unit and definition,
+    and the files written."""
+    return header | {"format": fmt,
+                     "matrices": {name: {"shape": list(matrices[name].shape[1:]), "unit": info.unit,
+                                         "definition": info.definition} for name, info in MATRICES.items()},
+                     "files": [str(path) for path in paths]}
 
 
 def matrix_records(matrices: dict[str, np.ndarray], index: int = 0) -> dict[str, dict]:
