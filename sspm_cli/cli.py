@@ -298,13 +298,6 @@ def tolerance(
     emit(report, as_json, tolerance_tables)
 
 
-def _default_folder(config: Optional[str], command: str) -> Path:
-    """``sspm-out/<config file stem>/<command>`` in the working directory."""
-    from .config import find_config
-
-    return Path("sspm-out") / Path(find_config(config)).stem / command
-
-
 @app.command()
 @user_errors
 def simulate(
@@ -386,8 +379,7 @@ _MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if
 @user_errors
 def map_(
     config_argument: Optional[str] = ConfigArgument,
-    config_option: Optional[str] = typer.Option(
-        None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a."),
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     params: str = typer.Option(
         ..., "--params", metavar="P1,P2",
@@ -403,8 +395,7 @@ def map_(
         False, "--parts", help="Also theta of each of the five joint parts alone (Figs. 3, 4): a six-panel figure."),
     surface: bool = typer.Option(False, "--surface", help="Also the 3-D surface view (the paper's \"3D map\")."),
     as_json: bool = JsonOption,
-    out: Optional[Path] = typer.Option(
-        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/map-<P1>-<P2>/ here."),
+    out: Optional[Path] = out_option("map-<P1>-<P2>/"),
 ):
     """theta over a grid of two design parameters (the paper's Figs. 3-7), every other parameter the
     config's: a heatmap with the acceptable region (theta <= --threshold), the config's design (white)
@@ -415,12 +406,10 @@ def map_(
     """
     from .coupling_map import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
                                parse_resolution, refine_map, resolve_ranges)
-    from .map_files import write_map_files, write_summary
+    from .map_files import write_map_files
     from .tables import map_tables
 
-    if config_argument is not None and config_option is not None and config_argument != config_option:
-        raise MapInputError(f"two configs given ({config_argument} and --config {config_option}): give one")
-    config = config_argument if config_argument is not None else config_option
+    config = chosen_config(config_argument, config_option)
     cfg = load_config(config, set_)
     names = check_params(cfg, [name.strip() for name in params.split(",")])
     if len(names) != 2:
@@ -435,12 +424,12 @@ def map_(
     shape = check_points(parse_resolution(resolution, 2), parts)
     if not 0 < threshold < 90:
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
-    folder = prepare_folder(out if out is not None else _default_folder(config, f"map-{names[0]}-{names[1]}"))
+    folder = result_folder(out, config, f"map-{names[0]}-{names[1]}")
 
     total = shape[0] * shape[1]
     announce = total > 1_000_000 and not stderr.quiet
     if announce and not stderr.is_terminal:  # no live bar into a file or pipe: one line instead
-        stderr.print(f"map: evaluating {total:,} designs ...", highlight=False)
+        say(f"map: evaluating {total:,} designs ...")
     if announce and stderr.is_terminal:
         from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -452,15 +441,10 @@ def map_(
     else:
         result = coupling_map(cfg, names, ranges, shape, parts=parts)
     if result.masked == result.points:
-        stderr.print("warning: every grid point is masked (no machine exists there); change --range",
-                     highlight=False)
-    best = refine_map(result)
-    report = map_report(result, best, threshold)
+        say("warning: every grid point is masked (no machine exists there); change --range")
+    report = map_report(result, refine_map(result), threshold)
     details = write_map_files(folder, result, report, parts, surface)
-    report["files"] = [entry["path"] for entry in details]
-    report["file_details"] = details
-    write_summary(folder, report)
-    stderr.print(f"wrote {len(details)} files into {folder}", highlight=False)
+    say(f"wrote {len(details)} files into {folder}")
     emit(report, as_json, map_tables)
 
 
@@ -470,8 +454,7 @@ def optimize(
     config: Optional[str] = ConfigArgument,
     set_: List[str] = SetOption,
     as_json: bool = JsonOption,
-    out: Optional[Path] = typer.Option(
-        None, "--out", help="Folder for the files. Default: sspm-out/<config name>/ here."),
+    out: Optional[Path] = out_option(""),
 ):
     """The paper's design procedure (section 5.2), steps (a)-(e): (c) theta over (n, h) at alpha = beta = 0,
     h free and h held, refined; (d) the optimal line alpha + beta = s*, split by a step (e) criterion;
@@ -484,34 +467,25 @@ def optimize(
     """
     from .config import apply_overrides, find_config, read_config_data
     from .optimize import run_optimize
-    from .optimize_files import optimised_config_path, write_optimize_files, write_summary
-    from .optimize_report import load_optimised, optimize_report, optimised_config_data, optimised_config_text
+    from .optimize_files import optimised_config_path, write_optimize_files
+    from .optimize_report import optimised_config, optimize_report
     from .report import evaluate_config
     from .tables import optimize_tables
 
     cfg = load_config(config, set_)
-    source_path = Path(find_config(config))
     raw, source = read_config_data(config)
     raw = apply_overrides(raw, set_, source)  # the data the optimised config is a copy of
-    folder = prepare_folder(out if out is not None else Path("sspm-out") / source_path.stem)
-    stderr.print(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2", highlight=False)
-    run = run_optimize(cfg, progress=lambda text: stderr.print(text, highlight=False))
+    folder = result_folder(out, config)
+    say(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2")
+    run = run_optimize(cfg, progress=say)
 
-    yaml_path = optimised_config_path(folder, source_path)
-    data = optimised_config_data(raw, cfg, run.final)
-    start_report = evaluate_config(cfg)
-    header = [f"{data['name']}: written by sspm optimize from {source} (section 5.2, steps a-e).",
-              f"Check it with: sspm evaluate {yaml_path}"]
-    text = optimised_config_text(data, header)
-    final = load_optimised(text, str(yaml_path))
-    report = optimize_report(run, start_report, final)
+    yaml_path = optimised_config_path(folder, Path(find_config(config)))
+    text, final = optimised_config(run, raw, source, yaml_path)
+    report = optimize_report(run, evaluate_config(cfg), final)
     details = write_optimize_files(folder, run, report, final, yaml_path, text)
-    report["files"] = [entry["path"] for entry in details]
-    report["file_details"] = details
-    write_summary(folder, report)
-    stderr.print(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
-                 f"{report['verdict']}; {run.seconds:.1f} s", highlight=False)
-    stderr.print(f"wrote {len(details)} files into {folder}", highlight=False)
+    say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
+        f"{report['verdict']}; {run.seconds:.1f} s")
+    say(f"wrote {len(details)} files into {folder}")
     emit(report, as_json, optimize_tables)
     if not run.specs_ok:
         raise typer.Exit(EXIT_SPECS_FAILED)

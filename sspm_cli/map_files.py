@@ -12,7 +12,7 @@ import numpy as np
 
 from .coupling_map import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
 from .joints import PART_NAMES, PARTS
-from .output import atomic_path, write_json, write_text
+from .output import atomic_path, write_summary, write_text
 
 #: Grids up to this many points are also written as CSV (one row per point); NPZ is always written.
 CSV_MAX_POINTS = 250_000
@@ -77,8 +77,9 @@ def _markers(report: dict, result: MapResult, best_label="refined optimum"):
 
 
 def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, surface: bool) -> list[dict]:
-    """Write the figures and data files of a 2-parameter map into ``folder``; returns one
-    ``{"path", "kind", ...}`` entry per file (figures carry ``width``, ``height`` in pixels)."""
+    """Write the figures and data files of a 2-parameter map into ``folder`` and last ``map.json`` (the
+    report, listing them all); returns one ``{"path", "kind", ...}`` entry per file (figures carry
+    ``width``, ``height`` in pixels)."""
     from . import plots_map
 
     p1, p2 = result.params
@@ -134,8 +135,5 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
     path = write_grid_npz(folder / "map-grid.npz", result)
     files.append({"path": str(path), "kind": "grid data (NPZ)"})
     files.append({"path": str(folder / "map.json"), "kind": "summary (JSON)"})
+    write_summary(folder / "map.json", report, files)
     return files
-
-
-def write_summary(folder: Path, report: dict) -> Path:
-    return write_json(folder / "map.json", report)

@@ -14,7 +14,7 @@ from .coupling_map import MASK_DESCRIPTIONS, PARAMETERS
 from .geometry import joint_points
 from .map_files import SYMBOLS
 from .optimize import OptimizeRun, design_summary
-from .output import write_json, write_text
+from .output import write_summary, write_text
 
 YAML_NAME = "optimised.yaml"
 
@@ -111,7 +111,8 @@ def write_mechanism_figure(folder: Path, start: Config, final: Config, report: d
 
 def write_optimize_files(folder: Path, run: OptimizeRun, report: dict, final: Config, yaml_path: Path,
                          yaml_text: str) -> list[dict]:
-    """Write every file; returns one ``{"path", "kind"}`` entry per file (the JSON summary last)."""
+    """Write every file, last ``optimize.json`` (the report, listing them all); returns one
+    ``{"path", "kind"}`` entry per file."""
     files = [{"path": str(write_text(yaml_path, yaml_text)), "kind": "optimised design (YAML config)"}]
     n_h, alpha_beta = write_map_figures(folder, run, report)
     files.append({"path": str(n_h), "kind": "step (c) map over (n, h) (PNG)"})
@@ -119,9 +120,6 @@ def write_optimize_files(folder: Path, run: OptimizeRun, report: dict, final: Co
     mechanism = write_mechanism_figure(folder, run.config, final, report)
     files.append({"path": str(mechanism), "kind": "before/after drawing, top and side view (PNG)"})
     files.append({"path": str(folder / "optimize.json"), "kind": "summary (JSON)"})
+    write_summary(folder / "optimize.json", report, files)
     return files
-
-
-def write_summary(folder: Path, report: dict) -> Path:
-    return write_json(folder / "optimize.json", report)
 

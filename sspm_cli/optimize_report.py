@@ -53,6 +53,17 @@ def load_optimised(text: str, source: str) -> Config:
     return validate_config(parse_yaml(text, source), source)
 
 
+def optimised_config(run: OptimizeRun, raw: dict, source: str, yaml_path) -> tuple[str, Config]:
+    """The optimised design as a config: its YAML text (``raw``, the input's data after ``--set``, at
+    the run's final point, under a header naming ``source`` and how to check the file at
+    ``yaml_path``) and that text loaded back."""
+    data = optimised_config_data(raw, run.config, run.final)
+    header = [f"{data['name']}: written by sspm optimize from {source} (section 5.2, steps a-e).",
+              f"Check it with: sspm evaluate {yaml_path}"]
+    text = optimised_config_text(data, header)
+    return text, load_optimised(text, str(yaml_path))
+
+
 def _number(value):
     return value if value is None or math.isfinite(value) else None
 

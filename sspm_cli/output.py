@@ -86,3 +86,11 @@ def dumps(value) -> str:
 
 def write_json(path: str | Path, value) -> Path:
     return write_text(path, dumps(value) + "\n")
+
+
+def write_summary(path: str | Path, report: dict, details: list[dict]) -> Path:
+    """Write a command's ``report`` as JSON to ``path`` with the files it comes with: ``files`` (their
+    paths) and ``file_details`` (one ``{"path", "kind", ...}`` entry each)."""
+    report["files"] = [entry["path"] for entry in details]
+    report["file_details"] = details
+    return write_json(path, report)
