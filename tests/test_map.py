@@ -278,6 +278,31 @@ def test_cli_bad_input(tmp_path):
                      "two configs", out)
 
 
+def test_cli_config_as_argument_or_option(tmp_path):
+    """The design comes from the CONFIG argument or --config alike (both only when they agree):
+    each form maps case_b, whose own theta is worked out here by hand."""
+    case_b = load_config("case_b")
+    expected = direct_theta_deg(case_b)
+    assert abs(expected - direct_theta_deg(load_config("case_a"))) > 1.0  # the default would show
+    grids = []
+    for form in (["case_b"], ["--config", "case_b"], ["case_b", "--config", "case_b"]):
+        _, report = run_sspm("map", *form, "--params", "n,h", "--resolution", "9", "--json", cwd=tmp_path,
+                             check_json=True)
+        assert report["name"] == case_b.display_name
+        assert math.isclose(report["theta_at_config_deg"], expected, rel_tol=1e-9, abs_tol=1e-9)
+        grids.append(np.load(tmp_path / "sspm-out" / "case_b" / "map-n-h" / "map-grid.npz")["theta_deg"])
+    np.testing.assert_array_equal(grids[0], grids[1])
+    np.testing.assert_array_equal(grids[0], grids[2])
+
+
+def test_cli_two_different_configs_are_refused(tmp_path):
+    for form in (["case_b", "--config", "case_a"], ["--config", "case_a", "case_b"]):
+        result = run_sspm("map", *form, "--params", "n,h", "--resolution", "9", cwd=tmp_path)
+        assert_bad_input(result, "two configs given", tmp_path / "sspm-out")
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_equal_inertia_gives_curves_of_zeros_and_says_so():
     """SIMONA (Ixx = Iyy): the two coupled blocks are alike, so theta reaches 0 at one h for each of
     several H (a curve of optima), and the report says the optimum is not unique."""
