@@ -273,11 +273,6 @@ def _evaluate(config: Config, params, columns, parts: bool = False):
     return result, reason
 
 
-def theta_at(config: Config, params, point) -> float:
-    """theta (deg) of one design (a batch of one through :func:`evaluate_points`); NaN if masked."""
-    return float(evaluate_points(config, params, [np.atleast_1d(float(v)) for v in point]).theta_deg[0])
-
-
 # ---------------------------------------------------------------------------------------------
 # the map
 

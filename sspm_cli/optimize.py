@@ -122,10 +122,6 @@ def batch_design(config: Config, points: dict) -> Design:
     return design_from_config(config, **design_values(names, [np.asarray(points[k], dtype=float) for k in names]))
 
 
-def _column(points: dict, k: int) -> dict:
-    return {name: float(np.asarray(value)[k]) for name, value in points.items()}
-
-
 # ---------------------------------------------------------------------------------------------
 # specs of a batch
 

@@ -80,8 +80,9 @@ def bundled_config_summaries() -> list[dict]:
     rows = []
     for name, path in sorted(bundled_configs().items()):
         config = load_config(str(path))
-        report = evaluate_config(config)
+        # only theta is listed: the model alone, not the whole evaluate report with its workspace specs
+        theta = evaluate(design_from_config(config), parts=False).theta[0]
         rows.append({"config": name, "name": config.display_name, "limb": config.limb,
                      "struts": config.struts, "constraint": config.geometry.constraint,
-                     "theta_deg": report["theta_deg"], "path": str(path)})
+                     "theta_deg": float(np.degrees(theta)), "path": str(path)})
     return rows
