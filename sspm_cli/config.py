@@ -316,9 +316,15 @@ class Optimize(BaseModel):
     resolution: int = Field(201, ge=11, le=2001, description="map points per axis (steps c and d)")
     tie_break: Literal[tuple(OPTIMIZE_TIE_BREAKS)] = Field(
         "strut_clearance", description="the step (e) quantity that chooses the split of alpha + beta = s*")
-    max_iterations: int = Field(5, ge=1, le=50, description="design iterations (b)-(e), the first included")
+    grid_points: int = Field(31, ge=3, le=201, description="step (e) grid: points per axis of n, h (when free) "
+                                                          "and alpha + beta")
+    grid_splits: int = Field(9, ge=1, le=101, description="step (e) grid: splits of each alpha + beta line "
+                                                         "between alpha and beta")
+    full_evaluations: int = Field(4096, ge=1, le=1_000_000, description="step (e) grid: at most this many "
+                                                                         "full spec evaluations")
+    refine_starts: int = Field(4, ge=0, le=20, description="step (e): starts of the local refinement")
     minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
-                                                                         "constrained iterations")
+                                                                         "local refinement")
 
     @field_validator("alpha_beta")
     @classmethod
@@ -658,7 +664,10 @@ _STARTER_EXTRAS = [
     "#   threshold: 10                # deg: acceptable region theta <= threshold",
     "#   resolution: 201              # map points per axis",
     "#   tie_break: strut_clearance   # how step (d) splits alpha + beta",
-    "#   max_iterations: 5",
+    "#   grid_points: 31              # step (e) grid: points per axis of n, h (free), alpha + beta",
+    "#   grid_splits: 9               # splits of each alpha + beta line",
+    "#   full_evaluations: 4096       # budget of full spec evaluations of the grid",
+    "#   refine_starts: 4             # local refinements from the best grid designs",
     "#   minimizer: COBYLA            # COBYLA | COBYQA",
 ]
 

@@ -1,31 +1,39 @@
-"""``sspm optimize``: the paper's iterative design procedure (section 5.2, steps (a)-(e)), end to end.
+"""``sspm optimize``: the paper's design procedure (section 5.2, steps (a)-(e)), then a global
+search that makes the answer the best design on a stated grid that meets every step (e) spec.
 
 - (a), (b): the limb type, its weights (with the limb type's ties) and the optimisation constraint
   (option a: H held, option b: L held) are the config's.
 - (c): theta (eq. 17) over (n, h) with alpha, beta = ``optimize.alpha_beta`` (the paper's 0, 0): a
   map and its refined optimum (:mod:`sspm_cli.coupling_map`), in both of the paper's variants: h free
-  (a 2-D map) and h held at the config's value (a 1-D map over n; the payload fixes its COG).
-  ``optimize.h`` says which variant carries on.
-- (d): theta over (alpha, beta) at the step (c) design.  theta depends on alpha + beta only
-  (MODEL.md), so the map's optimum is the line ``alpha + beta = s*`` (:func:`refine_alpha_beta`); the
-  split along it is the one that is best by ``optimize.tie_break``, a step (e) quantity evaluated
-  (batched) at :data:`SPLITS` points of the line.
-- (e): the step (e) specifications (:mod:`sspm_cli.specs`).  If one fails, the procedure returns to
-  (b)-(d) as one constrained problem: minimise theta over the free parameters (n, [h], alpha, beta)
-  within ``optimize.bounds`` subject to ``margin >= 0`` of every spec that has failed so far
-  (constraints accumulate), with SciPy's derivative-free ``COBYLA`` (or ``COBYQA``; its quadratic
-  models cope worse with the kinks of the specs, which are minima over struts and poses).  theta has
-  V-shaped minima (the ``|D_ij|`` of eq. 17), so the minimiser works on the smooth epigraph form
-  ``min t_1 + t_2`` with ``t_k >= +-G_k``, ``tan(theta) = |G_1| + |G_2|`` (as the map's polish).
-  Each iteration starts from the best point of everything evaluated so far: a batched screen over
-  (n, alpha + beta), the start design, the step (d) design and earlier iterations' results (the
-  feasible one with the least theta, else the least violation).  An iteration's design is the best
-  design evaluated so far (every spec met and the least theta; else the least total violation),
-  re-split along its own alpha + beta line by the tie-break.  It stops when every spec is met, at
-  ``optimize.max_iterations``, or when an iteration adds no constraint and no longer reduces the
-  violation.
+  (a 2-D map) and h held at the config's value (a 1-D map over n).  ``optimize.h`` says which
+  variant carries on.
+- (d): theta over (alpha, beta) at the step (c) design.  theta depends on alpha + beta only (the
+  alpha + beta theorem, docs/model.md), so the optimum is the line ``alpha + beta = s*``; its split
+  is the best by ``optimize.tie_break`` among :data:`SPLITS` points of the line.
+- (e): the step (e) specifications (:mod:`sspm_cli.specs`), met by the design this module returns:
 
-Everything that evaluates many designs is batched; no rendering library here.
+  1. **Grid.** The search coordinates are n, h (when free), ``s = alpha + beta`` and the split
+     ``f`` in [0, 1] of ``s`` between alpha and beta along the part of the line inside the bounds
+     (theta depends on (n, h, s) only; the specs on all four).  theta and the cheap necessary
+     conditions of every spec (its neutral-pose value, or a bound from it: the singularity margin
+     is at most sigma_min at neutral, the clearance at most the neutral clearance) are evaluated,
+     batched, on every cell of the (n, h, s) grid and every split of it.  The survivors get the full
+     step (e) evaluation in increasing-theta order, in growing batches, until a batch holds a design
+     that meets every spec: the first one in theta order is then the grid's best feasible design
+     (every design of lower theta was evaluated or failed a necessary condition).  At most
+     ``optimize.full_evaluations`` full evaluations.
+  2. **Refinement.** SciPy ``COBYLA`` (or ``COBYQA``) with every required spec as a constraint
+     (``margin >= 0``), from ``optimize.refine_starts`` starts: the best feasible grid designs of
+     distinct cells and the least-violating designs of lower theta.  theta has V-shaped minima (the
+     ``|D_ij|`` of eq. 17), so the minimiser works on the smooth epigraph ``min t_1 + t_2``,
+     ``t_k >= +-G_k``, ``tan(theta) = |G_1| + |G_2|``.
+  3. **Answer.** The best design of every one evaluated in the run (steps (c), (d), the grid and
+     every point the minimiser visited): every spec met and the least theta, else the least total
+     violation; re-split along its own line by the tie-break among the splits that do no worse.
+
+The config is resolved once into a :class:`DesignSpace` (the fixed part of every design and the
+limits and specs); the search then works on arrays.  Everything that evaluates many designs is
+batched; no rendering library here.
 """
 
 from __future__ import annotations
@@ -38,27 +46,33 @@ from typing import Callable
 import numpy as np
 
 from .config import OPTIMIZE_TIE_BREAKS, Config, ConfigError, design_from_config
-from .coupling_map import (acceptable_region, alpha_beta_segment, config_point, coupling_map,
-                           design_values, refine_map)
-from .design import FIXED_H, Design
+from .coupling_map import acceptable_region, config_point, coupling_map, refine_map
+from .design import FIXED_H, Design, make_design
+from .families import FAMILIES, FAMILY_TOLERANCE, family_residuals
 from .joints import PARTS
 from .limbs import FREE_WEIGHTS
 from .model import evaluate
-from .spec_report import config_limits
-from .specs import QUANTITY, SpecEvaluation, evaluate_specs
+from .specs import AT_LEAST, QUANTITY, evaluate_specs, strut_distances
+from .workspace import MotionLimits
 
 #: Points of the optimal line alpha + beta = s* at which the tie-break quantity is evaluated.
 SPLITS = 41
-#: Points per axis of the screen over (n, alpha + beta) that starts the constrained iterations.
-SCREEN_POINTS = 9
 #: A spec margin that cannot be computed (no geometry, neutral pose outside the stroke) counts as this.
 NAN_MARGIN = -10.0
 #: The constrained minimiser asks for this much margin, so that its answer meets a spec, not nearly.
 MARGIN_TARGET = 1e-6
 #: Function evaluations of one constrained minimisation, per variable.
-EVALUATIONS_PER_VARIABLE = 60
-#: An iteration that adds no constraint and reduces the total violation by less than this stops the run.
-STALL_TOLERANCE = 1e-4
+EVALUATIONS_PER_VARIABLE = 50
+#: A necessary condition prunes a grid design only when it fails by more than this (round-off).
+PRUNE_TOLERANCE = 1e-9
+#: Full evaluations of the first batch of the grid stage; each next batch is twice as large, up to
+#: :data:`LARGEST_BATCH` (large batches are cheaper per design, small ones stop sooner).
+FIRST_BATCH = 64
+LARGEST_BATCH = 1024
+#: A feasible theta this small (deg) is zero up to round-off: the refinement is skipped.
+ROUND_OFF_DEG = 1e-9
+#: K has a smallest eigenvalue below this fraction of its largest: a singular design, not searched.
+SINGULAR_RCOND = 1e-14
 #: The pseudo-spec of an absolute stroke ``[min, max]``: the neutral strut length must lie inside it.
 NEUTRAL_IN_STROKE = "neutral_in_stroke"
 
@@ -66,7 +80,7 @@ ORDER = ("n", "h", "alpha", "beta")
 
 
 # ---------------------------------------------------------------------------------------------
-# settings and points
+# settings
 
 @dataclass(frozen=True)
 class Settings:
@@ -78,13 +92,25 @@ class Settings:
     threshold: float
     resolution: int
     tie_break: str
-    max_iterations: int
     minimizer: str
+    grid_points: int
+    grid_splits: int
+    full_evaluations: int
+    refine_starts: int
 
     @property
     def free(self) -> tuple[str, ...]:
-        """The free parameters of the constrained iterations."""
+        """The free design parameters of step (e)."""
         return ("n", "h", "alpha", "beta") if self.h == "free" else ("n", "alpha", "beta")
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """The search coordinates of step (e): ``s = alpha + beta`` and its split ``f``."""
+        return ("n", "h", "s", "f") if self.h == "free" else ("n", "s", "f")
+
+    @property
+    def s_bounds(self) -> tuple[float, float]:
+        return (self.bounds["alpha"][0] + self.bounds["beta"][0], self.bounds["alpha"][1] + self.bounds["beta"][1])
 
 
 def resolve_settings(config: Config) -> Settings:
@@ -98,8 +124,9 @@ def resolve_settings(config: Config) -> Settings:
               "alpha": (o.bounds.alpha[0], min(o.bounds.alpha[1], top)),
               "beta": (o.bounds.beta[0], min(o.bounds.beta[1], top))}
     return Settings(h=o.h, alpha_beta=tuple(o.alpha_beta), bounds=bounds, threshold=o.threshold,
-                    resolution=o.resolution, tie_break=o.tie_break, max_iterations=o.max_iterations,
-                    minimizer=o.minimizer)
+                    resolution=o.resolution, tie_break=o.tie_break, minimizer=o.minimizer,
+                    grid_points=o.grid_points, grid_splits=o.grid_splits, full_evaluations=o.full_evaluations,
+                    refine_starts=o.refine_starts)
 
 
 def start_point(config: Config) -> dict:
@@ -116,14 +143,37 @@ def point_config(config: Config, point: dict) -> Config:
     return config.model_copy(update={"geometry": geometry})
 
 
-def batch_design(config: Config, points: dict) -> Design:
-    """The designs of ``config`` at ``points`` ({name: (M,) array} of (n, h, alpha, beta) names)."""
-    names = tuple(points)
-    return design_from_config(config, **design_values(names, [np.asarray(points[k], dtype=float) for k in names]))
+def line_splits(s: float, bounds: dict, count: int = SPLITS) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` points (alpha, beta) of the line ``alpha + beta = s`` inside the alpha, beta bounds,
+    from its smallest alpha to its largest."""
+    (a_lo, a_hi), (b_lo, b_hi) = bounds["alpha"], bounds["beta"]
+    first, last = max(a_lo, s - b_hi), min(a_hi, s - b_lo)
+    alpha = np.linspace(first, last, count) if last > first else np.array([first])  # a corner: one point
+    return alpha, s - alpha
+
+
+def split_line(s, f, bounds: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(alpha, beta) at the fraction ``f`` in [0, 1] of the part of ``alpha + beta = s`` inside the
+    bounds (0: its smallest alpha); the inverse of :func:`line_fraction`."""
+    (a_lo, a_hi), (b_lo, b_hi) = bounds["alpha"], bounds["beta"]
+    s = np.asarray(s, dtype=float)
+    first, last = np.maximum(a_lo, s - b_hi), np.minimum(a_hi, s - b_lo)
+    alpha = first + np.asarray(f, dtype=float) * np.maximum(last - first, 0.0)
+    return alpha, np.clip(s - alpha, b_lo, b_hi)
+
+
+def line_fraction(alpha, beta, bounds: dict) -> np.ndarray:
+    """The split fraction ``f`` of (alpha, beta) along its line ``alpha + beta = s`` (0 on a corner)."""
+    (a_lo, a_hi), (b_lo, b_hi) = bounds["alpha"], bounds["beta"]
+    s = np.asarray(alpha, dtype=float) + np.asarray(beta, dtype=float)
+    first, last = np.maximum(a_lo, s - b_hi), np.minimum(a_hi, s - b_lo)
+    span = last - first
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(span > 0, np.clip((np.asarray(alpha) - first) / np.where(span > 0, span, 1.0), 0, 1), 0.0)
 
 
 # ---------------------------------------------------------------------------------------------
-# specs of a batch
+# the config resolved once
 
 def required_specs(config: Config) -> dict:
     """The specs to meet: the config's, and for an absolute stroke ``[min, max]`` also
@@ -134,29 +184,144 @@ def required_specs(config: Config) -> dict:
     return required
 
 
-def spec_evaluation(config: Config, design: Design, names) -> SpecEvaluation:
-    """:func:`evaluate_specs` of a batch with the config's limits, only as far as ``names`` need: the
-    workspace is skipped when every name is a neutral-pose quantity (much faster)."""
-    names = [name for name in names if name != NEUTRAL_IN_STROKE]
-    needs = set().union(*(QUANTITY[name].needs for name in names)) if names else set()
-    limits = config_limits(config, design) if needs else None
-    required = {name: value for name, value in config.specs.required().items() if name in names}
-    return evaluate_specs(design, limits, required,
-                          strut_diameter=config.limits.strut_diameter if "strut_diameter" in needs else None,
-                          characteristic_length=config.limits.characteristic_length)
+def tie_break_name(config: Config, settings: Settings) -> tuple[str, str | None]:
+    """The tie-break quantity that can be computed for this config, and a note when it is not the
+    configured one (a workspace quantity needs ``limits.stroke``, the clearance also the diameter)."""
+    name = settings.tie_break
+    missing = [key for key in QUANTITY[name].needs if getattr(config.limits, key) is None]
+    if missing:
+        return "condition_number", (f"tie_break {name} needs limits.{' and limits.'.join(missing)}; "
+                                    f"condition_number used instead")
+    return name, None
 
 
-def spec_margins(config: Config, design: Design, names, also=()) -> tuple[dict, SpecEvaluation]:
-    """Relative margin (>= 0 when met) of each spec in ``names`` for a batch, NaN where it cannot be
-    computed; and the evaluation (its ``values`` hold every quantity computed: enough for ``names``
-    and the quantities ``also``)."""
-    evaluation = spec_evaluation(config, design, list(names) + list(also))
-    margins = evaluation.margins()
-    if NEUTRAL_IN_STROKE in names:
-        low, high = config.limits.stroke
+@dataclass(frozen=True)
+class DesignSpace:
+    """Everything the search needs of a config, resolved once: the fixed part of every design
+    (``make_design`` keywords other than n, h, alpha, beta), the motion limits, the required specs
+    and the tie-break quantity.  Designs are then built from arrays of (n, h, alpha, beta)."""
+
+    p: int
+    fixed: dict
+    stroke: object                 # limits.stroke: L +- value, or [min, max], or None
+    joint_angle: float | None
+    strut_diameter: float | None
+    characteristic_length: float | None
+    required: dict                 # spec name -> required value (with NEUTRAL_IN_STROKE)
+    tie: str
+
+    @classmethod
+    def from_config(cls, config: Config, tie: str) -> "DesignSpace":
+        g = config.geometry
+        ixx, iyy, izz = config.payload.inertia
+        held = "H" if g.constraint == FIXED_H else "L"
+        fixed = {"r_b": float(g.r_b), "mass": config.payload.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz,
+                 "weights": np.asarray(config.effective_weights(), dtype=float), "constraint": g.constraint,
+                 held: float(getattr(g, held))}
+        lim = config.limits
+        return cls(p=config.p, fixed=fixed, stroke=lim.stroke, joint_angle=lim.joint_angle,
+                   strut_diameter=lim.strut_diameter, characteristic_length=lim.characteristic_length,
+                   required=required_specs(config), tie=tie)
+
+    @property
+    def spec_names(self) -> list[str]:
+        return list(self.required)
+
+    def design(self, points: dict) -> Design:
+        """The designs at ``points`` ({n, h, alpha, beta: (M,) arrays}); ``r_a = n r_b`` exactly as a
+        config with ``r_a = n r_b`` gives it (so the optimised config reproduces every number)."""
+        n, h, alpha, beta = (np.atleast_1d(np.asarray(points[name], dtype=float)) for name in ORDER)
+        return make_design(self.p, r_a=n * self.fixed["r_b"], alpha=alpha, beta=beta, h=h, **self.fixed)
+
+    def limits(self, design: Design) -> MotionLimits | None:
+        """The motion limits of a batch (``None`` without a stroke); a design whose relative stroke
+        would reach a length <= 0 gets NaN limits (it fails every workspace spec)."""
+        if self.stroke is None:
+            return None
+        if isinstance(self.stroke, list):
+            low = np.full(design.size, float(self.stroke[0]))
+            high = np.full(design.size, float(self.stroke[1]))
+        else:
+            low, high = design.L - self.stroke, design.L + self.stroke
         with np.errstate(invalid="ignore"):
-            margins[NEUTRAL_IN_STROKE] = np.minimum(design.L - low, high - design.L) / (high - low)
-    return {name: margins[name] for name in names}, evaluation
+            bad = ~(low > 0)
+        return MotionLimits(stroke_min=np.where(bad, np.nan, low), stroke_max=np.where(bad, np.nan, high),
+                            joint_angle=self.joint_angle)
+
+    def _needs(self, names) -> set:
+        names = [name for name in names if name != NEUTRAL_IN_STROKE]
+        return set().union(*(QUANTITY[name].needs for name in names)) if names else set()
+
+    def evaluate_specs(self, design: Design, names):
+        """:func:`evaluate_specs` of a batch, only as far as the quantities ``names`` need: the
+        workspace is skipped when every name is a neutral-pose quantity (much faster)."""
+        needs = self._needs(names)
+        required = {name: value for name, value in self.required.items() if name != NEUTRAL_IN_STROKE}
+        return evaluate_specs(design, self.limits(design) if needs else None, required,
+                              strut_diameter=self.strut_diameter if "strut_diameter" in needs else None,
+                              characteristic_length=self.characteristic_length)
+
+    def margins(self, design: Design) -> tuple[dict, np.ndarray]:
+        """Relative margin (>= 0 when met, NaN where it cannot be computed) of every required spec of
+        a batch, and the tie-break quantity."""
+        evaluation = self.evaluate_specs(design, self.spec_names + [self.tie])
+        margins = evaluation.margins()
+        if NEUTRAL_IN_STROKE in self.required:
+            margins[NEUTRAL_IN_STROKE] = self._in_stroke(design)
+        return margins, evaluation.values[self.tie]
+
+    def _in_stroke(self, design: Design) -> np.ndarray:
+        low, high = self.stroke
+        with np.errstate(invalid="ignore"):
+            return np.minimum(design.L - low, high - design.L) / (high - low)
+
+    def spec_value(self, name: str, design: Design, evaluation) -> np.ndarray:
+        return design.L if name == NEUTRAL_IN_STROKE else evaluation.values[name]
+
+    def neutral_bounds(self, design: Design) -> np.ndarray:
+        """(M,) True where no necessary condition of split-independent specs fails: the neutral-pose
+        specs themselves, sigma_min at neutral against the singularity margin (the margin is a
+        minimum over poses that include neutral), the neutral pose inside the stroke.  These depend
+        on (n, h, alpha + beta) only (K and J^T J do, by the alpha + beta theorem)."""
+        neutral = evaluate_specs(design, None, characteristic_length=self.characteristic_length)
+        ok = np.ones(design.size, dtype=bool)
+        for name, required in self.required.items():
+            if name == NEUTRAL_IN_STROKE:
+                margin = self._in_stroke(design)
+            elif name == "singularity_margin":
+                with np.errstate(divide="ignore"):
+                    margin = 1.0 / neutral.values["accuracy"] / required - 1.0
+            elif not QUANTITY[name].needs:
+                value = neutral.values[name]
+                margin = value / required - 1.0 if QUANTITY[name].sense == AT_LEAST else 1.0 - value / required
+            else:
+                continue
+            with np.errstate(invalid="ignore"):
+                ok &= margin >= -PRUNE_TOLERANCE
+        if self._needs(self.spec_names):
+            limits = self.limits(design)
+            with np.errstate(invalid="ignore"):
+                ok &= design.exists & (limits.stroke_min < design.L) & (design.L < limits.stroke_max)
+        return ok
+
+    def clearance_bound(self, design: Design) -> np.ndarray:
+        """(M,) True where the neutral strut clearance (an upper bound of the clearance over the
+        workspace) does not rule out the clearance spec."""
+        if "strut_clearance" not in self.required or self.strut_diameter is None:
+            return np.ones(design.size, dtype=bool)
+        distance = strut_distances(design, np.zeros(3), np.eye(3)).min(axis=-1)
+        with np.errstate(invalid="ignore"):
+            margin = (distance - self.strut_diameter) / self.required["strut_clearance"] - 1.0
+            return margin >= -PRUNE_TOLERANCE
+
+
+def usable_theta_deg(design: Design) -> tuple[np.ndarray, object]:
+    """theta (deg) of a batch, NaN where the design is invalid or K is singular, and the evaluation."""
+    result = evaluate(design, parts=False)
+    lam = result.eigenvalues
+    with np.errstate(invalid="ignore"):
+        ok = result.valid & (lam.min(axis=-1) > SINGULAR_RCOND * lam.max(axis=-1))
+    return np.where(ok, np.degrees(result.theta), np.nan), result
 
 
 def violation(margins: dict, names=None) -> np.ndarray:
@@ -203,21 +368,275 @@ class Pool:
     def point(self, index: int) -> dict:
         return {name: float(self.points[name][index]) for name in ORDER}
 
-    def best(self, names=None, among=None) -> int:
-        """The feasible design (every spec in ``names`` met) with the least theta; if none, the one
-        with the least total violation over ``names``, ties broken by theta."""
+    def violation(self) -> np.ndarray:
+        return violation(self.margins) if self.margins else np.zeros(self.size)
+
+    def feasible(self) -> np.ndarray:
+        return (self.violation() == 0) & np.isfinite(self.theta_deg)
+
+    def best(self, among=None) -> int:
+        """The feasible design (every spec met) with the least theta; if none, the one with the least
+        total violation, ties broken by theta."""
         among = np.arange(self.size) if among is None else np.asarray(among)
-        v = violation(self.margins, names)[among] if self.margins else np.zeros(among.size)
+        v = self.violation()[among]
         theta = np.where(np.isfinite(self.theta_deg[among]), self.theta_deg[among], np.inf)
-        feasible = v == 0
+        feasible = (v == 0) & np.isfinite(theta)
         if feasible.any():
             return int(among[feasible][np.argmin(theta[feasible])])
-        order = np.lexsort((theta, v))
-        return int(among[order[0]])
+        return int(among[np.lexsort((theta, v))[0]])
+
+
+def evaluate_into(pool: Pool, space: DesignSpace, points: dict, origin: str) -> np.ndarray:
+    """Evaluate theta, every required spec and the tie-break quantity of a batch; add it to the pool."""
+    points = {name: np.atleast_1d(np.asarray(points[name], dtype=float)) for name in ORDER}
+    design = space.design(points)
+    theta, _ = usable_theta_deg(design)
+    margins, tie_value = space.margins(design)
+    return pool.add(points, theta, margins, tie_value, origin)
 
 
 # ---------------------------------------------------------------------------------------------
-# the procedure
+# step (e), 1: the grid
+
+@dataclass(frozen=True)
+class GridSearch:
+    """What the grid stage searched and found (plain data in :meth:`record`)."""
+
+    axes: dict                 # coordinate -> (points,) grid values (f: the split fractions)
+    cells: int                 # (n, h, s) cells
+    designs: int               # cells x splits (distinct designs of the grid)
+    usable_cells: int          # cells with a valid design (geometry exists, K regular)
+    cells_passing_neutral: int
+    clearance_checked: int     # designs whose neutral clearance was computed
+    full_evaluations: int
+    budget: int
+    exhausted: bool            # the budget ran out before a feasible design was found
+    best: int | None           # pool index of the grid's best feasible design
+    evaluated: np.ndarray      # pool indices of the grid's full evaluations
+    seconds: float
+
+
+def grid_axes(settings: Settings, h_held: float) -> dict:
+    """The grid of each search coordinate: ``grid_points`` per axis of n, h (held: one value) and s,
+    ``grid_splits`` fractions f of each line (0 and 1: its ends)."""
+    count = settings.grid_points
+    splits = settings.grid_splits
+    return {"n": np.linspace(*settings.bounds["n"], count),
+            "h": np.linspace(*settings.bounds["h"], count) if settings.h == "free" else np.array([h_held]),
+            "s": np.linspace(*settings.s_bounds, count),
+            "f": np.linspace(0.0, 1.0, splits) if splits > 1 else np.array([0.5])}
+
+
+def _cell_points(axes: dict, settings: Settings) -> dict:
+    N, H, S = np.meshgrid(axes["n"], axes["h"], axes["s"], indexing="ij")
+    alpha, beta = split_line(S.ravel(), 0.5, settings.bounds)
+    return {"n": N.ravel(), "h": H.ravel(), "alpha": alpha, "beta": beta, "s": S.ravel()}
+
+
+def _split_points(cells: dict, index: np.ndarray, fractions: np.ndarray, settings: Settings) -> dict:
+    """Every split of the cells ``index``; a line that touches the bounds in one point has one split."""
+    s = cells["s"][index]
+    (a_lo, a_hi), (b_lo, b_hi) = settings.bounds["alpha"], settings.bounds["beta"]
+    single = np.minimum(a_hi, s - b_lo) <= np.maximum(a_lo, s - b_hi)
+    keep = ~single[:, None] | (np.arange(fractions.size) == 0)[None, :]
+    rows, columns = np.nonzero(keep)
+    alpha, beta = split_line(s[rows], fractions[columns], settings.bounds)
+    return {"n": cells["n"][index][rows], "h": cells["h"][index][rows], "alpha": alpha, "beta": beta}
+
+
+def _take_points(points: dict, index) -> dict:
+    return {name: np.asarray(points[name])[index] for name in ORDER}
+
+
+def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, say) -> GridSearch:
+    """Step (e), 1 (module docstring): the grid's best feasible design, if the budget reaches it."""
+    clock = time.perf_counter()
+    axes = grid_axes(settings, h_held)
+    cells = _cell_points(axes, settings)
+    design = space.design(cells)
+    theta, _ = usable_theta_deg(design)
+    usable = np.isfinite(theta)
+    passing = usable & space.neutral_bounds(design)
+    order = np.flatnonzero(passing)[np.argsort(theta[passing], kind="stable")]
+    designs = int(usable.size * axes["f"].size)
+    say(f"step (e): grid of {designs:,} designs ({' x '.join(str(axes[k].size) for k in settings.coordinates)}"
+        f" over {', '.join(settings.coordinates)}); {order.size:,} of {usable.size:,} cells pass the neutral-pose "
+        f"checks; full specs in increasing theta order")
+    evaluated, checked, best, position, batch = [], 0, None, 0, FIRST_BATCH
+    while position < order.size and len(evaluated) < settings.full_evaluations:
+        # whole cells, so that every split of a theta is judged together
+        take = max(1, batch // axes["f"].size)
+        chunk = order[position:position + take]
+        position += chunk.size
+        points = _split_points(cells, chunk, axes["f"], settings)
+        checked += points["n"].size
+        survivors = np.flatnonzero(space.clearance_bound(space.design(points)))
+        survivors = survivors[:settings.full_evaluations - len(evaluated)]
+        if survivors.size:
+            indices = evaluate_into(pool, space, _take_points(points, survivors), "grid")
+            evaluated.extend(indices.tolist())
+            feasible = indices[pool.feasible()[indices]]
+            if feasible.size:
+                best = int(feasible[np.argmin(pool.theta_deg[feasible])])
+                break
+        batch = min(2 * batch, LARGEST_BATCH)
+    exhausted = best is None and position < order.size
+    return GridSearch(axes=axes, cells=int(usable.size), designs=designs, usable_cells=int(usable.sum()),
+                      cells_passing_neutral=int(order.size), clearance_checked=checked,
+                      full_evaluations=len(evaluated), budget=settings.full_evaluations, exhausted=exhausted,
+                      best=best, evaluated=np.asarray(evaluated, dtype=int), seconds=time.perf_counter() - clock)
+
+
+# ---------------------------------------------------------------------------------------------
+# step (e), 2: local refinement
+
+class _Problem:
+    """theta's epigraph and every spec margin over the search coordinates in normalised form
+    ``u in [0, 1]^d`` (n, [h], s, f), one design per call; every point is kept for the pool."""
+
+    def __init__(self, space: DesignSpace, settings: Settings, h_held: float):
+        self.space, self.settings, self.h_held = space, settings, h_held
+        self.coordinates = settings.coordinates
+        bounds = dict(settings.bounds, s=settings.s_bounds, f=(0.0, 1.0))
+        self.low = np.array([bounds[name][0] for name in self.coordinates])
+        self.span = np.array([bounds[name][1] for name in self.coordinates]) - self.low
+        self.cache: dict = {}
+
+    def point(self, u) -> dict:
+        x = dict(zip(self.coordinates, self.low + np.clip(np.asarray(u, dtype=float), 0.0, 1.0) * self.span))
+        alpha, beta = split_line(x["s"], x["f"], self.settings.bounds)
+        return {"n": float(x["n"]), "h": float(x.get("h", self.h_held)), "alpha": float(alpha), "beta": float(beta)}
+
+    def u(self, point: dict) -> np.ndarray:
+        x = {"n": point["n"], "h": point["h"], "s": point["alpha"] + point["beta"],
+             "f": float(line_fraction(point["alpha"], point["beta"], self.settings.bounds))}
+        return np.clip((np.array([x[name] for name in self.coordinates]) - self.low) / self.span, 0.0, 1.0)
+
+    def values(self, u):
+        """(G (2,), margins (k,)) at ``u``: ``tan(theta) = |G_1| + |G_2|`` (eq. 17 split into its two
+        coupled blocks, each a smooth function), NaN where the design is invalid."""
+        key = tuple(np.asarray(u, dtype=float))
+        if key not in self.cache:
+            point = self.point(u)
+            design = self.space.design({name: [point[name]] for name in ORDER})
+            theta, result = usable_theta_deg(design)
+            coupling, total = result.D.coupling[0], result.D.diagonal[0].sum()
+            G = np.array([coupling[0] + coupling[1], coupling[2] + coupling[3]]) / total
+            G = np.where(np.isfinite(theta[0]), G, np.nan)
+            margins, tie_value = self.space.margins(design)
+            m = np.array([float(margins[name][0]) for name in self.space.spec_names])
+            # every point is kept: COBYQA asks for the constraints at the same point many times
+            self.cache[key] = (G, np.where(np.isnan(m), NAN_MARGIN, m), point, float(theta[0]), margins,
+                               float(tie_value[0]))
+        return self.cache[key][:2]
+
+    def into(self, pool: Pool, origin: str) -> np.ndarray:
+        """Every point evaluated so far, added to the pool."""
+        if not self.cache:
+            return np.empty(0, dtype=int)
+        entries = list(self.cache.values())
+        points = {name: np.array([e[2][name] for e in entries]) for name in ORDER}
+        margins = {name: np.concatenate([e[4][name] for e in entries]) for name in self.space.spec_names}
+        return pool.add(points, np.array([e[3] for e in entries]), margins, np.array([e[5] for e in entries]),
+                        origin)
+
+
+def constrained_minimum(problem: _Problem, start: dict, method: str, rho: float) -> dict:
+    """Minimise theta subject to ``margin >= MARGIN_TARGET`` of every required spec from ``start``
+    (SciPy ``COBYLA`` or ``COBYQA`` on the epigraph ``min t_1 + t_2``, ``t_k >= +-G_k``), with an
+    initial step ``rho`` in normalised coordinates."""
+    from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
+
+    d = len(problem.coordinates)
+    u0 = problem.u(start)
+    G0, _ = problem.values(u0)
+    t0 = np.where(np.isfinite(G0), np.abs(G0), 1.0)
+
+    def constraints(z):
+        G, m = problem.values(z[:d])
+        t = z[d:]
+        G = np.where(np.isfinite(G), G, 1e3)  # an invalid design: the epigraph cannot hold
+        return np.concatenate([t - G, t + G, m - MARGIN_TARGET])
+
+    budget = EVALUATIONS_PER_VARIABLE * (d + 2)
+    options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": 1e-8} if method == "COBYQA"
+               else {"maxiter": budget, "rhobeg": rho, "tol": 1e-8})
+    with np.errstate(invalid="ignore", divide="ignore"):
+        result = minimize(lambda z: z[d] + z[d + 1], np.concatenate([u0, t0]), method=method,
+                          bounds=Bounds(np.zeros(d + 2), np.concatenate([np.ones(d), np.full(2, np.inf)])),
+                          constraints=[NonlinearConstraint(constraints, 0.0, np.inf)], options=options)
+    return problem.point(np.clip(result.x[:d], 0.0, 1.0))
+
+
+def _cell_key(pool: Pool, index: int, settings: Settings) -> tuple:
+    p = pool.point(index)
+    return (round(p["n"], 12), round(p["h"], 12), round(p["alpha"] + p["beta"], 12))
+
+
+def refinement_starts(pool: Pool, settings: Settings, candidates: np.ndarray) -> list[int]:
+    """Up to ``refine_starts`` pool indices among ``candidates``: the best feasible designs of
+    distinct (n, h, s) cells (half of them, at least one), then the least-violating designs of lower
+    theta than the best feasible one (or of any theta when none is feasible)."""
+    count = settings.refine_starts
+    if count == 0 or candidates.size == 0:
+        return []
+    feasible = candidates[pool.feasible()[candidates]]
+    feasible = feasible[np.argsort(pool.theta_deg[feasible], kind="stable")]
+    if feasible.size and pool.theta_deg[feasible[0]] <= ROUND_OFF_DEG:
+        return []  # theta >= 0: nothing left to refine
+    bound = pool.theta_deg[feasible[0]] if feasible.size else np.inf
+    infeasible = candidates[~pool.feasible()[candidates] & (pool.theta_deg[candidates] < bound)]
+    infeasible = infeasible[np.lexsort((pool.theta_deg[infeasible], pool.violation()[infeasible]))]
+    starts, seen = [], set()
+
+    def pick(indices, limit):
+        for index in indices:
+            if len(starts) >= limit:
+                return
+            key = _cell_key(pool, int(index), settings)
+            if key not in seen:
+                seen.add(key)
+                starts.append(int(index))
+
+    pick(feasible, max(1, count // 2) if infeasible.size else count)
+    pick(infeasible, count)
+    pick(feasible, count)
+    return starts
+
+
+@dataclass(frozen=True)
+class Refinement:
+    starts: list               # {"point", "theta_deg", "violation", "result", "result_theta_deg", ...}
+    evaluations: int
+    seconds: float
+
+
+def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, starts: list[int], say) -> Refinement:
+    """Step (e), 2: the constrained minimiser from each start; every visited point joins the pool."""
+    clock = time.perf_counter()
+    rho = 0.5 / max(settings.grid_points - 1, 1)
+    records, evaluations = [], 0
+    for k, index in enumerate(starts, 1):
+        begin = pool.point(index)
+        say(f"step (e): refinement {k}/{len(starts)} with {settings.minimizer} from theta = "
+            f"{pool.theta_deg[index]:.4g} deg (violation {pool.violation()[index]:.3g})")
+        problem = _Problem(space, settings, h_held)
+        found = constrained_minimum(problem, begin, settings.minimizer, rho)
+        visited = problem.into(pool, f"refinement {k}")
+        evaluations += visited.size
+        found_index = evaluate_into(pool, space, {name: [found[name]] for name in ORDER}, f"refinement {k}")[0]
+        records.append({"start": begin, "start_theta_deg": _finite(pool.theta_deg[index]),
+                        "start_violation": float(pool.violation()[index]), "result": found,
+                        "result_theta_deg": _finite(pool.theta_deg[found_index]),
+                        "result_violation": float(pool.violation()[found_index]),
+                        "best_visited_theta_deg": _finite(pool.theta_deg[pool.best(visited)]) if visited.size
+                        and pool.feasible()[visited].any() else None,
+                        "evaluations": int(visited.size)})
+    return Refinement(starts=records, evaluations=evaluations, seconds=time.perf_counter() - clock)
+
+
+# ---------------------------------------------------------------------------------------------
+# steps (a)-(d) and the records of the procedure
 
 @dataclass
 class OptimizeRun:
@@ -229,53 +648,40 @@ class OptimizeRun:
     steps: list
     maps: dict
     final: dict
-    iterations: int
     specs_ok: bool
     failing: list
-    stop_reason: str
-    iteration_log: list
+    search: dict
+    at_bounds: list
+    special_family: list
     seconds: float
 
 
-def design_summary(config: Config, point: dict) -> dict:
+def design_summary(space: DesignSpace, point: dict) -> dict:
     """Parameters, theta, delta and each part's theta of one design (a batch of one)."""
-    design = design_from_config(point_config(config, point))
-    result = evaluate(design)
-    d = result.design
+    d = space.design({name: [point[name]] for name in ORDER})
+    result = evaluate(d)
     params = {"n": float(d.n[0]), "r_a": float(d.r_a[0]), "r_b": float(d.r_b[0]), "alpha": float(d.alpha[0]),
               "beta": float(d.beta[0]), "h": float(d.h[0]), "H": float(d.H[0]), "L": float(d.L[0])}
     return {"params": params, "theta_deg": float(np.degrees(result.theta[0])), "delta": float(result.delta[0]),
             "theta_parts_deg": {part: float(np.degrees(result.theta_parts[0, k])) for k, part in enumerate(PARTS)}}
 
 
-def _specs_entry(config: Config, point: dict) -> dict:
+def specs_entry(space: DesignSpace, point: dict) -> dict:
     """Every required spec of one design: value, required, margin, ok."""
-    required = required_specs(config)
-    design = batch_design(config, {name: [point[name]] for name in ORDER})
-    margins, evaluation = spec_margins(config, design, list(required))
+    design = space.design({name: [point[name]] for name in ORDER})
+    evaluation = space.evaluate_specs(design, space.spec_names)
+    margins, _ = space.margins(design)
     out = {}
-    for name, need in required.items():
-        value = float(design.L[0]) if name == NEUTRAL_IN_STROKE else float(evaluation.values[name][0])
+    for name, need in space.required.items():
+        value = float(space.spec_value(name, design, evaluation)[0])
         margin = float(margins[name][0])
-        out[name] = {"value": value if math.isfinite(value) else None, "required": need,
-                     "margin": margin if math.isfinite(margin) else None,
+        out[name] = {"value": _finite(value), "required": need, "margin": _finite(margin),
                      "ok": bool(math.isfinite(margin) and margin >= 0)}
     return out
 
 
-def _step(step: str, title: str, config: Config, point: dict, **extra) -> dict:
-    return {"step": step, "title": title} | design_summary(config, point) | extra
-
-
-def tie_break_name(config: Config, settings: Settings) -> tuple[str, str | None]:
-    """The tie-break quantity that can be computed for this config, and a note when it is not the
-    configured one (a workspace quantity needs ``limits.stroke``, the clearance also the diameter)."""
-    name = settings.tie_break
-    missing = [key for key in QUANTITY[name].needs if getattr(config.limits, key) is None]
-    if missing:
-        return "condition_number", (f"tie_break {name} needs limits.{' and limits.'.join(missing)}; "
-                                    f"condition_number used instead")
-    return name, None
+def _step(step: str, title: str, space: DesignSpace, point: dict, **extra) -> dict:
+    return {"step": step, "title": title} | design_summary(space, point) | extra
 
 
 def best_split(values, sense: str, allowed=None) -> int:
@@ -292,135 +698,42 @@ def best_split(values, sense: str, allowed=None) -> int:
     return int(ties[np.argmin(np.abs(ties - middle))])
 
 
-def line_splits(s: float, bounds: dict, count: int = SPLITS) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` points (alpha, beta) of the line ``alpha + beta = s`` inside the alpha, beta bounds,
-    from its smallest alpha to its largest."""
-    (a_lo, a_hi), (b_lo, b_hi) = bounds["alpha"], bounds["beta"]
-    first, last = max(a_lo, s - b_hi), min(a_hi, s - b_lo)
-    alpha = np.linspace(first, last, count) if last > first else np.array([first])  # a corner: one point
-    return alpha, s - alpha
-
-
 def _with_split(point: dict, alpha, beta) -> dict:
     return {"n": np.full(np.size(alpha), point["n"]), "h": np.full(np.size(alpha), point["h"]),
             "alpha": np.asarray(alpha, dtype=float), "beta": np.asarray(beta, dtype=float)}
 
 
-def _evaluate_into(pool: Pool, config: Config, points: dict, tie: str, origin: str) -> np.ndarray:
-    """Evaluate theta, every required spec and the tie-break quantity of a batch; add it to the pool."""
-    design = batch_design(config, points)
-    theta = np.degrees(evaluate(design, parts=False).theta)
-    names = list(required_specs(config))
-    margins, evaluation = spec_margins(config, design, names, also=[tie])
-    return pool.add(points, theta, margins, evaluation.values[tie], origin)
-
-
-class _Problem:
-    """theta's epigraph and the spec margins over the free parameters in normalised coordinates
-    ``u in [0, 1]^d`` (``x = low + u span``), one design per call (each point evaluated once)."""
-
-    def __init__(self, config: Config, free, bounds: dict, fixed: dict, names):
-        self.config, self.free, self.fixed, self.names = config, tuple(free), dict(fixed), list(names)
-        self.low = np.array([bounds[name][0] for name in self.free])
-        self.span = np.array([bounds[name][1] for name in self.free]) - self.low
-        self._cache: dict = {}
-        self.evaluations = 0
-
-    def point(self, u) -> dict:
-        x = self.low + np.clip(np.asarray(u, dtype=float), 0.0, 1.0) * self.span
-        return self.fixed | {name: float(v) for name, v in zip(self.free, x)}
-
-    def u(self, point: dict) -> np.ndarray:
-        x = np.array([point[name] for name in self.free])
-        return np.clip((x - self.low) / self.span, 0.0, 1.0)
-
-    def values(self, u):
-        """(G (2,), margins (k,)) at ``u``: ``tan(theta) = |G_1| + |G_2|`` (eq. 17 split into its two
-        coupled blocks, each a smooth function), NaN where the design is invalid."""
-        key = tuple(np.asarray(u, dtype=float))
-        if key not in self._cache:
-            self.evaluations += 1
-            point = self.point(u)
-            design = batch_design(self.config, {name: [point[name]] for name in ORDER})
-            result = evaluate(design, parts=False)
-            coupling, total = result.D.coupling[0], result.D.diagonal[0].sum()
-            G = np.array([coupling[0] + coupling[1], coupling[2] + coupling[3]]) / total
-            G = np.where(result.valid[0], G, np.nan)
-            margins, _ = spec_margins(self.config, design, self.names)
-            m = np.array([float(margins[name][0]) for name in self.names])
-            # every point is kept: COBYQA asks for the constraints at the same point many times
-            self._cache[key] = (G, np.where(np.isnan(m), NAN_MARGIN, m))
-        return self._cache[key]
-
-
-def constrained_minimum(problem: _Problem, start: dict, method: str) -> dict:
-    """Minimise theta subject to ``margin >= MARGIN_TARGET`` of ``problem.names`` from ``start``
-    (SciPy ``COBYLA`` or ``COBYQA`` on the epigraph ``min t_1 + t_2``, ``t_k >= +-G_k``)."""
-    from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
-
-    d = len(problem.free)
-    u0 = problem.u(start)
-    G0, _ = problem.values(u0)
-    t0 = np.where(np.isfinite(G0), np.abs(G0), 1.0)
-
-    def constraints(z):
-        G, m = problem.values(z[:d])
-        t = z[d:]
-        G = np.where(np.isfinite(G), G, 1e3)  # an invalid design: the epigraph cannot hold
-        return np.concatenate([t - G, t + G, m - MARGIN_TARGET])
-
-    budget = EVALUATIONS_PER_VARIABLE * (d + 2)
-    options = ({"maxfev": budget, "initial_tr_radius": 0.05, "final_tr_radius": 1e-7} if method == "COBYQA"
-               else {"maxiter": budget, "rhobeg": 0.05, "tol": 1e-7})
-    with np.errstate(invalid="ignore", divide="ignore"):
-        result = minimize(lambda z: z[d] + z[d + 1], np.concatenate([u0, t0]), method=method,
-                          bounds=Bounds(np.concatenate([np.zeros(d), np.zeros(2)]),
-                                        np.concatenate([np.ones(d), np.full(2, np.inf)])),
-                          constraints=[NonlinearConstraint(constraints, 0.0, np.inf)], options=options)
-    return problem.point(np.clip(result.x[:d], 0.0, 1.0))
-
-
-def screen_points(settings: Settings, point: dict, count: int = SCREEN_POINTS) -> dict:
-    """A grid over (n, alpha + beta) within the bounds, h at ``point``'s, alpha = beta = s / 2 where
-    the bounds allow (else the nearest split)."""
-    n = np.linspace(*settings.bounds["n"], count)
-    (a_lo, a_hi), (b_lo, b_hi) = settings.bounds["alpha"], settings.bounds["beta"]
-    s = np.linspace(a_lo + b_lo, a_hi + b_hi, count)
-    N, S = np.meshgrid(n, s, indexing="ij")
-    alpha, beta = alpha_beta_segment(S.ravel(), (settings.bounds["alpha"], settings.bounds["beta"]), (0.0, 0.0))
-    return {"n": N.ravel(), "h": np.full(N.size, point["h"]), "alpha": alpha, "beta": beta}
-
-
-def _resplit(pool: Pool, config: Config, index: int, settings: Settings, tie: str, origin: str) -> int:
+def _resplit(pool: Pool, space: DesignSpace, index: int, settings: Settings, origin: str) -> int:
     """The best split of design ``index``'s own alpha + beta line by the tie-break, among the splits
     whose total violation is no larger than its own (theta is the same along the line)."""
     point = pool.point(index)
     alpha, beta = line_splits(point["alpha"] + point["beta"], settings.bounds)
     if alpha.size == 1:
         return index
-    indices = np.append(_evaluate_into(pool, config, _with_split(point, alpha, beta), tie, origin), index)
-    v = violation(pool.margins)[indices]
-    allowed = v <= v[-1] + 1e-12
-    return int(indices[best_split(pool.tie_value[indices], OPTIMIZE_TIE_BREAKS[tie], allowed)])
+    indices = np.append(evaluate_into(pool, space, _with_split(point, alpha, beta), origin), index)
+    v = pool.violation()[indices]
+    allowed = (v <= v[-1] + 1e-12) & np.isfinite(pool.theta_deg[indices])
+    return int(indices[best_split(pool.tie_value[indices], OPTIMIZE_TIE_BREAKS[space.tie], allowed)])
 
 
 class OptimizeError(ConfigError):
     """A run that cannot proceed, phrased as the one line the user sees."""
 
 
-def _steps_a_b(config: Config, start: dict) -> list[dict]:
+def _steps_a_b(config: Config, space: DesignSpace, start: dict) -> list[dict]:
     """(a) limb type and weights, (b) the optimisation constraint: both from the config."""
     held = "H" if config.geometry.constraint == FIXED_H else "L"
-    return [_step("a", "limb type and joint weights", config, start, limb=config.limb,
+    return [_step("a", "limb type and joint weights", space, start, limb=config.limb,
                   weights=[None if w is None else float(w) for w in config.damping.weights],
                   effective_weights=config.effective_weights(), free_weights=list(FREE_WEIGHTS[config.limb])),
-            _step("b", f"optimisation constraint: option {'a' if held == 'H' else 'b'} ({held} held)", config,
+            _step("b", f"optimisation constraint: option {'a' if held == 'H' else 'b'} ({held} held)", space,
                   start, constraint=config.geometry.constraint, held=held,
                   held_value=float(getattr(config.geometry, held)), mass=config.payload.mass,
                   inertia=list(config.payload.inertia))]
 
 
-def _step_c(config: Config, settings: Settings, start: dict, maps: dict, say) -> tuple[list[dict], dict]:
+def _step_c(config: Config, space: DesignSpace, settings: Settings, start: dict, maps: dict,
+            say) -> tuple[list[dict], dict]:
     """(c) theta over (n, h) at alpha, beta = alpha_beta, h free (2-D map) and h held (1-D map over n),
     each refined; returns the two step records and the two designs by variant."""
     alpha0, beta0 = settings.alpha_beta
@@ -435,15 +748,16 @@ def _step_c(config: Config, settings: Settings, start: dict, maps: dict, say) ->
     if bests["free"] is None or bests["held"] is None:
         raise OptimizeError(f"{config.display_name}: every design of the step (c) map is masked (no valid "
                             f"geometry); widen optimize.bounds.n or optimize.bounds.h")
-    theta_at_start = design_summary(flat, flat_point)["theta_deg"]
+    theta_at_start = design_summary(space, flat_point)["theta_deg"]
     variants = {"free": flat_point | {"n": bests["free"]["n"], "h": bests["free"]["h"]},
                 "held": flat_point | {"n": bests["held"]["n"]}}
     steps = []
     for name, result in (("free", maps["n_h"]), ("held", maps["n"])):
         best = bests[name]
+        scanned = ", ".join(result.params)
         steps.append(_step(
-            f"c:h-{name}", f"theta over (n, h) at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
-            + (f" at {start['h']:.6g} m" if name == "held" else ""), config, variants[name],
+            f"c:h-{name}", f"theta over ({scanned}) at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
+            + (f" at {start['h']:.6g} m" if name == "held" else ""), space, variants[name],
             free=list(result.params), carried=name == settings.h, grid_best=best["grid"],
             refined_theta_deg=best["theta_deg"], theta_at_start_deg=theta_at_start,
             ranges={k: list(ranges[k]) for k in result.params}, resolution=list(result.resolution),
@@ -451,10 +765,12 @@ def _step_c(config: Config, settings: Settings, start: dict, maps: dict, say) ->
     return steps, variants
 
 
-def _step_d(config: Config, settings: Settings, carried: dict, tie: str, tie_note, pool: Pool, maps: dict,
-            say) -> tuple[dict, int]:
+def _step_d(config: Config, space: DesignSpace, settings: Settings, carried: dict, tie_note, start: dict,
+            pool: Pool, maps: dict, say) -> tuple[dict, int]:
     """(d) theta over (alpha, beta) at the step (c) design: the line alpha + beta = s*, split by the
-    tie-break at :data:`SPLITS` points; returns the step record and the chosen design's pool index."""
+    tie-break at :data:`SPLITS` points; returns the step record and the chosen design's pool index.
+    A line that meets the bounds in one corner has nothing to split: the record says so."""
+    tie = space.tie
     say(f"step (d): theta over (alpha, beta) at n = {carried['n']:.6g}, h = {carried['h']:.6g} m")
     ranges = {name: settings.bounds[name] for name in ("alpha", "beta")}
     maps["alpha_beta"] = result = coupling_map(point_config(config, carried), ("alpha", "beta"), ranges,
@@ -465,96 +781,167 @@ def _step_d(config: Config, settings: Settings, carried: dict, tie: str, tie_not
                             f"optimize.bounds.alpha and optimize.bounds.beta")
     s_star = best["alpha_plus_beta"]
     alpha, beta = line_splits(s_star, settings.bounds)
-    say(f"step (d): alpha + beta = {s_star:.6g} rad; splitting it by {tie} at {alpha.size} point"
-        + ("s" if alpha.size > 1 else ""))
-    indices = _evaluate_into(pool, config, _with_split(carried, alpha, beta), tie, "d:split")
+    corner = alpha.size == 1
+    say(f"step (d): alpha + beta = {s_star:.6g} rad; " + (
+        f"the line meets the bounds only at alpha = {alpha[0]:.4g}, beta = {beta[0]:.4g} rad" if corner else
+        f"splitting it by {tie} at {alpha.size} points"))
+    indices = evaluate_into(pool, space, _with_split(carried, alpha, beta), "d:split")
     chosen = int(indices[best_split(pool.tie_value[indices], OPTIMIZE_TIE_BREAKS[tie])])
     point = pool.point(chosen)
-    tie_break = {"quantity": tie, "sense": OPTIMIZE_TIE_BREAKS[tie], "note": tie_note,
+    if not corner:
+        choice = f"best {tie.replace('_', ' ')}"
+    elif alpha[0] == 0 and beta[0] == 0:
+        choice = ("the corner alpha = beta = 0, the line's only point inside the bounds (the two struts of "
+                  "each pair share their joints there)")
+    else:
+        choice = "the line's only point inside the bounds"
+    tie_break = {"quantity": tie, "sense": OPTIMIZE_TIE_BREAKS[tie], "note": tie_note, "applied": not corner,
+                 "choice": choice,
                  "splits": [{"alpha": float(a), "beta": float(b), "value": _finite(v)}
                             for a, b, v in zip(alpha, beta, pool.tie_value[indices])],
                  "chosen": {"alpha": point["alpha"], "beta": point["beta"], "value": _finite(pool.tie_value[chosen])}}
     step = _step("d", "theta over (alpha, beta): the optimal line alpha + beta = s*, split by the tie-break",
-                 config, point, line=best["line"], alpha_plus_beta=s_star, line_theta_deg=best["theta_deg"],
+                 space, point, line=best["line"], alpha_plus_beta=s_star, line_theta_deg=best["theta_deg"],
                  tie_break=tie_break, ranges={k: list(v) for k, v in ranges.items()},
                  resolution=list(result.resolution), threshold_deg=settings.threshold,
+                 theta_at_start_deg=design_summary(space, carried | {"alpha": start["alpha"],
+                                                                     "beta": start["beta"]})["theta_deg"],
                  **acceptable_region(result, settings.threshold))
     return step, chosen
 
 
+def at_bounds(point: dict, settings: Settings) -> list[str]:
+    """The free parameters of ``point`` that lie on a bound of ``optimize.bounds``, in words."""
+    out = []
+    for name in settings.free:
+        low, high = settings.bounds[name]
+        tolerance = 1e-9 * (high - low)
+        for value, side in ((low, "lower"), (high, "upper")):
+            if abs(point[name] - value) <= tolerance:
+                out.append(f"{name} = {value:.6g} ({side} bound)")
+    return out
+
+
+def special_family(space: DesignSpace, point: dict) -> list[dict]:
+    """The exact-zero families (:mod:`sspm_cli.families`) the design at ``point`` belongs to, with
+    their residuals and what they mean."""
+    design = space.design({name: [point[name]] for name in ORDER})
+    result = evaluate(design, parts=False)
+    residuals = family_residuals(result.K_unit, result.B, design.L)
+    return [{"family": name, "residual": float(residuals[name][0]), "note": FAMILIES[name]}
+            for name in FAMILIES if residuals[name][0] < FAMILY_TOLERANCE]
+
+
+def _inside(pool: Pool, settings: Settings, h_held: float) -> np.ndarray:
+    """Pool indices of the designs inside the search space (bounds, and h held where it is)."""
+    ok = np.ones(pool.size, dtype=bool)
+    for name in ("n", "alpha", "beta") + (("h",) if settings.h == "free" else ()):
+        low, high = settings.bounds[name]
+        slack = 1e-12 * (high - low)
+        ok &= (pool.points[name] >= low - slack) & (pool.points[name] <= high + slack)
+    if settings.h != "free":
+        ok &= pool.points["h"] == h_held
+    return np.flatnonzero(ok)
+
+
+def _grid_record(grid: GridSearch, settings: Settings, pool: Pool) -> dict:
+    axes = {}
+    for name in settings.coordinates:
+        values = grid.axes[name]
+        axes[name] = {"points": int(values.size), "range": [float(values[0]), float(values[-1])],
+                      "step": float(values[1] - values[0]) if values.size > 1 else None}
+    best = None if grid.best is None else {"point": pool.point(grid.best), "theta_deg": _finite(pool.theta_deg[grid.best])}
+    return {"axes": axes, "designs": grid.designs, "cells": grid.cells, "usable_cells": grid.usable_cells,
+            "cells_passing_neutral": grid.cells_passing_neutral, "clearance_checked": grid.clearance_checked,
+            "full_evaluations": grid.full_evaluations, "budget": grid.budget, "budget_exhausted": grid.exhausted,
+            "best": best, "seconds": grid.seconds}
+
+
+def guarantee(grid: GridSearch, settings: Settings, refinement: Refinement, evaluated: int, specs: bool) -> str:
+    """One sentence of what the answer is guaranteed to be."""
+    steps = ", ".join(f"{'alpha + beta' if name == 's' else name} {grid.axes[name][1] - grid.axes[name][0]:.3g}"
+                      + (" m" if name == "h" else " rad" if name == "s" else "")
+                      for name in settings.coordinates if name != "f" and grid.axes[name].size > 1)
+    refined = (f", then refined locally with {settings.minimizer} from {len(refinement.starts)} start"
+               f"{'s' if len(refinement.starts) != 1 else ''} (every spec a constraint)" if refinement.starts else
+               f"; theta is zero up to round-off, so no refinement" if grid.best is not None and settings.refine_starts
+               else "")
+    tail = f"; never worse than any of the {evaluated:,} designs evaluated in the run"
+    resolution = f"grid steps {steps}, {grid.axes['f'].size} splits per alpha + beta line"
+    if not specs:
+        return f"least theta of the {grid.designs:,} grid designs ({resolution}){refined}{tail}"
+    if grid.best is not None:
+        return f"best of the {grid.designs:,} grid designs meeting every spec ({resolution}){refined}{tail}"
+    if grid.exhausted:
+        return (f"no grid design met every spec among the {grid.full_evaluations:,} of lowest theta evaluated "
+                f"(optimize.full_evaluations; {grid.cells_passing_neutral:,} cells passed the neutral-pose checks, "
+                f"{resolution}){refined}{tail}")
+    return f"no design of the {grid.designs:,}-design grid meets every spec ({resolution}){refined}{tail}"
+
+
 def run_optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeRun:
-    """Steps (a)-(e) of section 5.2 on ``config`` (module docstring)."""
+    """Steps (a)-(e) of section 5.2 on ``config``, step (e) as the grid search and refinement of the
+    module docstring."""
     say = progress or (lambda text: None)
     clock = time.perf_counter()
     settings = resolve_settings(config)
-    start = start_point(config)
     tie, tie_note = tie_break_name(config, settings)
+    space = DesignSpace.from_config(config, tie)
+    start = start_point(config)
+    h_held = start["h"]
     maps, pool = {}, Pool()
-    steps = _steps_a_b(config, start)
-    c_steps, variants = _step_c(config, settings, start, maps, say)
+    steps = _steps_a_b(config, space, start)
+    c_steps, variants = _step_c(config, space, settings, start, maps, say)
     steps += c_steps
     carried = variants[settings.h]
-    d_step, chosen = _step_d(config, settings, carried, tie, tie_note, pool, maps, say)
+    d_step, chosen = _step_d(config, space, settings, carried, tie_note, start, pool, maps, say)
     steps.append(d_step)
+    d_point = pool.point(chosen)
+    d_specs = specs_entry(space, d_point)
+    d_failing = [name for name, entry in d_specs.items() if not entry["ok"]]
+    steps.append(_step("e", "step (e) specifications at the step (d) design", space, d_point, specs=d_specs,
+                       failing=d_failing))
+    say("step (e): " + (f"the step (d) design fails {', '.join(d_failing)}" if d_failing else
+                        "the step (d) design meets every spec") + "; global search over the bounds")
+    # the procedure's own designs are candidates too (those inside the search space)
+    evaluate_into(pool, space, {name: [start[name]] for name in ORDER}, "start")
+    evaluate_into(pool, space, {name: [variants[settings.h][name]] for name in ORDER}, "c")
+    procedure = pool.best(_inside(pool, settings, h_held))
 
-    # (e) the specifications; while one fails, back to (b)-(d) with the failing ones as constraints
-    point = pool.point(chosen)
-    specs = _specs_entry(config, point)
+    grid = grid_search(space, settings, h_held, pool, say)
+    inside = _inside(pool, settings, h_held)
+    refinement = refine(space, settings, h_held, pool, refinement_starts(pool, settings, inside), say)
+    inside = _inside(pool, settings, h_held)
+    best = pool.best(inside)
+    refined = pool.best(np.flatnonzero([o.startswith("refinement") for o in pool.origin]))  \
+        if refinement.starts else None
+    final_index = _resplit(pool, space, best, settings, "final split")
+    final = pool.point(final_index)
+    specs = specs_entry(space, final)
     failing = [name for name, entry in specs.items() if not entry["ok"]]
-    total = float(violation(pool.margins)[chosen]) if pool.margins else 0.0
-    log = [{"iteration": 1, "constraints": [], "design": point, "theta_deg": float(pool.theta_deg[chosen]),
-            "failing": failing, "violation": total}]
-    steps.append(_step("e", "step (e) specifications at the step (d) design", config, point, specs=specs,
-                       failing=failing, iteration=1))
-    stop = "all specifications met" if specs else "no specifications given"
-    final_index, iteration, best_violation, constraints = chosen, 1, total, []
-    if failing:
-        say(f"step (e): fails {', '.join(failing)}; constrained iterations with {settings.minimizer}")
-        _evaluate_into(pool, config, {name: [start[name]] for name in ORDER}, tie, "start")
-        _evaluate_into(pool, config, screen_points(settings, carried), tie, "screen")
-        stop = f"iteration limit ({settings.max_iterations}) reached"
-    while failing and iteration < settings.max_iterations:
-        iteration += 1
-        added = [name for name in failing if name not in constraints]
-        constraints += added
-        t0 = time.perf_counter()
-        problem = _Problem(config, settings.free, settings.bounds, {} if settings.h == "free" else
-                           {"h": carried["h"]}, constraints)
-        begin_index = pool.best(constraints)
-        begin = pool.point(begin_index)
-        say(f"iteration {iteration}: minimise theta subject to {', '.join(constraints)} "
-            f"(from theta = {pool.theta_deg[begin_index]:.4g} deg)")
-        found = constrained_minimum(problem, begin, settings.minimizer)
-        found_index = _evaluate_into(pool, config, {name: [found[name]] for name in ORDER}, tie,
-                                     f"iteration {iteration}")[0]
-        final_index = _resplit(pool, config, pool.best(), settings, tie, f"iteration {iteration}: split")
-        point = pool.point(final_index)
-        specs = _specs_entry(config, point)
-        failing = [name for name, entry in specs.items() if not entry["ok"]]
-        total = float(violation(pool.margins)[final_index])
-        log.append({"iteration": iteration, "constraints": list(constraints), "added": added, "start": begin,
-                    "minimizer_result": found, "minimizer_theta_deg": float(pool.theta_deg[found_index]),
-                    "minimizer_violation": float(violation(pool.margins)[found_index]),
-                    "evaluations": problem.evaluations, "design": point,
-                    "theta_deg": float(pool.theta_deg[final_index]), "failing": failing, "violation": total,
-                    "seconds": time.perf_counter() - t0})
-        steps.append(_step(f"e:iteration-{iteration}", f"theta minimised subject to {', '.join(constraints)}",
-                           config, point, free=list(settings.free), constraints=list(constraints), specs=specs,
-                           failing=failing, iteration=iteration, minimizer=settings.minimizer,
-                           evaluations=problem.evaluations))
-        if not failing:
-            stop = "all specifications met"
-            break
-        if set(failing) <= set(constraints) and best_violation - total < STALL_TOLERANCE:
-            stop = f"no progress in iteration {iteration} (no new constraint, violation not reduced)"
-            break
-        best_violation = min(best_violation, total)
-    return OptimizeRun(config=config, settings=settings, start=start, steps=steps, maps=maps,
-                       final=pool.point(final_index), iterations=iteration, specs_ok=not failing, failing=failing,
-                       stop_reason=stop, iteration_log=log, seconds=time.perf_counter() - clock)
+    bounds_hit = at_bounds(final, settings)
+    families = special_family(space, final)
+
+    def best_of(index):
+        return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index]),
+                                           "violation": float(pool.violation()[index]), "origin": pool.origin[index]}
+
+    search = {"method": "grid", "coordinates": list(settings.coordinates), "grid": _grid_record(grid, settings, pool),
+              "refinement": {"minimizer": settings.minimizer, "starts": refinement.starts,
+                             "evaluations": refinement.evaluations, "seconds": refinement.seconds},
+              "best": {"procedure": best_of(procedure), "grid": best_of(grid.best), "refinement": best_of(refined),
+                       "final": best_of(final_index)},
+              "designs_evaluated": pool.size,
+              "guarantee": guarantee(grid, settings, refinement, pool.size, bool(space.required))}
+    steps.append(_step("e:final", "the answer: the best design evaluated in the run, split by the tie-break",
+                       space, final, specs=specs, failing=failing, at_bounds=bounds_hit,
+                       guarantee=search["guarantee"], origin=pool.origin[best], special_family=families))
+    say(f"step (e): {search['guarantee']}")
+    return OptimizeRun(config=config, settings=settings, start=start, steps=steps, maps=maps, final=final,
+                       specs_ok=not failing, failing=failing, search=search, at_bounds=bounds_hit,
+                       special_family=families, seconds=time.perf_counter() - clock)
 
 
 def _finite(value):
     value = float(value)
     return value if math.isfinite(value) else None
-

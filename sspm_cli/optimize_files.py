@@ -13,7 +13,7 @@ from .config import Config, design_from_config
 from .coupling_map import MASK_DESCRIPTIONS, PARAMETERS
 from .geometry import joint_points
 from .map_files import SYMBOLS
-from .optimize import OptimizeRun, design_summary
+from .optimize import OptimizeRun
 from .output import write_summary, write_text
 
 YAML_NAME = "optimised.yaml"
@@ -32,11 +32,10 @@ def _mask_label(result) -> str:
     return "; ".join(MASK_DESCRIPTIONS[name] for name in result.masked_by_reason()) or "no design"
 
 
-def _fixed_text(config: Config, point: dict, mapped) -> str:
+def _fixed_text(config: Config, params: dict, mapped) -> str:
     held = "H" if config.geometry.constraint == "fixed_H" else "L"
-    summary = design_summary(config, point)["params"]
-    parts = [f"{SYMBOLS.get(name, name)} = {summary[name]:.4g}" + (" rad" if name in ("alpha", "beta") else
-                                                                   "" if name == "n" else " m")
+    parts = [f"{SYMBOLS.get(name, name)} = {params[name]:.4g}" + (" rad" if name in ("alpha", "beta") else
+                                                                  "" if name == "n" else " m")
              for name in ("n", "alpha", "beta", "h", held) if name not in mapped]
     return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(parts)
 
@@ -78,13 +77,15 @@ def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path
 
     d = steps["d"]
     line, quantity = d["line"], d["tie_break"]["quantity"].replace("_", " ")
-    start_d = design_summary(run.config, carried["params"] | {"alpha": start["alpha"], "beta": start["beta"]})
     alpha_beta = _map_png(
         folder / "map-alpha-beta.png", run, "alpha_beta", carried["params"],
         "step (d): θ over (α, β) at the step (c) design (Fig. 7)",
-        Marker(start["alpha"], start["beta"], start_d["theta_deg"], "start α, β"),
-        Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"], f"step (d): best {quantity}"),
-        f"θ depends on α + β only: the optimum is a line; red: its best split by {quantity}",
+        Marker(start["alpha"], start["beta"], d["theta_at_start_deg"], "start α, β"),
+        Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"],
+               f"step (d): best {quantity}" if d["tie_break"]["applied"] else "step (d): the line's only point"),
+        f"θ depends on α + β only: the optimum is a line; " + (f"red: its best split by {quantity}"
+                                                               if d["tie_break"]["applied"] else
+                                                               "it meets the bounds in one point"),
         line=((line["from"]["alpha"], line["from"]["beta"]), (line["to"]["alpha"], line["to"]["beta"])),
         line_label=f"α + β = {d['alpha_plus_beta']:.6g} rad")
     return [n_h, alpha_beta]

@@ -391,7 +391,7 @@ def _optimize_specs_table(title: str, specs: dict) -> Table:
 
 
 def optimize_step_tables(report: dict) -> list[Table]:
-    """One table per step of the procedure (a), (b), (c) both variants, (d), (e) and each iteration."""
+    """One table per step of the procedure (a), (b), (c) both variants, (d), (e), the search and the answer."""
     tables = []
     for step in report["steps"]:
         key = step["step"]
@@ -425,33 +425,61 @@ def optimize_step_tables(report: dict) -> list[Table]:
                                      f"({line['from']['alpha']:.6g}, {line['from']['beta']:.6g}) to "
                                      f"({line['to']['alpha']:.6g}, {line['to']['beta']:.6g})"),
                     ("theta on the line", _optimize_theta(step["line_theta_deg"])),
-                    ("tie-break", f"{tie['quantity']} ({'largest' if tie['sense'] == 'max' else 'least'}) over "
-                                  f"{len(tie['splits'])} splits" + (f": {min(values):.4g} to {max(values):.4g}"
-                                                                    if values else "")),
+                    ("tie-break", (f"{tie['quantity']} ({'largest' if tie['sense'] == 'max' else 'least'}) over "
+                                   f"{len(tie['splits'])} splits" + (f": {min(values):.4g} to {max(values):.4g}"
+                                                                     if values else "")) if tie["applied"]
+                     else f"none: {tie['choice']}"),
                     ("chosen split", f"alpha = {tie['chosen']['alpha']:.6g}, beta = {tie['chosen']['beta']:.6g} rad: "
                                      f"{tie['quantity']} = {_number(tie['chosen']['value'], 5)}"),
                     ("design", _optimize_point(step["params"])), theta, *_acceptable_rows(step)]
             if tie["note"]:
                 rows.append(("note", tie["note"]))
         else:
-            if key != "e":
-                rows = [("constraints", ", ".join(step["constraints"])),
-                        ("free", ", ".join(step["free"]) + f" ({step['minimizer']}, {step['evaluations']} designs)"),
-                        ("design", _optimize_point(step["params"])), theta]
+            if key == "e:final":
+                tables.append(optimize_search_table(report))
+                rows = [("design", _optimize_point(step["params"])), theta,
+                        ("found by", step["origin"]),
+                        ("on a bound", "; ".join(step["at_bounds"]) or "no"),
+                        *((f"family {f['family']}", f"{f['note']} (residual {f['residual']:.2g})")
+                          for f in step["special_family"]),
+                        ("guarantee", step["guarantee"])]
                 tables.append(_optimize_step_table(title, rows))
-            specs = _optimize_specs_table(title if key == "e" else f"Step (e) after iteration {step['iteration']}",
-                                          step["specs"])
-            tables.append(specs)
+            if step["specs"]:
+                tables.append(_optimize_specs_table(title if key == "e" else "Step (e): the answer's specifications",
+                                                    step["specs"]))
             continue
         tables.append(_optimize_step_table(title, rows))
     return tables
 
 
+def optimize_search_table(report: dict) -> Table:
+    """What step (e)'s global search evaluated and the best design of each stage."""
+    search = report["search"]
+    grid = search["grid"]
+    names = {"s": "alpha + beta", "f": "splits"}
+    axes = " x ".join(f"{axis['points']} {names.get(name, name)}" for name, axis in grid["axes"].items())
+    rows = [("grid", f"{grid['designs']:,} designs ({axes})"),
+            ("neutral-pose checks", f"{grid['cells_passing_neutral']:,} of {grid['usable_cells']:,} usable cells pass"),
+            ("full spec evaluations", f"{grid['full_evaluations']:,} (budget {grid['budget']:,}"
+                                      + ("; exhausted" if grid["budget_exhausted"] else "") + ")"),
+            ("refinement", f"{len(search['refinement']['starts'])} starts, {search['refinement']['evaluations']:,} "
+                           f"designs ({search['refinement']['minimizer']})"),
+            ("designs evaluated", f"{search['designs_evaluated']:,}")]
+    for stage, label in (("procedure", "best of the start and steps (c), (d)"), ("grid", "best feasible grid design"),
+                         ("refinement", "best of the refinement"), ("final", "answer")):
+        best = search["best"][stage]
+        if best is None:
+            rows.append((label, "-"))
+            continue
+        verdict = "every spec met" if best["violation"] == 0 else f"violation {best['violation']:.3g}"
+        rows.append((label, f"{_optimize_theta(best['theta_deg'])} ({verdict}); {_optimize_point(best['point'])}"))
+    return _optimize_step_table("Step (e): global search", rows)
+
+
 def optimize_before_after_table(report: dict) -> Table:
     """Every design parameter, theta, delta, each part's theta and each spec, start vs final."""
     start, final = report["start"], report["final"]
-    table = Table(title=f"{report['name']}: before and after ({report['iterations']} iteration"
-                        f"{'s' if report['iterations'] != 1 else ''}; {report['stop_reason']})", title_justify="left")
+    table = Table(title=f"{report['name']}: before and after", title_justify="left")
     for column in ("", "start", "final", "change"):
         table.add_column(column, justify="left" if column == "" else "right")
     for key, unit in _OPTIMIZE_UNITS.items():

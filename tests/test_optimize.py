@@ -83,7 +83,7 @@ def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(tmp_
            {k: v for k, v in original.items() if k not in ("name", "geometry", "specs")}
     assert data["specs"] == {} and data["optimize"] == {"resolution": 61}  # the --set values travel with it
     assert data["geometry"]["r_b"] == 1.2 and data["geometry"]["L"] == 1.83 and "n" not in data["geometry"]
-    assert report["specs_ok"] and report["iterations"] == 1
+    assert report["specs_ok"] and report["search"]["grid"]["best"] is not None
 
 
 def test_h_free_variant_is_reported_and_not_worse(tmp_path):
@@ -132,37 +132,36 @@ def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(tmp_path)
 
 
 @pytest.mark.parametrize("minimizer", ["COBYLA", "COBYQA"])
-def test_a_failing_spec_forces_a_second_iteration(tmp_path, minimizer):
+def test_a_failing_spec_is_met_by_the_answer(tmp_path, minimizer):
     """Case A's step (d) design has condition number 2.02: asking for at most 2.0 makes step (e)
-    fail, and the constrained iteration finds a design that meets it (checked by loading it)."""
+    fail there, and the answer meets it (checked by loading the written config)."""
     report, out, _ = optimize(tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}",
                               "--set", f"optimize.minimizer={minimizer}")
     assert report["settings"]["minimizer"] == minimizer
     steps = steps_by_name(report)
     assert steps["e"]["failing"] == ["condition_number"] and steps["e"]["specs"]["condition_number"]["value"] > 2.0
-    assert report["iterations"] == 2 and "e:iteration-2" in steps
-    assert steps["e:iteration-2"]["constraints"] == ["condition_number"]
-    assert report["specs_ok"] and report["failing"] == []
+    assert report["specs_ok"] and report["failing"] == [] and steps["e:final"]["failing"] == []
     reloaded = evaluate_written(out / "optimised.yaml")
     assert reloaded["specs"]["condition_number"]["value"] <= 2.0
     assert reloaded["theta_deg"] == report["final"]["theta_deg"]
     # the constraint costs some decoupling, but far less than the start design has
     assert steps["d"]["theta_deg"] < reloaded["theta_deg"] < report["start"]["theta_deg"]
-    assert [entry["iteration"] for entry in report["iteration_log"]] == [1, 2]
 
 
 def test_a_spec_that_cannot_be_met_says_so_and_exits_3(tmp_path):
     report, out, result = optimize(tmp_path, "case_a", *FAST, "--set", "specs={workspace_volume: 1000}",
-                                   "--set", "optimize.max_iterations=3", expect=3)
+                                   "--set", "optimize.full_evaluations=100", expect=3)
     assert not report["specs_ok"]
     assert [f["spec"] for f in report["failing"]] == ["workspace_volume"]
     failing = report["failing"][0]
     assert failing["required"] == 1000 and failing["margin"] == pytest.approx(failing["value"] / 1000 - 1)
-    # the constrained iterations pushed the volume well beyond the start's, as far as they could
+    # the search pushed the volume well beyond the start's, as far as it could
     assert report["start"]["specs"]["workspace_volume"]["value"] < failing["value"] < 1000
     assert "workspace_volume" in report["verdict"] and "no design met" in report["verdict"]
     assert "no design met" in result.stderr
-    assert 2 <= report["iterations"] <= 3
+    grid = report["search"]["grid"]
+    assert grid["full_evaluations"] == 100 and grid["budget_exhausted"] and grid["best"] is None
+    assert "no grid design met every spec" in report["search"]["guarantee"]
     # the best design found is still written, and is what the report says
     reloaded = evaluate_written(out / "optimised.yaml")
     assert reloaded["specs"]["workspace_volume"]["value"] == pytest.approx(failing["value"], rel=1e-12)
@@ -171,9 +170,8 @@ def test_a_spec_that_cannot_be_met_says_so_and_exits_3(tmp_path):
 @pytest.mark.parametrize("name", ["case_b", "simona"])
 def test_bundled_cases_run_end_to_end(tmp_path, name):
     report, out, result = optimize(tmp_path, name, *FAST)
-    assert {"start", "final", "steps", "iterations", "specs_ok", "files"} <= set(report)
-    assert [s["step"] for s in report["steps"]][:6] == ["a", "b", "c:h-free", "c:h-held", "d", "e"]
-    assert all(s["step"].startswith("e:iteration-") for s in report["steps"][6:])
+    assert {"start", "final", "steps", "search", "at_bounds", "specs_ok", "files"} <= set(report)
+    assert [s["step"] for s in report["steps"]] == ["a", "b", "c:h-free", "c:h-held", "d", "e", "e:final"]
     assert report["specs_ok"] and report["final"]["specs_summary"]["passed"]
     assert report["theta_final_deg"] < report["theta_start_deg"]
     reloaded = evaluate_written(out / "optimised.yaml")
@@ -217,7 +215,8 @@ def test_never_overwrites_the_input_config(tmp_path):
     ("optimize.bounds.alpha=[1.2, 1.3]", "optimize.bounds.alpha: lo = 1.2 must be < 0.99 pi/p"),
     ("optimize.alpha_beta=[0.5, 0.5471975511965976]", "optimize.alpha_beta: alpha + beta = pi/p"),
     ("optimize.alpha_beta=[0.1]", "optimize.alpha_beta"),
-    ("optimize.max_iterations=0", "optimize.max_iterations: Input should be greater than or equal to 1"),
+    ("optimize.grid_points=2", "optimize.grid_points: Input should be greater than or equal to 3"),
+    ("optimize.refine_starts=-1", "optimize.refine_starts: Input should be greater than or equal to 0"),
     ("optimize.resolution=5", "optimize.resolution: Input should be greater than or equal to 11"),
     ("optimize.minimizer=SLSQP", "optimize.minimizer: Input should be 'COBYLA' or 'COBYQA'"),
     ("optimize.threshold=95", "optimize.threshold: Input should be less than 90"),
