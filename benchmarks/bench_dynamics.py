@@ -1,6 +1,6 @@
 """Benchmark of the damped-mode analysis and the free response.
 
-Batched: :func:`sspm_cli.dynamics.damped_modes` on N random designs at once (the symmetry blocks,
+Batched: :func:`sspm_cli.model.dynamics.damped_modes` on N random designs at once (the symmetry blocks,
 numpy's batched eig, the greedy pairing vectorised over the batch).  Loop: the same function called
 once per design (a batch of one each), on the first few thousand designs; their eigenvalues are
 checked against the batched ones.  Also: one ``modal_free_response`` on the default grid of Case A.
@@ -20,10 +20,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from conftest import random_designs  # noqa: E402
-from sspm_cli.config import design_from_config, load_config  # noqa: E402
-from sspm_cli.dynamics import damped_modes, modal_free_response  # noqa: E402
-from sspm_cli.dynamics_report import time_grid  # noqa: E402
-from sspm_cli.model import evaluate  # noqa: E402
+from sspm_cli.config.resolve import design_from_config  # noqa: E402
+from sspm_cli.config.load import load_config
+from sspm_cli.model.dynamics import damped_modes, modal_free_response  # noqa: E402
+from sspm_cli.studies.simulate import time_grid  # noqa: E402
+from sspm_cli.model.evaluate import evaluate  # noqa: E402
 
 K_LEG = 2.0e6
 

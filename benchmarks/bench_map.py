@@ -1,6 +1,6 @@
 """Benchmark of the ``sspm map`` engine against straightforward per-design loops.
 
-Engine: :func:`sspm_cli.coupling_map.coupling_map` on a 1001 x 1001 (n, h) map of Case A (the
+Engine: :func:`sspm_cli.studies.maps.coupling_map` on a 1001 x 1001 (n, h) map of Case A (the
 batched, chunked evaluation; start-up, refinement and plotting excluded).  Two per-design loops
 over random points of the same grid, each checked against the map:
 
@@ -22,9 +22,10 @@ import time
 import numpy as np
 import scipy.linalg
 
-from sspm_cli.config import design_from_config, load_config
-from sspm_cli.coupling_map import coupling_map
-from sspm_cli.model import evaluate
+from sspm_cli.config.resolve import design_from_config
+from sspm_cli.config.load import load_config
+from sspm_cli.studies.maps import coupling_map
+from sspm_cli.model.evaluate import evaluate
 
 
 def cpu_model() -> str:

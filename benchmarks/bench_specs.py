@@ -14,11 +14,11 @@ import time
 
 import numpy as np
 
-from sspm_cli.config import load_config
-from sspm_cli.design import make_design
-from sspm_cli.spec_report import config_specs
-from sspm_cli.specs import evaluate_specs
-from sspm_cli.workspace import motion_limits
+from sspm_cli.config.load import load_config
+from sspm_cli.model.design import make_design
+from sspm_cli.reports.specs import config_specs
+from sspm_cli.model.specs import evaluate_specs
+from sspm_cli.model.workspace import motion_limits
 
 
 def median_time(function, repeats: int = 20) -> float:

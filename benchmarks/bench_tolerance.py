@@ -15,8 +15,8 @@ import sys
 import tempfile
 import time
 
-from sspm_cli.config import load_config
-from sspm_cli.tolerance import Draws, WeightSampling, run_tolerance
+from sspm_cli.config.load import load_config
+from sspm_cli.studies.tolerance import Draws, WeightSampling, run_tolerance
 
 TOLERANCES = ["tolerance.r_a={uniform: 0.002}", "tolerance.r_b={uniform: 0.002}", "tolerance.alpha={normal: 0.005}",
               "tolerance.beta={normal: 0.005}", "tolerance.h={uniform: 0.05}", "tolerance.L={uniform: 0.003}",

@@ -11,8 +11,9 @@ import sys
 import numpy as np
 import pytest
 
-from sspm_cli.config import design_from_config, load_config
-from sspm_cli.design import make_design
+from sspm_cli.config.resolve import design_from_config
+from sspm_cli.config.load import load_config
+from sspm_cli.model.design import make_design
 
 
 def run_sspm(*args, cwd=None, check_json=False, expect=0):

@@ -4,7 +4,7 @@ stderr naming the problem, no traceback, nothing written."""
 import pytest
 
 from conftest import run_sspm
-from sspm_cli.config import bundled_configs
+from sspm_cli.config.load import bundled_configs
 
 CASE_A = bundled_configs()["case_a"].read_text()
 

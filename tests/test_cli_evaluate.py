@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import run_sspm
-from sspm_cli.config import bundled_configs
+from sspm_cli.config.load import bundled_configs
 
 CASE_A = (bundled_configs()["case_a"]).read_text()
 

@@ -4,7 +4,7 @@ import json
 
 from conftest import run_sspm
 from sspm_cli import __version__
-from sspm_cli.config import bundled_configs
+from sspm_cli.config.load import bundled_configs
 
 
 def test_version():

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sspm_cli.dynamics import (DampedModes, damped_modes, dense_matrices, free_response, modal_free_response,
-                               mode_phase_collinearity, normalized_commutator, quadratic_modes, state_matrix)
-from sspm_cli.design import make_design
-from sspm_cli.matrices import SymmetricTaskMatrix, mass_matrix
-from sspm_cli.modal import modal_damping
-from sspm_cli.model import evaluate
+from sspm_cli.model.dynamics import (DampedModes, damped_modes, dense_matrices, free_response, modal_free_response,
+                                     mode_phase_collinearity, normalized_commutator, quadratic_modes, state_matrix)
+from sspm_cli.model.design import make_design
+from sspm_cli.model.matrices import SymmetricTaskMatrix, mass_matrix
+from sspm_cli.model.modal import modal_damping
+from sspm_cli.model.evaluate import evaluate
 
 from conftest import assert_bad_input, config_design, random_designs, run_sspm
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from conftest import assert_bad_input, config_design, random_designs, run_sspm
-from sspm_cli.export import MATRICES, controller_matrices
-from sspm_cli.kinematics import rotation_matrix, strut_lengths
-from sspm_cli.matrices import mass_matrix
-from sspm_cli.model import evaluate
+from sspm_cli.studies.controller import MATRICES, controller_matrices
+from sspm_cli.model.kinematics import rotation_matrix, strut_lengths
+from sspm_cli.model.matrices import mass_matrix
+from sspm_cli.model.evaluate import evaluate
 
 K_LEG = 2.0e6
 

@@ -24,10 +24,10 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from conftest import config_design
-from sspm_cli.dynamics import damped_modes, dense_matrices
-from sspm_cli.geometry import joint_points, strut_vectors
-from sspm_cli.joints import u_joint_axes
-from sspm_cli.model import evaluate
+from sspm_cli.model.dynamics import damped_modes, dense_matrices
+from sspm_cli.model.geometry import joint_points, strut_vectors
+from sspm_cli.model.joints import u_joint_axes
+from sspm_cli.model.evaluate import evaluate
 
 exudyn = pytest.importorskip("exudyn")
 from exudyn.utilities import RigidBodyInertia  # noqa: E402

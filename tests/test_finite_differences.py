@@ -1,11 +1,11 @@
 """Independent checks of the model: finite differences of an explicit inverse kinematics.
 
-:mod:`sspm_cli.kinematics` computes strut lengths and the passive joint angles at an arbitrary pose
+:mod:`sspm_cli.model.kinematics` computes strut lengths and the passive joint angles at an arbitrary pose
 from the geometry alone.  Central differences of it along the six twist directions at the neutral
 pose must reproduce the leg Jacobian, ``J^T J``, the five damping parts and, for every limb type,
-the damping matrix ``B`` of :func:`sspm_cli.model.evaluate`.  The spherical joints are also modelled
+the damping matrix ``B`` of :func:`sspm_cli.model.evaluate.evaluate`.  The spherical joints are also modelled
 directly (rotation vectors of the relative orientations, the SPS strut spin minimised numerically),
-so the weight ties of :mod:`sspm_cli.limbs` are checked against the physics, not restated.
+so the weight ties of :mod:`sspm_cli.model.limbs` are checked against the physics, not restated.
 """
 
 from __future__ import annotations
@@ -15,14 +15,14 @@ import pytest
 from scipy.optimize import minimize_scalar
 from scipy.spatial.transform import Rotation
 
-from sspm_cli.design import make_design
-from sspm_cli.geometry import joint_points, strut_vectors
-from sspm_cli.joints import joint_rate_rows
-from sspm_cli.kinematics import (axis_rotations, joint_angles, joint_deflections, joint_rotations,
-                                 neutral_frames, rotation_matrix, strut_lengths)
-from sspm_cli.limbs import FREE_WEIGHTS, LIMB_TYPES, effective_weights
-from sspm_cli.matrices import damping_parts, stiffness_unit, strut_jacobian
-from sspm_cli.model import evaluate
+from sspm_cli.model.design import make_design
+from sspm_cli.model.geometry import joint_points, strut_vectors
+from sspm_cli.model.joints import joint_rate_rows
+from sspm_cli.model.kinematics import (axis_rotations, joint_angles, joint_deflections, joint_rotations,
+                                       neutral_frames, rotation_matrix, strut_lengths)
+from sspm_cli.model.limbs import FREE_WEIGHTS, LIMB_TYPES, effective_weights
+from sspm_cli.model.matrices import damping_parts, stiffness_unit, strut_jacobian
+from sspm_cli.model.evaluate import evaluate
 
 STEP = 1e-6
 #: Central differences with a 1e-6 step: truncation ~ h^2 ~ 1e-12, round-off ~ eps / h ~ 1e-10.

@@ -13,11 +13,11 @@ import pytest
 from scipy.optimize import brentq
 
 from conftest import assert_bad_input, run_sspm
-from sspm_cli.config import load_config
-from sspm_cli.coupling_map import (MASK_REASONS, acceptable_region, coupling_map, evaluate_points,
-                                   refine_map, refine_optimum)
-from sspm_cli.design import horizontal_chord_sq, make_design
-from sspm_cli.model import evaluate
+from sspm_cli.config.load import load_config
+from sspm_cli.studies.maps import (MASK_REASONS, acceptable_region, coupling_map, evaluate_points, refine_map,
+                                   refine_optimum)
+from sspm_cli.model.design import horizontal_chord_sq, make_design
+from sspm_cli.model.evaluate import evaluate
 
 CASE_A_FLAT = ["geometry.alpha=0", "geometry.beta=0"]
 
@@ -311,7 +311,7 @@ def test_equal_inertia_gives_curves_of_zeros_and_says_so():
         result = coupling_map(config, ("h",), {"h": (-1.5, -0.6)}, resolution=401)
         best = refine_map(result)
         assert best["theta_deg"] < 1e-9 < result.theta_deg.min()
-    from sspm_cli.coupling_map import map_report
+    from sspm_cli.studies.maps import map_report
     config = load_config("simona")
     result = coupling_map(config, ("H", "h"), resolution=21)
     report = map_report(result, refine_map(result), 10.0)

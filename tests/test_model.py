@@ -6,12 +6,12 @@ import pytest
 import scipy.linalg
 
 from conftest import config_design, random_designs
-from sspm_cli.closed_form import closed_form
-from sspm_cli.design import make_design
-from sspm_cli.geometry import joint_points, strut_vectors
-from sspm_cli.joints import joint_rate_rows
-from sspm_cli.matrices import leg_jacobian, mass_matrix
-from sspm_cli.model import evaluate
+from sspm_cli.model.closed_form import closed_form
+from sspm_cli.model.design import make_design
+from sspm_cli.model.geometry import joint_points, strut_vectors
+from sspm_cli.model.joints import joint_rate_rows
+from sspm_cli.model.matrices import leg_jacobian, mass_matrix
+from sspm_cli.model.evaluate import evaluate
 
 
 def explicit_sums(design, order=None):
@@ -163,8 +163,8 @@ def test_proportional_damping_gives_zero_theta(rng):
 
 def test_proportional_damping_through_the_pipeline(rng):
     """With Ixx = Iyy, a M + b K has the symmetric form and the model's own D path gives theta = 0."""
-    from sspm_cli.matrices import SymmetricTaskMatrix
-    from sspm_cli.modal import coupling_angle, modal_damping
+    from sspm_cli.model.matrices import SymmetricTaskMatrix
+    from sspm_cli.model.modal import coupling_angle, modal_damping
     design = random_designs(rng, 20)
     design = design.with_values(Iyy=design.Ixx)
     e = evaluate(design)

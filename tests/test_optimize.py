@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from conftest import assert_bad_input, run_sspm
-from sspm_cli.config import bundled_configs, load_config, parse_yaml
-from sspm_cli.design import make_design
-from sspm_cli.model import evaluate
-from sspm_cli.optimize import NAN_MARGIN, best_split, line_splits, violation
-from sspm_cli.optimize_report import optimised_config_text
-from sspm_cli.spec_report import config_specs
+from sspm_cli.config.load import bundled_configs, load_config, parse_yaml
+from sspm_cli.model.design import make_design
+from sspm_cli.model.evaluate import evaluate
+from sspm_cli.studies.optimize import NAN_MARGIN, best_split, line_splits, violation
+from sspm_cli.reports.optimize import optimised_config_text
+from sspm_cli.reports.specs import config_specs
 
 FAST = ["--set", "optimize.resolution=61"]
 NO_SPECS = ["--set", "specs={}"]

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from sspm_cli.output import atomic_path, dumps, write_json, write_text
+from sspm_cli.render.output import atomic_path, dumps, write_json, write_text
 
 
 def test_interrupted_write_leaves_the_previous_file(tmp_path):
@@ -37,7 +37,7 @@ def test_dumps_is_strict_json():
 
 def test_ctrl_c_exits_130_with_a_message(tmp_path):
     """SIGINT during a command: exit code 130, a one-line note, no traceback."""
-    code = ("import time, sspm_cli.cli as cli\n"
+    code = ("import time, sspm_cli.cli.commands as cli\n"
             "@cli.app.command()\n@cli.user_errors\ndef slow():\n    time.sleep(30)\n"
             "import sys; sys.argv = ['sspm', 'slow']; cli.main()\n")
     process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,

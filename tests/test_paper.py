@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from conftest import config_design
-from sspm_cli.config import design_from_config, load_config
-from sspm_cli.model import evaluate
+from sspm_cli.config.resolve import design_from_config
+from sspm_cli.config.load import load_config
+from sspm_cli.model.evaluate import evaluate
 
 
 def theta_deg(name, *overrides):

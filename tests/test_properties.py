@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from sspm_cli.cli import app
-from sspm_cli.design import horizontal_chord_sq
+from sspm_cli.cli.commands import app
+from sspm_cli.model.design import horizontal_chord_sq
 
 runner = CliRunner()
 SETTINGS = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -12,16 +12,17 @@ from scipy.optimize import minimize
 
 from conftest import config_design, random_designs, run_sspm
 from rich.console import Console
-from sspm_cli.config import ConfigError, Specs, load_config
-from sspm_cli.geometry import joint_points
-from sspm_cli.kinematics import rotation_matrix, strut_lengths
-from sspm_cli.matrices import mass_matrix, stiffness_unit, strut_jacobian
-from sspm_cli.segments import segment_distance
-from sspm_cli.spec_report import config_specs, specs_report
-from sspm_cli.specs import (QUANTITIES, QUANTITY, evaluate_specs, frequency_spread, homogenised, pose_jacobian,
-                            singular_values, strut_distances, strut_pairs)
-from sspm_cli.tables import specs_table
-from sspm_cli.workspace import motion_limits, pose_from_vector
+from sspm_cli.config.load import ConfigError, load_config
+from sspm_cli.config.schema import Specs
+from sspm_cli.model.geometry import joint_points
+from sspm_cli.model.kinematics import rotation_matrix, strut_lengths
+from sspm_cli.model.matrices import mass_matrix, stiffness_unit, strut_jacobian
+from sspm_cli.model.segments import segment_distance
+from sspm_cli.reports.specs import config_specs, specs_report
+from sspm_cli.model.specs import (QUANTITIES, QUANTITY, evaluate_specs, frequency_spread, homogenised,
+                                  pose_jacobian, singular_values, strut_distances, strut_pairs)
+from sspm_cli.render.tables import specs_table
+from sspm_cli.model.workspace import motion_limits, pose_from_vector
 
 # ---------------------------------------------------------------------------------------------
 # the Jacobian at a pose
@@ -199,7 +200,7 @@ def test_workspace_minima_are_attained_at_their_reported_poses():
 def test_global_conditioning_against_monte_carlo():
     """The volume mean of 1/cond by the radial quadrature equals a Monte Carlo mean over uniform random
     positions inside the limits (full kinematics for membership, an SVD per point)."""
-    from sspm_cli.workspace import within_limits
+    from sspm_cli.model.workspace import within_limits
 
     design, result = case_a_specs()
     limits = motion_limits(design, 0.30, 0.6)
@@ -248,7 +249,7 @@ def test_batch_equals_one_by_one(rng):
 
 def test_a_design_that_does_not_exist_fails_without_spoiling_the_batch():
     """L shorter than the chord: no geometry; its values are NaN or 0 and it fails, the other is intact."""
-    from sspm_cli.design import make_design
+    from sspm_cli.model.design import make_design
 
     design = make_design(3, r_a=0.6, r_b=1.1, alpha=0.15, beta=0.1, h=-0.2, mass=300.0, Ixx=40.0, Iyy=45.0,
                          Izz=70.0, weights=np.ones(5), constraint="fixed_L", L=np.array([1.8, 0.3]))

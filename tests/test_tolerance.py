@@ -8,13 +8,14 @@ import pytest
 from scipy import stats
 
 from conftest import run_sspm
-from sspm_cli.config import design_from_config, load_config
-from sspm_cli.limbs import series_weight
-from sspm_cli.model import evaluate
-from sspm_cli.sample_files import CSV_MAX_ROWS, samples_file_name
-from sspm_cli.tolerance import (BLOCK, MAX_SAMPLES, STATUS_NO_GEOMETRY, Draws, WeightSampling, evaluate_samples,
-                                nominal_values, parse_samples, parse_weight_range, run_tolerance, sample_block,
-                                theta_statistics, wilson_interval)
+from sspm_cli.config.resolve import design_from_config
+from sspm_cli.config.load import load_config
+from sspm_cli.model.limbs import series_weight
+from sspm_cli.model.evaluate import evaluate
+from sspm_cli.render.samples import CSV_MAX_ROWS, samples_file_name
+from sspm_cli.studies.tolerance import (BLOCK, MAX_SAMPLES, STATUS_NO_GEOMETRY, Draws, WeightSampling,
+                                        evaluate_samples, nominal_values, parse_samples, parse_weight_range,
+                                        run_tolerance, sample_block, theta_statistics, wilson_interval)
 
 TOLERANCES = ["tolerance.r_a={uniform: 0.01}", "tolerance.alpha={normal: 0.02}", "tolerance.h={uniform: 0.1}",
               "tolerance.L={normal: 0.02}", "tolerance.mass={uniform: 0.2, relative: true}",

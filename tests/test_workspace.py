@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from conftest import config_design, random_designs
-from sspm_cli.design import make_design
-from sspm_cli.kinematics import joint_deflections, rotation_matrix, strut_lengths
-from sspm_cli.workspace import (MotionLimits, design_ray_limits, excursions, first_exit, motion_limits, ray_limits,
-                                sphere_rule, translation_workspace, within_limits)
+from sspm_cli.model.design import make_design
+from sspm_cli.model.kinematics import joint_deflections, rotation_matrix, strut_lengths
+from sspm_cli.model.workspace import (MotionLimits, design_ray_limits, excursions, first_exit, motion_limits,
+                                      ray_limits, sphere_rule, translation_workspace, within_limits)
 
 
 def unit_vectors(rng, count):

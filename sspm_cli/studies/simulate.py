@@ -9,10 +9,12 @@ import math
 
 import numpy as np
 
-from .config import Config, ConfigError, design_from_config
-from .dynamics import DampedModeAnalysis, ModalResponse, damped_modes, modal_free_response
-from .modal import MODE_LABELS
-from .model import Evaluation, evaluate
+from ..config.schema import Config
+from ..config.load import ConfigError
+from ..config.resolve import design_from_config
+from ..model.dynamics import DampedModeAnalysis, ModalResponse, damped_modes, modal_free_response
+from ..model.modal import MODE_LABELS
+from ..model.evaluate import Evaluation, evaluate
 
 #: The simulated time grid: samples per period of the fastest mode, and bounds on the sample count.
 SAMPLES_PER_FASTEST_PERIOD = 60

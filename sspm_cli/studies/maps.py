@@ -2,7 +2,7 @@
 
 This is the computation behind the paper's "3D maps" (Figs. 3-7): every other parameter is the
 config's, the mapped ones run over a grid, and each grid point is a full design evaluated by
-:func:`sspm_cli.model.evaluate` (eq. 17).  The grid is evaluated in chunks of whole batches (no
+:func:`sspm_cli.model.evaluate.evaluate` (eq. 17).  The grid is evaluated in chunks of whole batches (no
 per-point Python loop, bounded memory).  Grid points whose geometry does not exist are masked and
 counted by reason, never given a value.
 
@@ -22,10 +22,12 @@ from typing import Callable
 
 import numpy as np
 
-from .config import Config, ConfigError, design_from_config
-from .design import FIXED_H, FIXED_L, horizontal_chord_sq
-from .joints import PARTS
-from .model import evaluate
+from ..config.schema import Config
+from ..config.load import ConfigError
+from ..config.resolve import design_from_config
+from ..model.design import FIXED_H
+from ..model.joints import PARTS
+from ..model.evaluate import evaluate
 
 
 class MapInputError(ConfigError):
@@ -245,7 +247,7 @@ def evaluate_points(config: Config, params, columns, parts: bool = False) -> Poi
 
 
 def _evaluate(config: Config, params, columns, parts: bool = False):
-    """The model's :class:`~sspm_cli.model.Evaluation` of the designs and each one's mask reason."""
+    """The model's :class:`~sspm_cli.model.evaluate.Evaluation` of the designs and each one's mask reason."""
     design = design_from_config(config, **design_values(params, [np.asarray(c, dtype=float) for c in columns]))
     result = evaluate(design, parts=parts)
     lam = result.eigenvalues

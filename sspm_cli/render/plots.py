@@ -1,6 +1,6 @@
 """Report-quality figures (PNG).  Plotting only: every number shown is computed elsewhere.
 
-Each function takes plain arrays and labels and saves through :func:`sspm_cli.output.atomic_path`.
+Each function takes plain arrays and labels and saves through :func:`sspm_cli.render.output.atomic_path`.
 """
 
 from __future__ import annotations

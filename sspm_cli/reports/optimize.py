@@ -12,10 +12,11 @@ import math
 
 import yaml
 
-from .config import Config, parse_yaml, validate_config
-from .design import FIXED_H
-from .optimize import NEUTRAL_IN_STROKE, OptimizeRun
-from .report import evaluate_config
+from ..config.schema import Config
+from ..config.load import parse_yaml, validate_config
+from ..model.design import FIXED_H
+from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeRun
+from .evaluate import evaluate_config
 
 NEUTRAL_IN_STROKE_LABEL = "neutral strut length within limits.stroke"
 

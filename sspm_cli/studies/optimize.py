@@ -3,14 +3,14 @@
 - (a), (b): the limb type, its weights (with the limb type's ties) and the optimisation constraint
   (option a: H held, option b: L held) are the config's.
 - (c): theta (eq. 17) over (n, h) with alpha, beta = ``optimize.alpha_beta`` (the paper's 0, 0): a
-  map and its refined optimum (:mod:`sspm_cli.coupling_map`), in both of the paper's variants: h free
+  map and its refined optimum (:mod:`sspm_cli.studies.maps`), in both of the paper's variants: h free
   (a 2-D map) and h held at the config's value (a 1-D map over n; the payload fixes its COG).
   ``optimize.h`` says which variant carries on.
 - (d): theta over (alpha, beta) at the step (c) design.  theta depends on alpha + beta only
   (MODEL.md), so the map's optimum is the line ``alpha + beta = s*`` (:func:`refine_alpha_beta`); the
   split along it is the one that is best by ``optimize.tie_break``, a step (e) quantity evaluated
   (batched) at :data:`SPLITS` points of the line.
-- (e): the step (e) specifications (:mod:`sspm_cli.specs`).  If one fails, the procedure returns to
+- (e): the step (e) specifications (:mod:`sspm_cli.model.specs`).  If one fails, the procedure returns to
   (b)-(d) as one constrained problem: minimise theta over the free parameters (n, [h], alpha, beta)
   within ``optimize.bounds`` subject to ``margin >= 0`` of every spec that has failed so far
   (constraints accumulate), with SciPy's derivative-free ``COBYLA`` (or ``COBYQA``; its quadratic
@@ -37,15 +37,16 @@ from typing import Callable
 
 import numpy as np
 
-from .config import OPTIMIZE_TIE_BREAKS, Config, ConfigError, design_from_config
-from .coupling_map import (acceptable_region, alpha_beta_segment, config_point, coupling_map,
-                           design_values, refine_map)
-from .design import FIXED_H, Design
-from .joints import PARTS
-from .limbs import FREE_WEIGHTS
-from .model import evaluate
-from .spec_report import config_limits
-from .specs import QUANTITY, SpecEvaluation, evaluate_specs
+from ..config.schema import OPTIMIZE_TIE_BREAKS, Config
+from ..config.load import ConfigError
+from ..config.resolve import design_from_config
+from .maps import acceptable_region, alpha_beta_segment, config_point, coupling_map, design_values, refine_map
+from ..model.design import FIXED_H, Design
+from ..model.joints import PARTS
+from ..model.limbs import FREE_WEIGHTS
+from ..model.evaluate import evaluate
+from ..reports.specs import config_limits
+from ..model.specs import QUANTITY, SpecEvaluation, evaluate_specs
 
 #: Points of the optimal line alpha + beta = s* at which the tie-break quantity is evaluated.
 SPLITS = 41

@@ -1,6 +1,6 @@
 """Plain-data report of step (e) (the ``specs`` and ``specs_summary`` keys of ``sspm evaluate --json``).
 
-Joins a validated config's ``limits`` and ``specs`` sections to :func:`sspm_cli.specs.evaluate_specs`.
+Joins a validated config's ``limits`` and ``specs`` sections to :func:`sspm_cli.model.specs.evaluate_specs`.
 No rendering library here, so that tables and JSON show the same numbers.
 """
 
@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import Config, design_from_config
-from .design import Design
-from .specs import QUANTITIES, SpecEvaluation, evaluate_specs
-from .workspace import MotionLimits, motion_limits
+from ..config.schema import Config
+from ..config.resolve import design_from_config
+from ..model.design import Design
+from ..model.specs import QUANTITIES, SpecEvaluation, evaluate_specs
+from ..model.workspace import MotionLimits, motion_limits
 
 
 def config_limits(config: Config, design: Design) -> MotionLimits | None:

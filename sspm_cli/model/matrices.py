@@ -2,7 +2,7 @@
 
 ``M_t = diag(m, m, m, Ixx, Iyy, Izz)``; ``K_t = k J^T J`` with rows ``[n_i^T, (a_i x n_i)^T]`` of the
 leg Jacobian (eq. 1); ``B_t = w1 C_cd1 + w2 C_cd2 + w3 C_cu1 + w4 C_cu2 + w5 C_cr`` (eqs. 10, 23), each
-``C`` the sum over struts of ``g g^T`` for one joint-rate row ``g`` (:mod:`sspm_cli.joints`).
+``C`` the sum over struts of ``g g^T`` for one joint-rate row ``g`` (:mod:`sspm_cli.model.joints`).
 
 Every strut is a C_p rotation about z of strut 0 or of its mirror image in the xz-plane, so for
 p >= 3 the sum over the 2p struts of ``g g^T`` has only five independent entries, all fixed by the

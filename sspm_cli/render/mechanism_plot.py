@@ -1,7 +1,7 @@
 """Drawing of mechanisms at the neutral pose: top view and side view, several designs side by side.
 
-Plotting only: the joint points come from :func:`sspm_cli.geometry.joint_points` (the caller).
-Saved through :func:`sspm_cli.output.atomic_path`.
+Plotting only: the joint points come from :func:`sspm_cli.model.geometry.joint_points` (the caller).
+Saved through :func:`sspm_cli.render.output.atomic_path`.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 A second, independent implementation of the model: everything is written from the first strut's
 ``l_n1`` and ``a_1`` in the paper's own variables and notation, and the tests hold it to the
-numerical strut sums of :mod:`sspm_cli.matrices` and :mod:`sspm_cli.modal`.
+numerical strut sums of :mod:`sspm_cli.model.matrices` and :mod:`sspm_cli.model.modal`.
 
 Variables (eq. 18, paper's frame, z down): ``l_n1 = [r_a cos a - r_b cos(pi/p - b),
 r_a sin a - r_b sin(pi/p - b), -H] / L`` and ``a_1 = [r_a cos a, r_a sin a, h]`` (erratum 1:

@@ -1,7 +1,7 @@
 """Figures of coupling maps (the paper's Figs. 3-7): heatmap, per-part panels, 3-D surface.
 
-Plotting only: every number drawn is computed in :mod:`sspm_cli.coupling_map`.  Figures are saved
-at a fixed pixel size (no tight bounding box) through :func:`sspm_cli.output.atomic_path`.
+Plotting only: every number drawn is computed in :mod:`sspm_cli.studies.maps`.  Figures are saved
+at a fixed pixel size (no tight bounding box) through :func:`sspm_cli.render.output.atomic_path`.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The paper (section 6, Fig. 9) draws random combinations of the five joint weights w1..w5 and checks
 that theta (eq. 17) stays below 15 deg, "proportional damping in engineering".  This module does that
-for any design, respecting the limb type's ties (:mod:`sspm_cli.limbs`: an SPS machine has two free
+for any design, respecting the limb type's ties (:mod:`sspm_cli.model.limbs`: an SPS machine has two free
 weights, not five), and optionally perturbs the design itself by the config's ``tolerance:`` section
 (build and payload tolerances), so the answer becomes "how bad can theta get once the machine is built
 and loaded".
@@ -20,7 +20,7 @@ joints they have in common.
 Evaluation is batched by blocks (memory stays bounded whatever the sample count): the
 perturbed parameters of a block become one batch of designs (a batch of one when nothing is
 perturbed, whose geometry the model then broadcasts against the block's weight rows), evaluated by
-:func:`sspm_cli.model.evaluate`.
+:func:`sspm_cli.model.evaluate.evaluate`.
 """
 
 from __future__ import annotations
@@ -31,10 +31,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import ndtri
 
-from .config import Config, ConfigError, Perturbation, Tolerance, design_from_config
-from .design import FIXED_H
-from .limbs import FREE_WEIGHTS, effective_weights, free_from_weights
-from .model import evaluate
+from ..config.schema import Config, Perturbation, Tolerance
+from ..config.load import ConfigError
+from ..config.resolve import design_from_config
+from ..model.design import FIXED_H
+from ..model.limbs import FREE_WEIGHTS, effective_weights, free_from_weights
+from ..model.evaluate import evaluate
 
 #: Samples per block of draws and of evaluation.  Part of the reproducibility contract: changing it
 #: changes which generator draws which sample.
@@ -265,7 +267,7 @@ def evaluate_samples(config: Config, offsets: dict[str, np.ndarray], weights) ->
     """theta (deg, NaN where not evaluated) and status codes of samples with the given effective
     weights (size, 5) and parameter offsets (each (size,), or none).
 
-    Without offsets the design is a batch of one whose geometry :func:`~sspm_cli.model.evaluate`
+    Without offsets the design is a batch of one whose geometry :func:`~sspm_cli.model.evaluate.evaluate`
     broadcasts against the weight rows: the matrices are built once, not once per sample.
     """
     weights = np.atleast_2d(np.asarray(weights, dtype=float))

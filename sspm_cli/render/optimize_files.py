@@ -1,7 +1,7 @@
 """The files of ``sspm optimize``: the optimised config (YAML), the (n, h) and (alpha, beta) maps
 (Figs. 5-7), the before/after drawing of the mechanism and the summary JSON.
 
-Every file is written through :mod:`sspm_cli.output` (complete or absent).
+Every file is written through :mod:`sspm_cli.render.output` (complete or absent).
 """
 
 from __future__ import annotations
@@ -9,11 +9,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .config import Config, design_from_config
-from .coupling_map import MASK_DESCRIPTIONS, PARAMETERS
-from .geometry import joint_points
+from ..config.schema import Config
+from ..config.resolve import design_from_config
+from ..studies.maps import MASK_DESCRIPTIONS, PARAMETERS
+from ..model.geometry import joint_points
 from .map_files import SYMBOLS
-from .optimize import OptimizeRun, design_summary
+from ..studies.optimize import OptimizeRun, design_summary
 from .output import write_summary, write_text
 
 YAML_NAME = "optimised.yaml"
@@ -43,8 +44,8 @@ def _fixed_text(config: Config, point: dict, mapped) -> str:
 
 def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, white, red, note: str,
              **line) -> Path:
-    """One map of the run (``run.maps[key]``) through :func:`sspm_cli.plots_map.map_figure`."""
-    from .plots_map import map_figure
+    """One map of the run (``run.maps[key]``) through :func:`sspm_cli.render.map_plot.map_figure`."""
+    from .map_plot import map_figure
 
     result = run.maps[key]
     x, y = result.axes
@@ -60,7 +61,7 @@ def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path
     """map-n-h.png (step c, white: the start's (n, h), red: the carried optimum) and
     map-alpha-beta.png (step d, white: the start's (alpha, beta), red: the chosen split, dashed: the
     optimal line)."""
-    from .plots_map import Marker
+    from .map_plot import Marker
 
     start, settings = run.start, run.settings
     steps = {step["step"]: step for step in run.steps}
@@ -100,7 +101,7 @@ def _drawn(config: Config, label: str, theta_deg: float) -> dict:
 
 
 def write_mechanism_figure(folder: Path, start: Config, final: Config, report: dict) -> Path:
-    from .plots_mechanism import mechanism_figure
+    from .mechanism_plot import mechanism_figure
 
     path = folder / "mechanism.png"
     mechanism_figure(path, [_drawn(start, "before", report["theta_start_deg"]),

@@ -42,7 +42,7 @@ def generating_strut(design: Design):
     """Upper joint ``a_1`` (N, 3), unit strut vector ``n_1`` (N, 3) and length ``L`` (N,) of strut 0.
 
     Every other strut is a C_p rotation or the mirror image of this one, which is what lets the
-    matrices be built from it alone (:func:`sspm_cli.matrices.symmetrise`).  ``n`` points from the
+    matrices be built from it alone (:func:`sspm_cli.model.matrices.symmetrise`).  ``n`` points from the
     lower to the upper joint, so ``J`` maps the twist to strut extension rates.
     """
     p = design.p

@@ -1,6 +1,6 @@
 """The files of ``sspm map``: the grid as data (CSV and/or NPZ), the figures and the summary JSON.
 
-Every file is written through :func:`sspm_cli.output.atomic_path` (complete or absent).
+Every file is written through :func:`sspm_cli.render.output.atomic_path` (complete or absent).
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .coupling_map import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
-from .joints import PART_NAMES, PARTS
+from ..studies.maps import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
+from ..model.joints import PART_NAMES, PARTS
 from .output import atomic_path, write_summary, write_text
 
 #: Grids up to this many points are also written as CSV (one row per point); NPZ is always written.
@@ -66,7 +66,7 @@ def _subtitle(result: MapResult) -> str:
 
 
 def _markers(report: dict, result: MapResult, best_label="refined optimum"):
-    from .plots_map import Marker
+    from .map_plot import Marker
 
     p1, p2 = result.params
     point = report["config_point"]
@@ -80,7 +80,7 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
     """Write the figures and data files of a 2-parameter map into ``folder`` and last ``map.json`` (the
     report, listing them all); returns one ``{"path", "kind", ...}`` entry per file (figures carry
     ``width``, ``height`` in pixels)."""
-    from . import plots_map
+    from . import map_plot as plots_map
 
     p1, p2 = result.params
     x, y = result.axes

@@ -1,7 +1,7 @@
-"""The files of ``sspm tolerance``: each design's samples (CSV or NPZ, :mod:`sspm_cli.sample_files`),
+"""The files of ``sspm tolerance``: each design's samples (CSV or NPZ, :mod:`sspm_cli.render.samples`),
 the figure in the spirit of the paper's Fig. 9 and the summary JSON.
 
-Every file is written through :mod:`sspm_cli.output` (complete or absent).
+Every file is written through :mod:`sspm_cli.render.output` (complete or absent).
 """
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .output import write_json
-from .sample_files import samples_file_name, write_table
-from .tolerance import ToleranceRun, design_summaries, sample_column, sample_columns
+from .samples import samples_file_name, write_table
+from ..studies.tolerance import ToleranceRun, design_summaries, sample_column, sample_columns
 
 #: The samples file of each design: the config's, then the --compare one's.
 SAMPLE_STEMS = ("samples", "samples_compare")

@@ -12,9 +12,9 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from . import __version__
-from .config import ConfigError, load_config
-from .output import OutputError, dumps, prepare_folder, write_json
+from .. import __version__
+from ..config.load import ConfigError, load_config
+from ..render.output import OutputError, dumps, prepare_folder, write_json
 
 app = typer.Typer(
     help="Design optimiser for symmetric spatial parallel mechanisms (Stewart-Gough platforms) with "
@@ -113,7 +113,7 @@ def chosen_config(argument: Optional[str], option: Optional[str]) -> Optional[st
 
 def config_stem(config: Optional[str]) -> str:
     """The file stem of the config ``config`` names (``case_a`` when none is given)."""
-    from .config import find_config
+    from ..config.load import find_config
 
     return Path(find_config(config)).stem
 
@@ -168,8 +168,8 @@ def evaluate(
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
-    from .report import evaluate_config
-    from .tables import evaluate_tables
+    from ..reports.evaluate import evaluate_config
+    from ..render.tables import evaluate_tables
 
     cfg = load_config(config, set_)
     report = evaluate_config(cfg, normalization.value)
@@ -193,8 +193,8 @@ def init(
 
     Example: sspm init my_rig && sspm evaluate my_rig.yaml
     """
-    from .config import starter_config_text
-    from .output import write_text
+    from ..config.load import starter_config_text
+    from ..render.output import write_text
 
     filename = name if name.endswith((".yaml", ".yml")) else f"{name}.yaml"
     folder = prepare_folder(out) if out is not None else Path(".")
@@ -212,8 +212,8 @@ def configs(as_json: bool = JsonOption):
 
     Example: sspm configs && sspm evaluate case_b
     """
-    from .report import bundled_config_summaries
-    from .tables import configs_table
+    from ..reports.evaluate import bundled_config_summaries
+    from ..render.tables import configs_table
 
     emit({"configs": bundled_config_summaries()}, as_json, lambda report: [configs_table(report)])
 
@@ -224,7 +224,7 @@ def schema():
 
     Example: sspm schema > sspm.schema.json
     """
-    from .config import config_schema
+    from ..config.schema import config_schema
 
     sys.stdout.write(dumps(config_schema()) + "\n")
 
@@ -267,10 +267,10 @@ def tolerance(
 
     Example: sspm tolerance case_b --samples 1e5 --compare case_a
     """
-    from .tables import tolerance_tables
-    from .tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies, design_summaries,
-                            parse_samples, parse_weight_range, run_tolerance_designs, tolerance_report)
-    from .tolerance_files import write_tolerance_files
+    from ..render.tables import tolerance_tables
+    from ..studies.tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies, design_summaries,
+                                     parse_samples, parse_weight_range, run_tolerance_designs, tolerance_report)
+    from ..render.tolerance_files import write_tolerance_files
 
     config = chosen_config(config_argument, config_option)
     draws = Draws(parse_samples(samples), check_seed(seed))
@@ -323,9 +323,9 @@ def simulate(
 
     Example: sspm simulate case_a --mode 2 --compare case_a --compare-set geometry.alpha=0
     """
-    from .dynamics_report import parse_mode, simulate_configs
-    from .simulate_files import write_simulate_files
-    from .tables import simulate_table
+    from ..studies.simulate import parse_mode, simulate_configs
+    from ..render.simulate_files import write_simulate_files
+    from ..render.tables import simulate_table
 
     column = parse_mode(mode)
     configs = [load_config(config, set_)]
@@ -359,8 +359,8 @@ def export(
 
     Example: sspm export case_a --format csv --out controller/
     """
-    from .export import config_controller_matrices, export_report, write_controller_files
-    from .tables import export_table
+    from ..studies.controller import config_controller_matrices, export_report, write_controller_files
+    from ..render.tables import export_table
 
     header, matrices = config_controller_matrices(load_config(config, set_))
     paths = write_controller_files(result_folder(out, config, "export"), format_.value, header, matrices)
@@ -369,7 +369,7 @@ def export(
     emit(report, as_json, lambda r: [export_table(r)])
 
 
-from .coupling_map import PARAMETERS as MAP_PARAMETERS  # noqa: E402  (names and default ranges for --help)
+from ..studies.maps import PARAMETERS as MAP_PARAMETERS  # noqa: E402  (names and default ranges for --help)
 
 _MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if p.unit else "")
                                 for p in MAP_PARAMETERS.values())
@@ -404,10 +404,10 @@ def map_(
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from .coupling_map import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
-                               parse_resolution, refine_map, resolve_ranges)
-    from .map_files import write_map_files
-    from .tables import map_tables
+    from ..studies.maps import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
+                                parse_resolution, refine_map, resolve_ranges)
+    from ..render.map_files import write_map_files
+    from ..render.tables import map_tables
 
     config = chosen_config(config_argument, config_option)
     cfg = load_config(config, set_)
@@ -465,12 +465,12 @@ def optimize(
 
     Example: sspm optimize case_a --set optimize.h=free --out my_run/
     """
-    from .config import apply_overrides, find_config, read_config_data
-    from .optimize import run_optimize
-    from .optimize_files import optimised_config_path, write_optimize_files
-    from .optimize_report import optimised_config, optimize_report
-    from .report import evaluate_config
-    from .tables import optimize_tables
+    from ..config.load import apply_overrides, find_config, read_config_data
+    from ..studies.optimize import run_optimize
+    from ..render.optimize_files import optimised_config_path, write_optimize_files
+    from ..reports.optimize import optimised_config, optimize_report
+    from ..reports.evaluate import evaluate_config
+    from ..render.tables import optimize_tables
 
     cfg = load_config(config, set_)
     raw, source = read_config_data(config)

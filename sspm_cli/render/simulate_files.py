@@ -1,16 +1,16 @@
 """The files of ``sspm simulate``: the free-response figure, the modal coordinates against time (CSV)
 and the summary JSON.
 
-Every file is written through :mod:`sspm_cli.output` (complete or absent).
+Every file is written through :mod:`sspm_cli.render.output` (complete or absent).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .dynamics import ModalResponse
-from .dynamics_report import response_csv
-from .modal import MODE_LABELS
+from ..model.dynamics import ModalResponse
+from ..studies.simulate import response_csv
+from ..model.modal import MODE_LABELS
 from .output import write_json, write_text
 
 
@@ -22,7 +22,7 @@ def design_labels(report: dict) -> list[str]:
 
 
 def write_response_figure(path: Path, report: dict, times, responses: list[ModalResponse], mode: int) -> Path:
-    """All six modal coordinates against time, one column per design (:func:`sspm_cli.plots.modal_response_figure`)."""
+    """All six modal coordinates against time, one column per design (:func:`sspm_cli.render.plots.modal_response_figure`)."""
     from .plots import modal_response_figure
 
     title = (f"Free response from q[{report['excited_mode']}](0) = 1\n(stiffness-normalised modal coordinates, "

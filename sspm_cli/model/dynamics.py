@@ -14,7 +14,7 @@ theta means for the machine.
 
 Every function works on stacks ``(..., n, n)``.  At the neutral pose ``M``, ``B`` and ``K`` split
 into the symmetry blocks ``{rz}``, ``{y, rx}``, ``{z}``, ``{x, ry}`` (MODEL.md), and
-:func:`damped_modes` solves each block on its own, exactly like :mod:`sspm_cli.modal`: modes never mix
+:func:`damped_modes` solves each block on its own, exactly like :mod:`sspm_cli.model.modal`: modes never mix
 across blocks, so when ``Ixx = Iyy`` the degenerate pairs are still resolved deterministically (a
 12 x 12 eigensolver would return an arbitrary basis of each degenerate pair, and its MPC values
 would depend on round-off).
@@ -40,7 +40,7 @@ import scipy.linalg
 
 from .matrices import mass_matrix
 from .modal import _PAIRS, _SINGLES
-from .model import Evaluation
+from .evaluate import Evaluation
 
 #: Symmetry blocks at the neutral pose: (mode columns, twist indices), in the order of MODE_LABELS.
 SYMMETRY_BLOCKS = tuple(((column,), (index,)) for column, index in _SINGLES) + tuple(

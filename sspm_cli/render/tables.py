@@ -1,12 +1,12 @@
-"""Rich tables of the reports in :mod:`sspm_cli.report` (rendering only, no computation)."""
+"""Rich tables of the reports in :mod:`sspm_cli.reports.evaluate` (rendering only, no computation)."""
 
 from __future__ import annotations
 
 from rich.markup import escape
 from rich.table import Table
 
-from .joints import PART_NAMES
-from .modal import MODE_LABELS
+from ..model.joints import PART_NAMES
+from ..model.modal import MODE_LABELS
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 

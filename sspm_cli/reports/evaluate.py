@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import Config, design_from_config
-from .dynamics_report import dynamics_keys
-from .joints import PARTS
-from .matrices import mass_matrix
-from .modal import MODE_LABELS
-from .model import Evaluation, damping_ratios, evaluate, natural_frequencies_hz
+from ..config.schema import Config
+from ..config.resolve import design_from_config
+from ..studies.simulate import dynamics_keys
+from ..model.joints import PARTS
+from ..model.matrices import mass_matrix
+from ..model.modal import MODE_LABELS
+from ..model.evaluate import Evaluation, damping_ratios, evaluate, natural_frequencies_hz
 
 
 def design_parameters(evaluation: Evaluation, index: int = 0) -> dict:
@@ -66,7 +67,7 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
 
 def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
     """Evaluate a config and return its report (with step (e): ``specs``, ``specs_summary``)."""
-    from .spec_report import config_specs, specs_report
+    from .specs import config_specs, specs_report
 
     design = design_from_config(config)
     report = evaluation_report(config, evaluate(design, normalization))
@@ -75,7 +76,7 @@ def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
 
 def bundled_config_summaries() -> list[dict]:
     """Name, title, limb, struts, constraint and theta of each bundled config."""
-    from .config import bundled_configs, load_config
+    from ..config.load import bundled_configs, load_config
 
     rows = []
     for name, path in sorted(bundled_configs().items()):

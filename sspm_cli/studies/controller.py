@@ -24,12 +24,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Config, ConfigError, design_from_config
-from .dynamics_report import require_leg_stiffness
-from .matrices import strut_jacobian
-from .modal import MODE_LABELS
-from .model import Evaluation, evaluate
-from .output import atomic_path, dumps, write_text
+from ..config.schema import Config
+from ..config.load import ConfigError
+from ..config.resolve import design_from_config
+from .simulate import require_leg_stiffness
+from ..model.matrices import strut_jacobian
+from ..model.modal import MODE_LABELS
+from ..model.evaluate import Evaluation, evaluate
+from ..render.output import atomic_path, dumps, write_text
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 FORMATS = ("json", "csv", "npz")

@@ -1,0 +1,36 @@
+"""Resolving a validated config into model inputs: the :class:`~sspm_cli.model.design.Design`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.design import FIXED_H, Design, make_design
+from .schema import Config
+
+
+def design_from_config(config: Config, **values) -> Design:
+    """The resolved design of a validated config: a batch of one, or a batch over ``values``.
+
+    ``values`` replace config parameters by arrays that broadcast together (for maps and samples):
+    any of ``r_a``, ``n`` (then ``r_a = n r_b``, with ``r_b`` held unless also given), ``r_b``,
+    ``alpha``, ``beta``, ``h``, the held length (``H`` for fixed_H, ``L`` for fixed_L), ``mass``,
+    ``Ixx``, ``Iyy``, ``Izz`` and ``weights`` (effective w1..w5, (..., 5)).
+    """
+    g = config.geometry
+    ixx, iyy, izz = config.payload.inertia
+    held = "H" if g.constraint == FIXED_H else "L"
+    unknown = set(values) - {"r_a", "n", "r_b", "alpha", "beta", "h", held, "mass", "Ixx", "Iyy", "Izz", "weights"}
+    if unknown:
+        raise ValueError(f"cannot vary {sorted(unknown)} on a {g.constraint} design")
+    r_b = values.get("r_b", g.r_b)
+    if "n" in values:
+        r_a = np.asarray(values["n"]) * r_b
+    else:
+        r_a = values.get("r_a", g.r_a if g.r_a is not None else g.n * np.asarray(r_b))
+    held_value = values.get(held, getattr(g, held))
+    return make_design(p=config.p, r_a=r_a, r_b=r_b, alpha=values.get("alpha", g.alpha),
+                       beta=values.get("beta", g.beta), h=values.get("h", g.h),
+                       mass=values.get("mass", config.payload.mass), Ixx=values.get("Ixx", ixx),
+                       Iyy=values.get("Iyy", iyy), Izz=values.get("Izz", izz),
+                       weights=np.asarray(values.get("weights", config.effective_weights())),
+                       constraint=g.constraint, **{held: held_value})
