@@ -11,13 +11,14 @@ import math
 import numpy as np
 import pytest
 
-from sspm_cli.config import design_from_config, load_config
-from sspm_cli.families import FAMILY_TOLERANCE, family_residuals
-from sspm_cli.model import evaluate
-from sspm_cli.optimize import run_optimize
-from sspm_cli.optimize_report import optimised_config
-from sspm_cli.spec_report import config_specs
-from sspm_cli.specs import evaluate_specs
+from sspm_cli.config.load import load_config
+from sspm_cli.config.resolve import design_from_config
+from sspm_cli.model.evaluate import evaluate
+from sspm_cli.model.families import FAMILY_TOLERANCE, family_residuals
+from sspm_cli.model.specs import evaluate_specs
+from sspm_cli.reports.optimize import optimised_config
+from sspm_cli.reports.specs import config_specs
+from sspm_cli.studies.optimize import run_optimize
 
 #: Brute-force points per axis: h held (n, alpha, beta), h free (n, h, alpha, beta).
 HELD_POINTS = 21

@@ -4,13 +4,13 @@ search that makes the answer the best design on a stated grid that meets every s
 - (a), (b): the limb type, its weights (with the limb type's ties) and the optimisation constraint
   (option a: H held, option b: L held) are the config's.
 - (c): theta (eq. 17) over (n, h) with alpha, beta = ``optimize.alpha_beta`` (the paper's 0, 0): a
-  map and its refined optimum (:mod:`sspm_cli.coupling_map`), in both of the paper's variants: h free
+  map and its refined optimum (:mod:`sspm_cli.studies.maps`), in both of the paper's variants: h free
   (a 2-D map) and h held at the config's value (a 1-D map over n).  ``optimize.h`` says which
   variant carries on.
 - (d): theta over (alpha, beta) at the step (c) design.  theta depends on alpha + beta only (the
   alpha + beta theorem, docs/model.md), so the optimum is the line ``alpha + beta = s*``; its split
   is the best by ``optimize.tie_break`` among :data:`SPLITS` points of the line.
-- (e): the step (e) specifications (:mod:`sspm_cli.specs`), met by the design this module returns:
+- (e): the step (e) specifications (:mod:`sspm_cli.model.specs`), met by the design this module returns:
 
   1. **Grid.** The search coordinates are n, h (when free), ``s = alpha + beta`` and the split
      ``f`` in [0, 1] of ``s`` between alpha and beta along the part of the line inside the bounds
@@ -45,15 +45,16 @@ from typing import Callable
 
 import numpy as np
 
-from .config import OPTIMIZE_TIE_BREAKS, Config, ConfigError, design_from_config
-from .coupling_map import acceptable_region, config_point, coupling_map, refine_map
-from .design import FIXED_H, Design, make_design
-from .families import FAMILIES, FAMILY_TOLERANCE, family_residuals
-from .joints import PARTS
-from .limbs import FREE_WEIGHTS
-from .model import evaluate
-from .specs import AT_LEAST, QUANTITY, evaluate_specs, strut_distances
-from .workspace import MotionLimits
+from ..config.load import ConfigError
+from ..config.schema import OPTIMIZE_TIE_BREAKS, Config
+from ..model.design import FIXED_H, Design, make_design
+from ..model.evaluate import evaluate
+from ..model.families import FAMILIES, FAMILY_TOLERANCE, family_residuals
+from ..model.joints import PARTS
+from ..model.limbs import FREE_WEIGHTS
+from ..model.specs import AT_LEAST, QUANTITY, evaluate_specs, strut_distances
+from ..model.workspace import MotionLimits
+from .maps import acceptable_region, config_point, coupling_map, refine_map
 
 #: Points of the optimal line alpha + beta = s* at which the tie-break quantity is evaluated.
 SPLITS = 41
@@ -823,7 +824,7 @@ def at_bounds(point: dict, settings: Settings) -> list[str]:
 
 
 def special_family(space: DesignSpace, point: dict) -> list[dict]:
-    """The exact-zero families (:mod:`sspm_cli.families`) the design at ``point`` belongs to, with
+    """The exact-zero families (:mod:`sspm_cli.model.families`) the design at ``point`` belongs to, with
     their residuals and what they mean."""
     design = space.design({name: [point[name]] for name in ORDER})
     result = evaluate(design, parts=False)
