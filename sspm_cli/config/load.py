@@ -10,7 +10,9 @@ import copy
 import difflib
 import json
 import re
+import stat
 import typing
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -18,7 +20,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from .schema import Config, _KeyError
+from .schema import Config, _KeyError, shorten
 
 DEFAULT_CONFIG = "case_a"
 
@@ -44,16 +46,117 @@ _Loader.yaml_implicit_resolvers = {k: [r for r in v if r[0] != "tag:yaml.org,200
 _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
 
 
+#: A config file (and a --set value) is at most this many bytes.
+MAX_CONFIG_BYTES = 1_000_000
+#: At most this many nodes once every alias is expanded (a "billion laughs" file is refused).
+MAX_EXPANDED_NODES = 100_000
+#: Collections nest at most this deep.
+MAX_DEPTH = 100
+
+
+def _check_nodes(root: yaml.Node, source: str) -> None:
+    """Refuse duplicate keys, nesting deeper than :data:`MAX_DEPTH` and more than
+    :data:`MAX_EXPANDED_NODES` nodes once aliases are expanded (shared nodes counted once per use)."""
+    expanded: dict[int, int] = {}
+    # iterative post-order walk: a deep file must not exhaust Python's recursion limit
+    stack = [(root, 1, False)]
+    on_path: set[int] = set()
+    while stack:
+        node, depth, children_done = stack.pop()
+        key = id(node)
+        if children_done:
+            on_path.discard(key)
+            children = _children(node)
+            expanded[key] = 1 + sum(expanded[id(child)] for child in children)
+            if expanded[key] > MAX_EXPANDED_NODES:
+                raise ConfigError(f"{source}: more than {MAX_EXPANDED_NODES:,} values once its aliases (*name) are "
+                                  f"expanded; a config needs far fewer: write the values out or use fewer aliases")
+            continue
+        if key in expanded:
+            continue
+        if key in on_path:
+            raise ConfigError(f"{source}: line {node.start_mark.line + 1}: an alias refers to a collection that "
+                              f"contains it (a recursive structure); a config is a plain tree of values")
+        if depth > MAX_DEPTH:
+            raise ConfigError(f"{source}: line {node.start_mark.line + 1}: collections nested more than "
+                              f"{MAX_DEPTH} deep; a config is at most a few levels deep")
+        if isinstance(node, yaml.MappingNode):
+            _check_duplicate_keys(node, source)
+        on_path.add(key)
+        stack.append((node, depth, True))
+        stack.extend((child, depth + 1, False) for child in _children(node) if id(child) not in expanded)
+
+
+def _children(node: yaml.Node) -> list:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [part for pair in node.value for part in pair]
+    return []
+
+
+def _check_duplicate_keys(node: yaml.MappingNode, source: str) -> None:
+    seen: dict = {}
+    for key_node, _ in node.value:
+        if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+            continue
+        line = key_node.start_mark.line + 1
+        first = seen.setdefault(key_node.value, line)
+        if first != line:
+            raise ConfigError(f"{source}: key {shorten(key_node.value, 60)!r} given twice, on lines {first} and "
+                              f"{line}; keep one (YAML keeps only the last, silently)")
+
+
 def parse_yaml(text: str, source: str) -> Any:
-    """Parse YAML text; a syntax error names the line."""
+    """Parse YAML text; a syntax error names the line.  Duplicate keys, alias bombs, very deep
+    nesting and integers too long to convert are refused with one line each."""
+    if len(text) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{source}: {len(text):,} characters; a config is at most {MAX_CONFIG_BYTES:,}")
+    loader = _Loader(text)
     try:
-        return yaml.load(text, Loader=_Loader)
+        root = loader.get_single_node()
+        if root is None:
+            return None
+        _check_nodes(root, source)
+        return loader.construct_document(root)
+    except ConfigError:
+        raise
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ConfigError(f"{source}:{where}: YAML syntax error: {exc.problem or exc}") from None
+        raise ConfigError(f"{source}:{where}: YAML syntax error: {shorten(exc.problem or exc)}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: YAML error: {exc}") from None
+        raise ConfigError(f"{source}: YAML error: {shorten(exc)}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: collections nested too deeply; a config is at most a few levels deep") from None
+    except (ValueError, OverflowError) as exc:
+        digits = "integer string conversion" in str(exc)
+        raise ConfigError(f"{source}: " + ("an integer of more than 4300 digits; no config value needs that many" if digits
+                                           else f"a value cannot be read: {shorten(exc, 120)}")) from None
+    finally:
+        loader.dispose()
+
+
+def read_config_text(path: Path, source: str) -> str:
+    """The text of a config file: a regular file of at most :data:`MAX_CONFIG_BYTES`, in UTF-8."""
+    try:
+        status = path.stat()
+        if not stat.S_ISREG(status.st_mode):
+            raise ConfigError(f"{source}: not a regular file (a device, pipe or socket); give a YAML config file")
+        if status.st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{source}: {status.st_size:,} bytes; a config is at most {MAX_CONFIG_BYTES:,} bytes")
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_CONFIG_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"{source}: cannot read the config: {exc.strerror or exc}") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{source}: more than {MAX_CONFIG_BYTES:,} bytes; a config is at most that")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        utf16 = " (it looks like UTF-16)" if data[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
+        raise ConfigError(f"{source}: not UTF-8 text{utf16}: byte {exc.start} is 0x{data[exc.start]:02x}; "
+                          f"save the config as UTF-8") from None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -70,19 +173,48 @@ def bundled_configs() -> dict[str, Path]:
 
 
 def find_config(name: str | None) -> Path:
-    """A path as given, else a bundled config by bare name (``case_a`` or ``case_a.yaml``)."""
-    name = name or DEFAULT_CONFIG
+    """A path as given, else a bundled config by bare name (``case_a`` or ``case_a.yaml``).
+
+    A folder is never a config: a bare bundled name wins over a folder of that name."""
+    if name is None:
+        name = DEFAULT_CONFIG
+    if not name.strip():
+        raise ConfigError("the config name is empty: give a config file or the bare name of a bundled one "
+                          "(case_a, case_b, simona)")
     path = Path(name)
-    if path.exists():
-        if path.is_dir():
-            raise ConfigError(f"{name}: is a folder, not a config file")
-        return path
     bundled = bundled_configs()
     stem = path.stem if path.suffix in (".yaml", ".yml") else path.name
-    if path.parent == Path(".") and stem in bundled:
+    is_bundled = path.parent == Path(".") and stem in bundled
+    if path.exists() and not (path.is_dir() and is_bundled):
+        if path.is_dir():
+            raise ConfigError(f"{shorten(name)}: is a folder, not a config file")
+        return path
+    if is_bundled:
         return bundled[stem]
-    raise ConfigError(f"{name}: no such config file and no bundled config of that name "
+    raise ConfigError(f"{shorten(name)}: no such config file and no bundled config of that name "
                       f"(bundled: {', '.join(sorted(bundled))})")
+
+
+@dataclass(frozen=True)
+class ConfigFile:
+    """A config found and read once: its path, the name messages show and its raw YAML data."""
+
+    path: Path
+    source: str
+    raw: Any
+
+    @property
+    def stem(self) -> str:
+        return self.path.stem
+
+
+def open_config(name: "str | None | ConfigFile") -> ConfigFile:
+    """Find and read a config once (a :class:`ConfigFile` is returned as it is)."""
+    if isinstance(name, ConfigFile):
+        return name
+    path = find_config(name)
+    source = shorten(name or path.name)
+    return ConfigFile(path, source, parse_yaml(read_config_text(path, source), source))
 
 
 _ALTERNATIVES = {("geometry", "r_a"): [("geometry", "n")], ("geometry", "n"): [("geometry", "r_a")],
@@ -99,11 +231,12 @@ def apply_overrides(raw: dict, overrides: list[str], source: str) -> dict:
     keys_set = []
     for item in overrides:
         if "=" not in item:
-            raise ConfigError(f"--set {item}: expected key.path=value, for example --set geometry.h=-0.2")
+            raise ConfigError(f"--set {shorten(item)}: expected key.path=value, for example --set geometry.h=-0.2")
         key, _, text = item.partition("=")
         path = tuple(part for part in key.strip().split(".") if part)
         if not path:
-            raise ConfigError(f"--set {item}: empty key; for example --set geometry.h=-0.2")
+            raise ConfigError(f"--set {shorten(item)}: empty key; for example --set geometry.h=-0.2")
+        key = shorten(key, 80)
         value = parse_yaml(text, f"--set {key}")
         node = raw
         for part in path[:-1]:
@@ -159,10 +292,10 @@ def _field_description(model: type[BaseModel], loc: tuple) -> str | None:
 def _describe(error: dict, source: str) -> str:
     loc = tuple(error["loc"])
     kind = error["type"]
-    key = ".".join(str(part) for part in loc) or "(top level)"
+    key = shorten(".".join(str(part) for part in loc) or "(top level)", 80)
     if kind == "extra_forbidden":
         allowed = _allowed_keys(Config, loc)
-        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1, cutoff=0.5)
+        close = difflib.get_close_matches(shorten(loc[-1], 80), allowed, n=1, cutoff=0.5)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         return f"{source}: {key}: unknown key{hint} (allowed here: {', '.join(allowed)})"
     if kind == "missing":
@@ -174,7 +307,7 @@ def _describe(error: dict, source: str) -> str:
         return f"{source}: {inner.key}: {inner.message}"
     message = error["msg"]
     got = error.get("input")
-    shown = "" if isinstance(got, dict) else f", got {got!r}"
+    shown = "" if isinstance(got, dict) else f", got {shorten(repr(got))}"
     if kind == "value_error":
         message, shown = message.removeprefix("Value error, "), ""
     return f"{source}: {key}: {message}{shown}"
@@ -195,19 +328,15 @@ def validate_config(raw: Any, source: str) -> Config:
         raise ConfigError(f"{source}: {exc.key}: {exc.message}") from None
 
 
-def read_config_data(name: str | None) -> tuple[dict, str]:
+def read_config_data(name: "str | None | ConfigFile") -> tuple[dict, str]:
     """Raw YAML data of a config and the name to show in messages."""
-    path = find_config(name)
-    source = str(name or path.name)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{source}: cannot read the config: {exc.strerror or exc}") from None
-    return parse_yaml(text, source), source
+    config_file = open_config(name)
+    return config_file.raw, config_file.source
 
 
-def load_config(name: str | None = None, overrides: list[str] | None = None) -> Config:
-    """Find, read, override (``--set``) and validate a config; ``None`` is the embedded default."""
+def load_config(name: "str | None | ConfigFile" = None, overrides: list[str] | None = None) -> Config:
+    """Find, read, override (``--set``) and validate a config; ``None`` is the embedded default, a
+    :class:`ConfigFile` one already read."""
     raw, source = read_config_data(name)
     if overrides:
         if not isinstance(raw, dict):

@@ -17,18 +17,50 @@ from ..model.limbs import effective_weights, free_from_weights, tie_violation
 _FIELD = ConfigDict(extra="forbid", strict=True)
 FiniteFloat = Field(allow_inf_nan=False)
 
+# Bounds no real machine reaches, so that every result stays finite and memory stays bounded
+# (README "Limits").  The model's matrices mix lengths, masses and inertias: their conditioning
+# depends on dimensionless ratios, so those are bounded too.
+#: At most this many struts (2p <= 64): a study's memory grows with the square of the strut count.
+MAX_STRUTS = 64
+#: Lengths (r_a, r_b, H, L, |h|), m.
+MAX_LENGTH = 1e4
+#: Payload mass, kg.
+MAX_MASS = 1e9
+#: Axial leg stiffness, N/m.
+MAX_STIFFNESS = 1e15
+#: Each joint weight, N m s/rad.
+MAX_WEIGHT = 1e12
+#: A weight that is not 0 is at least this fraction of the largest (give 0 for none).
+MIN_WEIGHT_FRACTION = 1e-9
+#: r_a / r_b, H / r_b, L / r_b and |h| / r_b at most this, r_a / r_b, H / r_b and L / r_b at least its inverse.
+MAX_LENGTH_RATIO = 1e3
+#: Each principal moment over m r_b^2 (a radius of gyration over r_b, squared) within [1/this, this].
+MAX_INERTIA_RATIO = 1e6
+#: sin(pi/p - alpha - beta) at least this: nearer, K is numerically singular (struts in vertical planes).
+MIN_PLANAR_SINE = 1e-6
+
+
+def shorten(text, limit: int = 200) -> str:
+    """``text`` (any value, as ``str``) cut to ``limit`` characters with a count of what is left
+    out: a message never echoes more than that of the input."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text):,} characters)"
+
 
 class Geometry(BaseModel):
     model_config = _FIELD
-    r_b: float = Field(gt=0, allow_inf_nan=False, description="lower joint circle radius, m")
-    r_a: float | None = Field(None, gt=0, allow_inf_nan=False, description="upper joint circle radius, m")
-    n: float | None = Field(None, gt=0, allow_inf_nan=False, description="radius ratio r_a / r_b")
+    r_b: float = Field(gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="lower joint circle radius, m")
+    r_a: float | None = Field(None, gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="upper joint circle radius, m")
+    n: float | None = Field(None, gt=0, le=MAX_LENGTH_RATIO, allow_inf_nan=False, description="radius ratio r_a / r_b")
     alpha: float = Field(ge=0, allow_inf_nan=False, description="half central angle of the upper joint pairs, rad")
     beta: float = Field(ge=0, allow_inf_nan=False, description="half central angle of the lower joint pairs, rad")
-    h: float = Field(allow_inf_nan=False, description="payload COG height above the upper joint plane, m")
+    h: float = Field(ge=-MAX_LENGTH, le=MAX_LENGTH, allow_inf_nan=False,
+                     description="payload COG height above the upper joint plane, m")
     constraint: Literal["fixed_H", "fixed_L"] = Field(description="fixed_H (option a) or fixed_L (option b)")
-    L: float | None = Field(None, gt=0, allow_inf_nan=False, description="strut length, m (fixed_L)")
-    H: float | None = Field(None, gt=0, allow_inf_nan=False, description="joint-plane height, m (fixed_H)")
+    L: float | None = Field(None, gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="strut length, m (fixed_L)")
+    H: float | None = Field(None, gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="joint-plane height, m (fixed_H)")
 
     @model_validator(mode="after")
     def _alternatives(self):
@@ -50,7 +82,7 @@ class Geometry(BaseModel):
 
 class Payload(BaseModel):
     model_config = _FIELD
-    mass: float = Field(gt=0, allow_inf_nan=False, description="payload mass, kg")
+    mass: float = Field(gt=0, le=MAX_MASS, allow_inf_nan=False, description="payload mass, kg")
     inertia: list[float] = Field(min_length=3, max_length=3, description="Ixx, Iyy, Izz about the COG, kg m^2")
 
     @field_validator("inertia")
@@ -75,14 +107,20 @@ class Damping(BaseModel):
     @classmethod
     def _finite(cls, value):
         for i, v in enumerate(value):
-            if v is not None and not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"w{i + 1} must be a finite number >= 0, got {v}")
+            if v is not None and not (math.isfinite(v) and 0 <= v <= MAX_WEIGHT):
+                raise ValueError(f"w{i + 1} must be a finite number from 0 to {MAX_WEIGHT:g}, got {shorten(v, 30)}")
+        largest = max((v for v in value if v is not None), default=0.0)
+        for i, v in enumerate(value):
+            if v and v < MIN_WEIGHT_FRACTION * largest:
+                raise ValueError(f"w{i + 1} = {v:g} is less than {MIN_WEIGHT_FRACTION:g} of the largest weight "
+                                 f"{largest:g}, too small a ratio to compute with: give 0 for no damping there")
         return value
 
 
 class Legs(BaseModel):
     model_config = _FIELD
-    stiffness: float | None = Field(None, gt=0, allow_inf_nan=False, description="axial leg stiffness k, N/m")
+    stiffness: float | None = Field(None, gt=0, le=MAX_STIFFNESS, allow_inf_nan=False,
+                                    description="axial leg stiffness k, N/m")
 
 
 class Perturbation(BaseModel):
@@ -303,6 +341,9 @@ class Config(BaseModel):
     @field_validator("struts")
     @classmethod
     def _struts(cls, value):
+        if value > MAX_STRUTS:
+            raise ValueError(f"at most {MAX_STRUTS} struts (a limit no real machine reaches, which keeps "
+                             f"memory bounded): give an even number from 6 to {MAX_STRUTS}, got {shorten(value, 20)}")
         if value < 6 or value % 2:
             raise ValueError(f"struts is 2p with p >= 3: give an even number >= 6, got {value}")
         return value
@@ -322,7 +363,7 @@ class Config(BaseModel):
         if chord <= 1e-9 * max(g.r_b, 1.0):
             raise _KeyError("geometry.alpha", "the struts are vertical (r_a = r_b and alpha + beta = pi/p): "
                             "the U-joint axes are undefined; change r_a, alpha or beta")
-        if abs(math.sin(math.pi / p - g.alpha - g.beta)) < 1e-9:
+        if abs(math.sin(math.pi / p - g.alpha - g.beta)) < MIN_PLANAR_SINE:
             raise _KeyError("geometry.alpha", "alpha + beta = pi/p puts every strut in a plane through the "
                             "vertical axis: no yaw stiffness, K is singular; make alpha + beta < pi/p")
         w = list(self.damping.weights)
@@ -335,6 +376,29 @@ class Config(BaseModel):
         if not any(self.effective_weights()):
             raise _KeyError("damping.weights", "all weights are zero: nothing dissipates, theta is undefined; "
                             "give at least one weight > 0")
+        return self
+
+    @model_validator(mode="after")
+    def _proportions(self):
+        """Dimensionless ratios within the bounds that keep M, K and B well enough conditioned."""
+        g, r_b = self.geometry, self.geometry.r_b
+        ratios = [("geometry.r_a" if g.r_a is not None else "geometry.n", "r_a / r_b", g.radius_a / r_b, True)]
+        held = "H" if g.constraint == FIXED_H else "L"
+        ratios.append((f"geometry.{held}", f"{held} / r_b", getattr(g, held) / r_b, True))
+        ratios.append(("geometry.h", "|h| / r_b", abs(g.h) / r_b, False))
+        for key, label, ratio, two_sided in ratios:
+            if ratio > MAX_LENGTH_RATIO or (two_sided and ratio < 1 / MAX_LENGTH_RATIO):
+                bounds = (f"from {1 / MAX_LENGTH_RATIO:g} to {MAX_LENGTH_RATIO:g}" if two_sided else
+                          f"at most {MAX_LENGTH_RATIO:g}")
+                raise _KeyError(key, f"{label} = {ratio:.3g}: give a design whose {label} is {bounds}")
+        scale = self.payload.mass * r_b**2
+        for axis, moment in zip(("Ixx", "Iyy", "Izz"), self.payload.inertia):
+            ratio = moment / scale
+            if not 1 / MAX_INERTIA_RATIO <= ratio <= MAX_INERTIA_RATIO:
+                raise _KeyError("payload.inertia", f"{axis} / (mass r_b^2) = {ratio:.3g}: the payload's radius of "
+                                f"gyration must lie within {math.sqrt(MAX_INERTIA_RATIO):g}x of r_b either way "
+                                f"(the ratio from {1 / MAX_INERTIA_RATIO:g} to {MAX_INERTIA_RATIO:g}); check the "
+                                f"units of mass, inertia and r_b")
         return self
 
     @model_validator(mode="after")
@@ -355,7 +419,7 @@ class Config(BaseModel):
         for key, value in (("alpha", alpha), ("beta", beta)):
             if value >= top:
                 raise _KeyError("optimize.alpha_beta", f"{key} = {value:g} must be < pi/p = {top:.6g} rad")
-        if abs(math.sin(top - alpha - beta)) < 1e-9:
+        if abs(math.sin(top - alpha - beta)) < MIN_PLANAR_SINE:
             raise _KeyError("optimize.alpha_beta", "alpha + beta = pi/p puts every strut in a plane through the "
                             "vertical axis (singular K); make alpha + beta < pi/p")
         for key in ("alpha", "beta"):

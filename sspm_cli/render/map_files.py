@@ -13,6 +13,7 @@ import numpy as np
 from ..studies.maps import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
 from ..model.joints import PART_NAMES, PARTS
 from .output import atomic_path, write_summary, write_text
+from .text import figure_text
 
 #: Grids up to this many points are also written as CSV (one row per point); NPZ is always written.
 CSV_MAX_POINTS = 250_000
@@ -85,7 +86,7 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
     p1, p2 = result.params
     x, y = result.axes
     labels = {"xlabel": PARAMETERS[p1].axis_label, "ylabel": PARAMETERS[p2].axis_label}
-    title = (f"{result.config.display_name}: damping coupling angle θ (eq. 17) over "
+    title = (f"{figure_text(result.config.display_name)}: damping coupling angle θ (eq. 17) over "
              f"({SYMBOLS.get(p1, p1)}, {SYMBOLS.get(p2, p2)})")
     mask = result.reason != 0
     reasons = report["masked_by_reason"]
@@ -123,7 +124,7 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
         panels.append({"title": f"weighted sum $B_t$ (w = {weights})", "theta_deg": result.theta_deg,
                        "config": config_marker, "optimum": optimum_marker})
         plots_map.parts_figure(figure("parts", "map-parts.png"), x, y, panels, threshold_deg=report["threshold_deg"],
-                               mask=mask, mask_label=mask_label, title=f"{result.config.display_name}: θ of each passive-joint part alone "
+                               mask=mask, mask_label=mask_label, title=f"{figure_text(result.config.display_name)}: θ of each passive-joint part alone "
                                                 f"and of their sum (Figs. 3, 4)", **labels)
     if surface:
         plots_map.surface_figure(figure("surface", "map-surface.png"), x, y, result.theta_deg, title=title,

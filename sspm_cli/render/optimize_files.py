@@ -16,6 +16,7 @@ from ..model.geometry import joint_points
 from .map_files import SYMBOLS
 from ..studies.optimize import OptimizeRun
 from .output import write_summary, write_text
+from .text import figure_text
 
 YAML_NAME = "optimised.yaml"
 
@@ -50,7 +51,7 @@ def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, w
     x, y = result.axes
     p1, p2 = result.params
     map_figure(path, x, y, result.theta_deg, result.reason != 0, xlabel=PARAMETERS[p1].axis_label,
-               ylabel=PARAMETERS[p2].axis_label, title=f"{run.config.display_name}, {title}",
+               ylabel=PARAMETERS[p2].axis_label, title=f"{figure_text(run.config.display_name)}, {title}",
                subtitle=_fixed_text(run.config, design, result.params), threshold_deg=run.settings.threshold,
                config=white, optimum=red, mask_label=_mask_label(result), note=note, **line)
     return path
@@ -107,7 +108,7 @@ def write_mechanism_figure(folder: Path, start: Config, final: Config, report: d
     path = folder / "mechanism.png"
     mechanism_figure(path, [_drawn(start, "before", report["theta_start_deg"]),
                             _drawn(final, "after", report["theta_final_deg"])],
-                     f"{start.display_name}: the mechanism before and after sspm optimize (neutral pose)")
+                     f"{figure_text(start.display_name)}: the mechanism before and after sspm optimize (neutral pose)")
     return path
 
 

@@ -12,6 +12,7 @@ from ..model.dynamics import ModalResponse
 from ..studies.simulate import response_csv
 from ..model.modal import MODE_LABELS
 from .output import write_json, write_text
+from .text import figure_text
 
 
 def design_labels(report: dict) -> list[str]:
@@ -28,7 +29,7 @@ def write_response_figure(path: Path, report: dict, times, responses: list[Modal
     title = (f"Free response from q[{report['excited_mode']}](0) = 1\n(stiffness-normalised modal coordinates, "
              f"exact matrix exponential)")
     modal_response_figure(path, times, [
-        {"label": f"{name}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}
+        {"label": f"{figure_text(name)}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}
         for name, d, r in zip(design_labels(report), report["designs"], responses)], mode, MODE_LABELS, title)
     return path
 

@@ -7,6 +7,7 @@ from rich.table import Table
 
 from ..model.joints import PART_NAMES
 from ..model.modal import MODE_LABELS
+from .text import literal
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -18,7 +19,7 @@ def _number(value, digits: int = 6) -> str:
 
 
 def design_table(report: dict) -> Table:
-    table = Table(title=f"{report['name']}: resolved design ({report['limb']}, {report['struts']} struts, "
+    table = Table(title=f"{literal(report['name'])}: resolved design ({report['limb']}, {report['struts']} struts, "
                         f"{report['constraint']})", title_justify="left")
     table.add_column("parameter")
     table.add_column("value", justify="right")
@@ -80,7 +81,7 @@ def configs_table(report: dict) -> Table:
     for column in ("config", "name", "limb", "struts", "constraint", "theta"):
         table.add_column(column, justify="right" if column in ("struts", "theta") else "left")
     for row in report["configs"]:
-        table.add_row(row["config"], row["name"], row["limb"], str(row["struts"]), row["constraint"],
+        table.add_row(literal(row["config"]), literal(row["name"]), row["limb"], str(row["struts"]), row["constraint"],
                       f"{row['theta_deg']:.4f} deg")
     return table
 
@@ -108,7 +109,7 @@ def tolerance_setup_table(report: dict) -> Table:
     table.add_row("joint weights", f"{weights['distribution']} on [{weights['range'][0]:g}, {weights['range'][1]:g}], "
                                    "independent (replace the config's weights)")
     for design in _tolerance_designs(report):
-        table.add_row(f"free weights, {design['name']}", f"{design['limb']}: {', '.join(design['free_weights'])}")
+        table.add_row(f"free weights, {literal(design['name'])}", f"{design['limb']}: {', '.join(design['free_weights'])}")
     for key, spec in report["tolerance"].items():
         unit = "of nominal" if spec["relative"] else _TOLERANCE_UNITS[key]
         amount = f"{100 * spec['amount']:g} %" if spec["relative"] else f"{spec['amount']:g} {unit}"
@@ -125,7 +126,7 @@ def tolerance_statistics_table(report: dict) -> Table:
     table = Table(title="theta over the samples (eq. 17)", title_justify="left")
     table.add_column("statistic")
     for design in designs:
-        table.add_column(design["name"], justify="right")
+        table.add_column(literal(design["name"]), justify="right")
     labels = {"min": "min", "median": "median", "mean": "mean", "p90": "90th percentile",
               "p99": "99th percentile", "max": "max"}
     for key, label in labels.items():
@@ -150,7 +151,7 @@ def tolerance_worst_table(report: dict) -> Table:
     table = Table(title="Worst sample (largest theta)", title_justify="left")
     table.add_column("")
     for design in designs:
-        table.add_column(design["name"], justify="right")
+        table.add_column(literal(design["name"]), justify="right")
     table.add_row("sample", *(str(d["worst"]["index"]) for d in designs))
     table.add_row("theta", *(f"{d['worst']['theta_deg']:.4f} deg" for d in designs))
     for i in range(5):
@@ -201,7 +202,7 @@ def simulate_table(report: dict) -> Table:
                         f"{report['duration_s']:.4g} s, {report['samples']} samples", title_justify="left")
     table.add_column("")
     for design in report["designs"]:
-        table.add_column(design["name"], justify="right")
+        table.add_column(literal(design["name"]), justify="right")
     designs = report["designs"]
     table.add_row("theta", *(f"{d['theta_deg']:.4f} deg" for d in designs))
     table.add_row("cross-talk ratio", *(f"{d['cross_talk']:.4g}" for d in designs))
@@ -213,13 +214,13 @@ def simulate_table(report: dict) -> Table:
 
 
 def export_table(report: dict) -> Table:
-    table = Table(title=f"{report['name']}: controller matrices ({report['format']})", title_justify="left")
+    table = Table(title=f"{literal(report['name'])}: controller matrices ({report['format']})", title_justify="left")
     for column in ("matrix", "size", "unit", "definition"):
         table.add_column(column)
     for name, info in report["matrices"].items():
         table.add_row(name, f"{info['shape'][0]} x {info['shape'][1]}", escape(info["unit"]),
                       escape(info["definition"]))  # definitions contain [..] that is not markup
-    table.caption = escape("files: " + ", ".join(report["files"]))
+    table.caption = literal("files: " + ", ".join(report["files"]))
     return table
 
 
@@ -288,7 +289,7 @@ def _map_theta(value) -> str:
 def map_summary_table(report: dict) -> Table:
     """The parameters and grid, the white point, the best grid point, the refined optimum and the
     acceptable region of a coupling map."""
-    table = Table(title=f"{report['name']}: coupling map over ({', '.join(report['params'])}) "
+    table = Table(title=f"{literal(report['name'])}: coupling map over ({', '.join(report['params'])}) "
                         f"({report['limb']}, {report['struts']} struts, {report['constraint']})", title_justify="left")
     table.add_column("")
     table.add_column("value")
@@ -336,7 +337,7 @@ def map_files_table(report: dict) -> Table:
     table.add_column("content")
     for entry in report["file_details"]:
         size = f", {entry['width']} x {entry['height']} px" if "width" in entry else ""
-        table.add_row(escape(entry["path"]), entry["kind"] + size)
+        table.add_row(literal(entry["path"]), entry["kind"] + size)
     return table
 
 
@@ -479,7 +480,7 @@ def optimize_search_table(report: dict) -> Table:
 def optimize_before_after_table(report: dict) -> Table:
     """Every design parameter, theta, delta, each part's theta and each spec, start vs final."""
     start, final = report["start"], report["final"]
-    table = Table(title=f"{report['name']}: before and after", title_justify="left")
+    table = Table(title=f"{literal(report['name'])}: before and after", title_justify="left")
     for column in ("", "start", "final", "change"):
         table.add_column(column, justify="left" if column == "" else "right")
     for key, unit in _OPTIMIZE_UNITS.items():

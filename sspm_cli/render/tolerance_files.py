@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .output import write_json
+from .text import figure_text
 from .samples import samples_file_name, write_table
 from ..studies.tolerance import ToleranceRun, design_summaries, sample_column, sample_columns
 
@@ -32,7 +33,7 @@ def write_sample_files(folder: Path, runs: list[ToleranceRun]) -> list[Path]:
 def figure_title(runs: list[ToleranceRun]) -> str:
     """The designs, the sample count and seed, the weight distribution and whether the build is perturbed."""
     first = runs[0]
-    names = [run.config.display_name for run in runs]
+    names = [figure_text(run.config.display_name) for run in runs]
     return (f"{' vs '.join(names)}: {first.draws.samples:,} samples (seed {first.draws.seed}), weights "
             f"{first.weights.describe()}" + (", with build tolerances" if first.tolerance.items() else ""))
 
@@ -41,7 +42,7 @@ def write_tolerance_figure(path: Path, runs: list[ToleranceRun], report: dict) -
     """theta per sample, its histogram and its empirical CDF, one colour per design."""
     from .plots import tolerance_figure
 
-    series = [{"label": s["name"], "theta_deg": run.theta_deg, "fraction_below": s["fraction_below"],
+    series = [{"label": figure_text(s["name"]), "theta_deg": run.theta_deg, "fraction_below": s["fraction_below"],
                "ci": s["fraction_below_ci95"], "not_buildable": s["not_buildable"]["count"]}
               for s, run in zip(design_summaries(report), runs)]
     tolerance_figure(path, series, report["threshold_deg"], figure_title(runs))

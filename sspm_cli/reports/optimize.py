@@ -14,6 +14,7 @@ import yaml
 
 from ..config.schema import Config
 from ..config.load import parse_yaml, validate_config
+from ..render.text import visible
 from ..model.design import FIXED_H
 from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeRun
 from .evaluate import evaluate_config
@@ -59,8 +60,9 @@ def optimised_config(run: OptimizeRun, raw: dict, source: str, yaml_path) -> tup
     the run's final point, under a header naming ``source`` and how to check the file at
     ``yaml_path``) and that text loaded back."""
     data = optimised_config_data(raw, run.config, run.final)
-    header = [f"{data['name']}: written by sspm optimize from {source} (section 5.2, steps a-e).",
-              f"Check it with: sspm evaluate {yaml_path}"]
+    # YAML comments: a name or path with a line break or control character must not end the comment
+    header = [f"{visible(data['name'])}: written by sspm optimize from {visible(source)} (section 5.2, steps a-e).",
+              f"Check it with: sspm evaluate {visible(yaml_path)}"]
     text = optimised_config_text(data, header)
     return text, load_optimised(text, str(yaml_path))
 
