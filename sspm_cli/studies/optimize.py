@@ -463,7 +463,7 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     say(f"step (e): grid of {designs:,} designs ({' x '.join(str(axes[k].size) for k in settings.coordinates)}"
         f" over {', '.join(settings.coordinates)}); {order.size:,} of {usable.size:,} cells pass the neutral-pose "
         f"checks; full specs in increasing theta order")
-    evaluated, checked, best, position, batch = [], 0, None, 0, FIRST_BATCH
+    evaluated, checked, best, position, batch, trimmed = [], 0, None, 0, FIRST_BATCH, False
     while position < order.size and len(evaluated) < settings.full_evaluations:
         # whole cells, so that every split of a theta is judged together
         take = max(1, batch // axes["f"].size)
@@ -472,7 +472,9 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
         points = _split_points(cells, chunk, axes["f"], settings)
         checked += points["n"].size
         survivors = np.flatnonzero(space.clearance_bound(space.design(points)))
-        survivors = survivors[:settings.full_evaluations - len(evaluated)]
+        room = settings.full_evaluations - len(evaluated)
+        trimmed = survivors.size > room
+        survivors = survivors[:room]
         if survivors.size:
             indices = evaluate_into(pool, space, _take_points(points, survivors), "grid")
             evaluated.extend(indices.tolist())
@@ -481,7 +483,7 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
                 best = int(feasible[np.argmin(pool.theta_deg[feasible])])
                 break
         batch = min(2 * batch, LARGEST_BATCH)
-    exhausted = best is None and position < order.size
+    exhausted = best is None and (position < order.size or trimmed)
     return GridSearch(axes=axes, cells=int(usable.size), designs=designs, usable_cells=int(usable.sum()),
                       cells_passing_neutral=int(order.size), clearance_checked=checked,
                       full_evaluations=len(evaluated), budget=settings.full_evaluations, exhausted=exhausted,
