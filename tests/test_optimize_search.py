@@ -115,7 +115,7 @@ def test_the_answer_is_never_worse_than_a_design_of_the_run(runs):
         assert free.steps[-1]["theta_deg"] <= held.steps[-1]["theta_deg"] * (1 + 1e-9) + 1e-12
         for run in (held, free):
             answer = run.search["best"]["final"]["theta_deg"]
-            for stage in ("procedure", "grid", "refinement"):
+            for stage in ("procedure", "global", "refinement"):
                 best = run.search["best"][stage]
                 if best is not None and best["violation"] == 0:
                     assert answer <= best["theta_deg"] * (1 + 1e-9) + 1e-12
@@ -142,3 +142,19 @@ def test_bounds_and_special_families_are_reported(runs):
     # a design of the held variant away from both families reports none
     held = runs["case_a", "held"][1]
     assert held.steps[-1]["special_family"] == [] and held.at_bounds == []
+
+
+def test_differential_evolution_is_a_seeded_second_global_method():
+    """search: differential_evolution keeps to its budget, meets every spec on Case B, reports what it
+    searched, and gives the same answer again (seeded)."""
+    config = load_config("case_b", ["optimize.search=differential_evolution", "optimize.full_evaluations=300",
+                                    "optimize.resolution=31", "optimize.refine_starts=1"])
+    run = run_optimize(config)
+    evolution = run.search["evolution"]
+    assert run.search["method"] == "differential_evolution" and "grid" not in run.search
+    assert 0 < evolution["evaluations"] <= 300 and evolution["seed"] == 0
+    assert "differential evolution" in run.search["guarantee"] and "no grid guarantee" in run.search["guarantee"]
+    assert run.specs_ok
+    if evolution["best"] is not None:
+        assert run.steps[-1]["theta_deg"] <= evolution["best"]["theta_deg"] * (1 + 1e-9) + 1e-12
+    assert run_optimize(config).final == run.final

@@ -236,6 +236,7 @@ _STARTER_EXTRAS = [
     "#   grid_splits: 9               # splits of each alpha + beta line",
     "#   full_evaluations: 4096       # budget of full spec evaluations of the grid",
     "#   refine_starts: 4             # local refinements from the best grid designs",
+    "#   search: grid                 # grid | differential_evolution (seeded by seed: 0)",
     "#   minimizer: COBYLA            # COBYLA | COBYQA",
 ]
 

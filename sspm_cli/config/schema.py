@@ -275,6 +275,11 @@ class Optimize(BaseModel):
     full_evaluations: int = Field(4096, ge=1, le=1_000_000, description="step (e) grid: at most this many "
                                                                          "full spec evaluations")
     refine_starts: int = Field(4, ge=0, le=20, description="step (e): starts of the local refinement")
+    search: Literal["grid", "differential_evolution"] = Field(
+        "grid", description="step (e) global search: the grid in increasing theta order (the best grid design "
+                            "meeting every spec), or scipy.optimize.differential_evolution with every spec a "
+                            "constraint (stochastic, seeded; full_evaluations designs at most)")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of search: differential_evolution")
     minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
                                                                          "local refinement")
 

@@ -455,17 +455,27 @@ def optimize_step_tables(report: dict) -> list[Table]:
 def optimize_search_table(report: dict) -> Table:
     """What step (e)'s global search evaluated and the best design of each stage."""
     search = report["search"]
-    grid = search["grid"]
-    names = {"s": "alpha + beta", "f": "splits"}
-    axes = " x ".join(f"{axis['points']} {names.get(name, name)}" for name, axis in grid["axes"].items())
-    rows = [("grid", f"{grid['designs']:,} designs ({axes})"),
-            ("neutral-pose checks", f"{grid['cells_passing_neutral']:,} of {grid['usable_cells']:,} usable cells pass"),
-            ("full spec evaluations", f"{grid['full_evaluations']:,} (budget {grid['budget']:,}"
-                                      + ("; exhausted" if grid["budget_exhausted"] else "") + ")"),
-            ("refinement", f"{len(search['refinement']['starts'])} starts, {search['refinement']['evaluations']:,} "
-                           f"designs ({search['refinement']['minimizer']})"),
-            ("designs evaluated", f"{search['designs_evaluated']:,}")]
-    for stage, label in (("procedure", "best of the start and steps (c), (d)"), ("grid", "best feasible grid design"),
+    if search["method"] == "grid":
+        grid = search["grid"]
+        names = {"s": "alpha + beta", "f": "splits"}
+        axes = " x ".join(f"{axis['points']} {names.get(name, name)}" for name, axis in grid["axes"].items())
+        rows = [("grid", f"{grid['designs']:,} designs ({axes})"),
+                ("neutral-pose checks", f"{grid['cells_passing_neutral']:,} of {grid['usable_cells']:,} usable cells "
+                                        f"pass"),
+                ("full spec evaluations", f"{grid['full_evaluations']:,} (budget {grid['budget']:,}"
+                                          + ("; exhausted" if grid["budget_exhausted"] else "") + ")")]
+        stage_label = "best feasible grid design"
+    else:
+        evolution = search["evolution"]
+        rows = [("differential evolution", f"{evolution['evaluations']:,} designs in {evolution['generations']} "
+                                           f"generations of {evolution['population']} (budget "
+                                           f"{evolution['budget']:,}, seed {evolution['seed']})"),
+                ("stopped", evolution["message"])]
+        stage_label = "best feasible design of the evolution"
+    rows += [("refinement", f"{len(search['refinement']['starts'])} starts, {search['refinement']['evaluations']:,} "
+                            f"designs ({search['refinement']['minimizer']})"),
+             ("designs evaluated", f"{search['designs_evaluated']:,}")]
+    for stage, label in (("procedure", "best of the start and steps (c), (d)"), ("global", stage_label),
                          ("refinement", "best of the refinement"), ("final", "answer")):
         best = search["best"][stage]
         if best is None:

@@ -98,6 +98,8 @@ class Settings:
     grid_splits: int
     full_evaluations: int
     refine_starts: int
+    search: str
+    seed: int
 
     @property
     def free(self) -> tuple[str, ...]:
@@ -127,7 +129,7 @@ def resolve_settings(config: Config) -> Settings:
     return Settings(h=o.h, alpha_beta=tuple(o.alpha_beta), bounds=bounds, threshold=o.threshold,
                     resolution=o.resolution, tie_break=o.tie_break, minimizer=o.minimizer,
                     grid_points=o.grid_points, grid_splits=o.grid_splits, full_evaluations=o.full_evaluations,
-                    refine_starts=o.refine_starts)
+                    refine_starts=o.refine_starts, search=o.search, seed=o.seed)
 
 
 def start_point(config: Config) -> dict:
@@ -417,6 +419,38 @@ class GridSearch:
     seconds: float
 
 
+    def record(self, pool: Pool, settings: Settings) -> dict:
+        axes = {}
+        for name in settings.coordinates:
+            values = self.axes[name]
+            axes[name] = {"points": int(values.size), "range": [float(values[0]), float(values[-1])],
+                          "step": float(values[1] - values[0]) if values.size > 1 else None}
+        return {"axes": axes, "designs": self.designs, "cells": self.cells, "usable_cells": self.usable_cells,
+                "cells_passing_neutral": self.cells_passing_neutral, "clearance_checked": self.clearance_checked,
+                "full_evaluations": self.full_evaluations, "budget": self.budget,
+                "budget_exhausted": self.exhausted, "best": _best_record(pool, self.best), "seconds": self.seconds}
+
+    def claim(self, specs: bool) -> str:
+        """What the grid stage guarantees, in words."""
+        steps = ", ".join(f"{'alpha + beta' if name == 's' else name} {values[1] - values[0]:.3g}"
+                          + (" m" if name == "h" else " rad" if name == "s" else "")
+                          for name, values in self.axes.items() if name != "f" and values.size > 1)
+        resolution = f"grid steps {steps}, {self.axes['f'].size} splits per alpha + beta line"
+        if not specs:
+            return f"least theta of the {self.designs:,} grid designs ({resolution})"
+        if self.best is not None:
+            return f"best of the {self.designs:,} grid designs meeting every spec ({resolution})"
+        if self.exhausted:
+            return (f"no grid design met every spec among the {self.full_evaluations:,} of lowest theta evaluated "
+                    f"(optimize.full_evaluations; {self.cells_passing_neutral:,} cells passed the neutral-pose "
+                    f"checks, {resolution})")
+        return f"no design of the {self.designs:,}-design grid meets every spec ({resolution})"
+
+
+def _best_record(pool: Pool, index: int | None) -> dict | None:
+    return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index])}
+
+
 def grid_axes(settings: Settings, h_held: float) -> dict:
     """The grid of each search coordinate: ``grid_points`` per axis of n, h (held: one value) and s,
     ``grid_splits`` fractions f of each line (0 and 1: its ends)."""
@@ -488,6 +522,81 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
                       cells_passing_neutral=int(order.size), clearance_checked=checked,
                       full_evaluations=len(evaluated), budget=settings.full_evaluations, exhausted=exhausted,
                       best=best, evaluated=np.asarray(evaluated, dtype=int), seconds=time.perf_counter() - clock)
+
+
+@dataclass(frozen=True)
+class EvolutionSearch:
+    """What ``search: differential_evolution`` searched and found (plain data in :meth:`record`)."""
+
+    population: int
+    generations: int
+    evaluations: int
+    budget: int
+    seed: int
+    message: str
+    best: int | None           # pool index of the best feasible design it evaluated
+    seconds: float
+
+    def record(self, pool: Pool, settings: Settings) -> dict:
+        return {"population": self.population, "generations": self.generations, "evaluations": self.evaluations,
+                "budget": self.budget, "seed": self.seed, "message": self.message,
+                "best": _best_record(pool, self.best), "seconds": self.seconds}
+
+    def claim(self, specs: bool) -> str:
+        found = "meeting every spec" if specs else ""
+        what = (f"best design {found} found" if self.best is not None else "no design meeting every spec found")
+        return (f"{what.replace('  ', ' ')} by differential evolution (SciPy, seed {self.seed}, {self.evaluations:,} "
+                f"designs in {self.generations} generations of {self.population}, every spec a constraint; a "
+                f"stochastic search: no grid guarantee)")
+
+
+def evolution_search(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, say) -> EvolutionSearch:
+    """Step (e), 1 with ``search: differential_evolution``: SciPy's differential evolution over the
+    normalised search coordinates, theta the objective and every spec margin a constraint, each
+    generation evaluated as one batch (``vectorized``); every design joins the pool."""
+    from scipy.optimize import NonlinearConstraint, differential_evolution  # here: keeps `sspm --help` fast
+
+    clock = time.perf_counter()
+    problem = _Problem(space, settings, h_held)
+    d = len(problem.coordinates)
+    multiplier = 15
+    population = multiplier * d
+    generations = max(1, settings.full_evaluations // population - 1)
+    say(f"step (e): differential evolution over {', '.join(settings.coordinates)}: {population} designs per "
+        f"generation, at most {generations} generations (seed {settings.seed})")
+    known: dict = {}  # solution vector (bytes) -> pool index: SciPy asks for constraints and theta apart
+
+    def indices(u):
+        columns = np.asarray(u, dtype=float).reshape(d, -1).T  # SciPy first probes with one solution (d,)
+        keys = [np.ascontiguousarray(column).tobytes() for column in columns]
+        new = [k for k, key in enumerate(keys) if key not in known]
+        if new:
+            points = [problem.point(columns[k]) for k in new]
+            added = evaluate_into(pool, space, {name: [p[name] for p in points] for name in ORDER}, "evolution")
+            known.update(zip((keys[k] for k in new), added.tolist()))
+        return np.array([known[key] for key in keys], dtype=int)
+
+    def theta(u):
+        value = pool.theta_deg[indices(u)]
+        return np.where(np.isfinite(value), value, 180.0)
+
+    def margins(u):
+        index = indices(u)
+        m = (np.stack([pool.margins[name][index] for name in space.spec_names]) if space.spec_names
+             else np.zeros((1, index.size)))
+        m = np.where(np.isnan(m), NAN_MARGIN, m)
+        return m if np.ndim(u) > 1 else m[:, 0]
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        result = differential_evolution(theta, [(0.0, 1.0)] * d, maxiter=generations, popsize=multiplier,
+                                        seed=settings.seed, polish=False, vectorized=True, updating="deferred",
+                                        tol=0.0, atol=0.0, constraints=[NonlinearConstraint(margins, 0.0, np.inf)])
+    evaluated = np.flatnonzero([origin == "evolution" for origin in pool.origin])
+    feasible = evaluated[pool.feasible()[evaluated]]
+    best = int(feasible[np.argmin(pool.theta_deg[feasible])]) if feasible.size else None
+    return EvolutionSearch(population=population, generations=int(result.nit), evaluations=int(evaluated.size),
+                           budget=settings.full_evaluations, seed=settings.seed, message=str(result.message),
+                           best=best, seconds=time.perf_counter() - clock)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -847,39 +956,17 @@ def _inside(pool: Pool, settings: Settings, h_held: float) -> np.ndarray:
     return np.flatnonzero(ok)
 
 
-def _grid_record(grid: GridSearch, settings: Settings, pool: Pool) -> dict:
-    axes = {}
-    for name in settings.coordinates:
-        values = grid.axes[name]
-        axes[name] = {"points": int(values.size), "range": [float(values[0]), float(values[-1])],
-                      "step": float(values[1] - values[0]) if values.size > 1 else None}
-    best = None if grid.best is None else {"point": pool.point(grid.best), "theta_deg": _finite(pool.theta_deg[grid.best])}
-    return {"axes": axes, "designs": grid.designs, "cells": grid.cells, "usable_cells": grid.usable_cells,
-            "cells_passing_neutral": grid.cells_passing_neutral, "clearance_checked": grid.clearance_checked,
-            "full_evaluations": grid.full_evaluations, "budget": grid.budget, "budget_exhausted": grid.exhausted,
-            "best": best, "seconds": grid.seconds}
-
-
-def guarantee(grid: GridSearch, settings: Settings, refinement: Refinement, evaluated: int, specs: bool) -> str:
-    """One sentence of what the answer is guaranteed to be."""
-    steps = ", ".join(f"{'alpha + beta' if name == 's' else name} {grid.axes[name][1] - grid.axes[name][0]:.3g}"
-                      + (" m" if name == "h" else " rad" if name == "s" else "")
-                      for name in settings.coordinates if name != "f" and grid.axes[name].size > 1)
-    refined = (f", then refined locally with {settings.minimizer} from {len(refinement.starts)} start"
-               f"{'s' if len(refinement.starts) != 1 else ''} (every spec a constraint)" if refinement.starts else
-               f"; theta is zero up to round-off, so no refinement" if grid.best is not None and settings.refine_starts
-               else "")
-    tail = f"; never worse than any of the {evaluated:,} designs evaluated in the run"
-    resolution = f"grid steps {steps}, {grid.axes['f'].size} splits per alpha + beta line"
-    if not specs:
-        return f"least theta of the {grid.designs:,} grid designs ({resolution}){refined}{tail}"
-    if grid.best is not None:
-        return f"best of the {grid.designs:,} grid designs meeting every spec ({resolution}){refined}{tail}"
-    if grid.exhausted:
-        return (f"no grid design met every spec among the {grid.full_evaluations:,} of lowest theta evaluated "
-                f"(optimize.full_evaluations; {grid.cells_passing_neutral:,} cells passed the neutral-pose checks, "
-                f"{resolution}){refined}{tail}")
-    return f"no design of the {grid.designs:,}-design grid meets every spec ({resolution}){refined}{tail}"
+def guarantee(stage, settings: Settings, refinement: Refinement, evaluated: int, specs: bool) -> str:
+    """One sentence of what the answer is guaranteed to be: the global stage's own claim, the
+    refinement, and that the answer is the best design of the run."""
+    if refinement.starts:
+        refined = (f", then refined locally with {settings.minimizer} from {len(refinement.starts)} start"
+                   f"{'s' if len(refinement.starts) != 1 else ''} (every spec a constraint)")
+    elif stage.best is not None and settings.refine_starts:
+        refined = "; theta is zero up to round-off, so no refinement"
+    else:
+        refined = ""
+    return f"{stage.claim(specs)}{refined}; never worse than any of the {evaluated:,} designs evaluated in the run"
 
 
 def run_optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeRun:
@@ -911,7 +998,7 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     evaluate_into(pool, space, {name: [variants[settings.h][name]] for name in ORDER}, "c")
     procedure = pool.best(_inside(pool, settings, h_held))
 
-    grid = grid_search(space, settings, h_held, pool, say)
+    stage = (grid_search if settings.search == "grid" else evolution_search)(space, settings, h_held, pool, say)
     inside = _inside(pool, settings, h_held)
     refinement = refine(space, settings, h_held, pool, refinement_starts(pool, settings, inside), say)
     inside = _inside(pool, settings, h_held)
@@ -929,13 +1016,14 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
         return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index]),
                                            "violation": float(pool.violation()[index]), "origin": pool.origin[index]}
 
-    search = {"method": "grid", "coordinates": list(settings.coordinates), "grid": _grid_record(grid, settings, pool),
+    search = {"method": settings.search, "coordinates": list(settings.coordinates),
+              ("grid" if settings.search == "grid" else "evolution"): stage.record(pool, settings),
               "refinement": {"minimizer": settings.minimizer, "starts": refinement.starts,
                              "evaluations": refinement.evaluations, "seconds": refinement.seconds},
-              "best": {"procedure": best_of(procedure), "grid": best_of(grid.best), "refinement": best_of(refined),
+              "best": {"procedure": best_of(procedure), "global": best_of(stage.best), "refinement": best_of(refined),
                        "final": best_of(final_index)},
               "designs_evaluated": pool.size,
-              "guarantee": guarantee(grid, settings, refinement, pool.size, bool(space.required))}
+              "guarantee": guarantee(stage, settings, refinement, pool.size, bool(space.required))}
     steps.append(_step("e:final", "the answer: the best design evaluated in the run, split by the tie-break",
                        space, final, specs=specs, failing=failing, at_bounds=bounds_hit,
                        guarantee=search["guarantee"], origin=pool.origin[best], special_family=families))
