@@ -193,7 +193,7 @@ def test_tables_and_default_folder(tmp_path):
     for text in ("Step (a)", "Step (b)", "Step (c), h free", "Step (c), h held", "Step (d)", "before and after",
                  "optimal line"):
         assert text in result.stdout
-    assert (tmp_path / "sspm-out" / "case_b" / "optimised.yaml").exists()
+    assert (tmp_path / "sspm-out" / "case_b" / "optimize" / "optimised.yaml").exists()  # its own folder
 
 
 def test_never_overwrites_the_input_config(tmp_path):

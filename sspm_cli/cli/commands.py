@@ -10,11 +10,11 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
-from rich.markup import escape
 
 from .. import __version__
-from ..config.load import ConfigError, load_config
-from ..render.output import OutputError, dumps, prepare_folder, write_json
+from ..config.load import ConfigError, ConfigFile, load_config, open_config
+from ..render.output import OutputError, RunFolder, dumps, prepare_folder, write_json
+from ..render.text import literal, visible
 
 app = typer.Typer(
     help="Design optimiser for symmetric spatial parallel mechanisms (Stewart-Gough platforms) with "
@@ -77,7 +77,7 @@ def user_errors(function):
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
             # escaped: messages quote values like [min, max], which are not markup
-            errors.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True, markup=True)
+            errors.print(f"[bold red]error:[/] {literal(exc)}", highlight=False, soft_wrap=True, markup=True, emoji=False)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
             errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
@@ -94,14 +94,22 @@ SetOption = typer.Option(
     [], "--set", metavar="KEY.PATH=VALUE",
     help="Override a config key, e.g. --set geometry.h=-0.2 (repeatable; VALUE is YAML).")
 JsonOption = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
-OutOption = typer.Option(None, "--out", help="Folder to write result files into.")
+def _out_path(text: str) -> Path:
+    """``--out``: an empty folder name is refused (it is not the current folder; that is ``.``)."""
+    if not text.strip():
+        raise typer.BadParameter("the folder name is empty; give a folder (--out . for the current one)")
+    return Path(text)
+
+
+OutOption = typer.Option(None, "--out", parser=_out_path, help="Folder to write result files into.")
 ConfigOption = typer.Option(
     None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a.")
 
 
 def out_option(default: str):
     """``--out`` of a command that writes into ``sspm-out/<config name>/<default>`` unless told."""
-    return typer.Option(None, "--out", help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
+    return typer.Option(None, "--out", parser=_out_path,
+                        help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
 
 
 def chosen_config(argument: Optional[str], option: Optional[str]) -> Optional[str]:
@@ -111,26 +119,30 @@ def chosen_config(argument: Optional[str], option: Optional[str]) -> Optional[st
     return argument if argument is not None else option
 
 
-def config_stem(config: Optional[str]) -> str:
-    """The file stem of the config ``config`` names (``case_a`` when none is given)."""
-    from ..config.load import find_config
+def run_folder(out: Optional[Path], config: ConfigFile, subfolder: str, summary: Optional[str],
+               others: tuple = (), owned: tuple = ()) -> RunFolder:
+    """Where a command's run goes (:class:`~sspm_cli.render.output.RunFolder`): ``--out``, else
+    ``sspm-out/<config file stem>/<subfolder>`` in the working directory; the input configs
+    (``config`` and ``others``) are never written over."""
+    folder = out if out is not None else Path("sspm-out") / config.stem / subfolder
+    return RunFolder(folder, summary, protected=[config.path] + [other.path for other in others], owned=owned)
 
-    return Path(find_config(config)).stem
+
+def say_run(run: RunFolder, text: str) -> None:
+    """The notes of a committed run (a file written beside the input config), then ``text``."""
+    for note in run.notes:
+        say(note)
+    say(text)
 
 
-def result_folder(out: Optional[Path], config: Optional[str], subfolder: str = "") -> Path:
-    """The folder a command writes into, created: ``--out``, else ``sspm-out/<config file
-    stem>/<subfolder>`` in the working directory."""
-    return prepare_folder(out if out is not None else Path("sspm-out") / config_stem(config) / subfolder)
+def say_wrote(run: RunFolder, paths) -> None:
+    say_run(run, f"wrote {', '.join(str(path) for path in paths)}")
 
 
 def say(text: str) -> None:
-    """A progress line or message on stderr (silenced by --quiet)."""
-    stderr.print(text, highlight=False)
-
-
-def say_wrote(paths) -> None:
-    say(f"wrote {', '.join(str(path) for path in paths)}")
+    """A progress line or message on stderr (silenced by --quiet), shown literally (names and paths in
+    it are not markup)."""
+    stderr.print(visible(text), highlight=False, markup=False, emoji=False)
 
 
 def emit(report: dict, as_json: bool, tables) -> None:
@@ -171,14 +183,16 @@ def evaluate(
     from ..reports.evaluate import evaluate_config
     from ..render.tables import evaluate_tables
 
-    cfg = load_config(config, set_)
+    config_file = open_config(config)
+    cfg = load_config(config_file, set_)
     report = evaluate_config(cfg, normalization.value)
     if out is not None:
-        folder = prepare_folder(out)
-        path = write_json(folder / "evaluate.json", report)
-        report["files"] = [str(path)]
+        with run_folder(out, config_file, "", "evaluate.json") as run:
+            path = run.final("evaluate.json")
+            report["files"] = [str(path)]
+            write_json(run.file("evaluate.json"), report)
         if not as_json:
-            stderr.print(f"wrote {path}")
+            say_run(run, f"wrote {path}")
     emit(report, as_json, evaluate_tables)
     exit_on_failed_specs(report)
 
@@ -270,23 +284,25 @@ def tolerance(
     from ..render.tables import tolerance_tables
     from ..studies.tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies, design_summaries,
                                      parse_samples, parse_weight_range, run_tolerance_designs, tolerance_report)
-    from ..render.tolerance_files import write_tolerance_files
+    from ..render.tolerance_files import TOLERANCE_SUMMARY, write_tolerance_files
 
     config = chosen_config(config_argument, config_option)
     draws = Draws(parse_samples(samples), check_seed(seed))
     threshold = check_threshold(threshold)
     sampling = parse_weight_range(weight_range, weights.value)
-    cfg = load_config(config, set_)
-    sources = [config_stem(config)]
-    configs = [cfg]
+    config_file = open_config(config)
+    cfg = load_config(config_file, set_)
+    sources = [config_file.stem]
+    configs, others = [cfg], ()
     if compare is not None:
-        other = load_config(compare)
+        others = (open_config(compare),)
+        other = load_config(others[0])
         check_tolerance_applies(cfg.tolerance, other, f"--compare {compare}")
         if other.tolerance.items() and other.tolerance != cfg.tolerance:
             say(f"note: the tolerance section of {compare} is not used; both designs get the "
                 f"perturbations of {config or 'the first config'}")
         configs.append(other)
-        sources.append(config_stem(compare))
+        sources.append(others[0].stem)
 
     runs = run_tolerance_designs(configs, sources, sampling, draws, progress=say)
     report = tolerance_report(runs, threshold)
@@ -294,7 +310,9 @@ def tolerance(
         if not summary["evaluated"]:
             say(f"warning: no sample of {summary['name']} is a buildable machine, so there are no "
                 f"statistics; reduce the tolerances")
-    say_wrote(write_tolerance_files(result_folder(out, config, "tolerance"), runs, report))
+    with run_folder(out, config_file, "tolerance", TOLERANCE_SUMMARY, others) as folder:
+        files = write_tolerance_files(folder, runs, report)
+    say_wrote(folder, files)
     emit(report, as_json, tolerance_tables)
 
 
@@ -324,17 +342,21 @@ def simulate(
     Example: sspm simulate case_a --mode 2 --compare case_a --compare-set geometry.alpha=0
     """
     from ..studies.simulate import parse_mode, simulate_configs
-    from ..render.simulate_files import write_simulate_files
+    from ..render.simulate_files import SIMULATE_SUMMARY, write_simulate_files
     from ..render.tables import simulate_table
 
     column = parse_mode(mode)
-    configs = [load_config(config, set_)]
+    config_file = open_config(config)
+    configs, others = [load_config(config_file, set_)], ()
     if compare is not None:
-        configs.append(load_config(compare, compare_set))
+        others = (open_config(compare),)
+        configs.append(load_config(others[0], compare_set))
     elif compare_set:
         raise ConfigError("--compare-set needs --compare OTHER")
     report, times, responses = simulate_configs(configs, column, duration)
-    say_wrote(write_simulate_files(result_folder(out, config, "simulate"), report, times, responses, column))
+    with run_folder(out, config_file, "simulate", SIMULATE_SUMMARY, others) as folder:
+        files = write_simulate_files(folder, report, times, responses, column)
+    say_wrote(folder, files)
     emit(report, as_json, lambda r: [simulate_table(r)])
 
 
@@ -359,13 +381,16 @@ def export(
 
     Example: sspm export case_a --format csv --out controller/
     """
-    from ..studies.controller import config_controller_matrices, export_report, write_controller_files
+    from ..studies.controller import config_controller_matrices, export_report
+    from ..render.export_files import EXPORT_FILES, EXPORT_SUMMARY, write_controller_files
     from ..render.tables import export_table
 
-    header, matrices = config_controller_matrices(load_config(config, set_))
-    paths = write_controller_files(result_folder(out, config, "export"), format_.value, header, matrices)
+    config_file = open_config(config)
+    header, matrices = config_controller_matrices(load_config(config_file, set_))
+    with run_folder(out, config_file, "export", EXPORT_SUMMARY[format_.value], owned=EXPORT_FILES) as folder:
+        paths = write_controller_files(folder, format_.value, header, matrices)
     report = export_report(header, format_.value, matrices, paths)
-    say_wrote(report["files"])
+    say_wrote(folder, report["files"])
     emit(report, as_json, lambda r: [export_table(r)])
 
 
@@ -406,11 +431,11 @@ def map_(
     """
     from ..studies.maps import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
                                 parse_resolution, refine_map, resolve_ranges)
-    from ..render.map_files import write_map_files
+    from ..render.map_files import MAP_SUMMARY, write_map_files
     from ..render.tables import map_tables
 
-    config = chosen_config(config_argument, config_option)
-    cfg = load_config(config, set_)
+    config_file = open_config(chosen_config(config_argument, config_option))
+    cfg = load_config(config_file, set_)
     names = check_params(cfg, [name.strip() for name in params.split(",")])
     if len(names) != 2:
         raise MapInputError(f"--params {params}: give two parameter names separated by a comma, e.g. --params n,h")
@@ -424,7 +449,7 @@ def map_(
     shape = check_points(parse_resolution(resolution, 2), parts)
     if not 0 < threshold < 90:
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
-    folder = result_folder(out, config, f"map-{names[0]}-{names[1]}")
+    folder = run_folder(out, config_file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
 
     total = shape[0] * shape[1]
     announce = total > 1_000_000 and not stderr.quiet
@@ -443,8 +468,9 @@ def map_(
     if result.masked == result.points:
         say("warning: every grid point is masked (no machine exists there); change --range")
     report = map_report(result, refine_map(result), threshold)
-    details = write_map_files(folder, result, report, parts, surface)
-    say(f"wrote {len(details)} files into {folder}")
+    with folder:
+        details = write_map_files(folder, result, report, parts, surface)
+    say_run(folder, f"wrote {len(details)} files into {folder.folder}")
     emit(report, as_json, map_tables)
 
 
@@ -465,27 +491,27 @@ def optimize(
 
     Example: sspm optimize case_a --set optimize.h=free --out my_run/
     """
-    from ..config.load import apply_overrides, find_config, read_config_data
+    from ..config.load import apply_overrides
     from ..studies.optimize import run_optimize
-    from ..render.optimize_files import optimised_config_path, write_optimize_files
+    from ..render.optimize_files import OPTIMIZE_SUMMARY, optimised_config_path, write_optimize_files
     from ..reports.optimize import optimised_config, optimize_report
     from ..reports.evaluate import evaluate_config
     from ..render.tables import optimize_tables
 
-    cfg = load_config(config, set_)
-    raw, source = read_config_data(config)
-    raw = apply_overrides(raw, set_, source)  # the data the optimised config is a copy of
-    folder = result_folder(out, config)
+    config_file = open_config(config)
+    cfg = load_config(config_file, set_)
+    raw = apply_overrides(config_file.raw, set_, config_file.source)  # the data the optimised config is a copy of
+    folder = run_folder(out, config_file, "optimize", OPTIMIZE_SUMMARY)
     say(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2")
     run = run_optimize(cfg, progress=say)
 
-    yaml_path = optimised_config_path(folder, Path(find_config(config)))
-    text, final = optimised_config(run, raw, source, yaml_path)
+    text, final = optimised_config(run, raw, config_file.source, optimised_config_path(folder))
     report = optimize_report(run, evaluate_config(cfg), final)
-    details = write_optimize_files(folder, run, report, final, yaml_path, text)
+    with folder:
+        details = write_optimize_files(folder, run, report, final, text)
     say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
         f"{report['verdict']}; {run.seconds:.1f} s")
-    say(f"wrote {len(details)} files into {folder}")
+    say_run(folder, f"wrote {len(details)} files into {folder.folder}")
     emit(report, as_json, optimize_tables)
     if not run.specs_ok:
         raise typer.Exit(EXIT_SPECS_FAILED)

@@ -1,6 +1,6 @@
 """The files of ``sspm map``: the grid as data (CSV and/or NPZ), the figures and the summary JSON.
 
-Every file is written through :func:`sspm_cli.render.output.atomic_path` (complete or absent).
+Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (one complete run).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 
 from ..studies.maps import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
 from ..model.joints import PART_NAMES, PARTS
-from .output import atomic_path, write_summary, write_text
+from .output import RunFolder, atomic_path, write_summary, write_text
 from .text import figure_text
 
 #: Grids up to this many points are also written as CSV (one row per point); NPZ is always written.
@@ -77,8 +77,12 @@ def _markers(report: dict, result: MapResult, best_label="refined optimum"):
     return config, optimum
 
 
-def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, surface: bool) -> list[dict]:
-    """Write the figures and data files of a 2-parameter map into ``folder`` and last ``map.json`` (the
+#: The file that lists a map's files.
+MAP_SUMMARY = "map.json"
+
+
+def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool, surface: bool) -> list[dict]:
+    """Write the figures and data files of a 2-parameter map into ``out`` and last ``map.json`` (the
     report, listing them all); returns one ``{"path", "kind", ...}`` entry per file (figures carry
     ``width``, ``height`` in pixels)."""
     from . import map_plot as plots_map
@@ -96,8 +100,8 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
 
     def figure(kind: str, name: str):
         width, height = plots_map.pixel_size(kind)
-        files.append({"path": str(folder / name), "kind": f"{kind} figure (PNG)", "width": width, "height": height})
-        return folder / name
+        files.append({"path": str(out.final(name)), "kind": f"{kind} figure (PNG)", "width": width, "height": height})
+        return out.file(name)
 
     line, line_label = None, ""
     if report["alpha_plus_beta_line"]:
@@ -131,10 +135,10 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
                                  threshold_deg=report["threshold_deg"], config=config_marker,
                                  optimum=optimum_marker, **labels)
     if result.points <= CSV_MAX_POINTS:
-        path = write_text(folder / "map-grid.csv", grid_csv_text(result))
-        files.append({"path": str(path), "kind": "grid data (CSV)"})
-    path = write_grid_npz(folder / "map-grid.npz", result)
-    files.append({"path": str(path), "kind": "grid data (NPZ)"})
-    files.append({"path": str(folder / "map.json"), "kind": "summary (JSON)"})
-    write_summary(folder / "map.json", report, files)
+        write_text(out.file("map-grid.csv"), grid_csv_text(result))
+        files.append({"path": str(out.final("map-grid.csv")), "kind": "grid data (CSV)"})
+    write_grid_npz(out.file("map-grid.npz"), result)
+    files.append({"path": str(out.final("map-grid.npz")), "kind": "grid data (NPZ)"})
+    files.append({"path": str(out.final(MAP_SUMMARY)), "kind": "summary (JSON)"})
+    write_summary(out.file(MAP_SUMMARY), report, files)
     return files

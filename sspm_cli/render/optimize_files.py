@@ -1,12 +1,11 @@
 """The files of ``sspm optimize``: the optimised config (YAML), the (n, h) and (alpha, beta) maps
 (Figs. 5-7), the before/after drawing of the mechanism and the summary JSON.
 
-Every file is written through :mod:`sspm_cli.render.output` (complete or absent).
+Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (one complete run).
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from ..config.schema import Config
@@ -15,19 +14,19 @@ from ..studies.maps import MASK_DESCRIPTIONS, PARAMETERS
 from ..model.geometry import joint_points
 from .map_files import SYMBOLS
 from ..studies.optimize import OptimizeRun
-from .output import write_summary, write_text
+from .output import RunFolder, write_summary, write_text
 from .text import figure_text
 
 YAML_NAME = "optimised.yaml"
+#: The file that lists an optimize run's files.
+OPTIMIZE_SUMMARY = "optimize.json"
 
 
-def optimised_config_path(folder: Path, source: Path | None) -> Path:
-    """``folder/optimised.yaml``, or ``folder/<stem>_optimised.yaml`` when that would be the input
-    config itself (sspm never overwrites a config)."""
-    path = folder / YAML_NAME
-    if source is not None and path.exists() and os.path.samefile(path, source):
-        path = folder / f"{source.stem}_optimised.yaml"
-    return path
+def optimised_config_path(out: RunFolder) -> Path:
+    """Where the optimised config ends up: ``optimised.yaml`` in the run's folder, or
+    ``<config stem>_optimised.yaml`` when that would be the input config itself (sspm never
+    overwrites a config)."""
+    return out.final(YAML_NAME)
 
 
 def _mask_label(result) -> str:
@@ -57,7 +56,7 @@ def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, w
     return path
 
 
-def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path]:
+def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[str]:
     """map-n-h.png (step c, white: the start's (n, h), red: the carried optimum) and
     map-alpha-beta.png (step d, white: the start's (alpha, beta), red: the chosen split, dashed: the
     optimal line)."""
@@ -69,7 +68,7 @@ def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path
     carried = steps[f"c:h-{settings.h}"]
     other = steps["c:h-free" if settings.h == "held" else "c:h-held"]
     n_h = _map_png(
-        folder / "map-n-h.png", run, "n_h", carried["params"],
+        out.file("map-n-h.png"), run, "n_h", carried["params"],
         f"step (c): θ over (n, h) at α = {alpha0:g}, β = {beta0:g} rad (Figs. 5, 6)",
         Marker(start["n"], start["h"], carried["theta_at_start_deg"], "start"),
         Marker(carried["params"]["n"], carried["params"]["h"], carried["theta_deg"], f"step (c), h {settings.h}"),
@@ -80,7 +79,7 @@ def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path
     d = steps["d"]
     line, quantity = d["line"], d["tie_break"]["quantity"].replace("_", " ")
     alpha_beta = _map_png(
-        folder / "map-alpha-beta.png", run, "alpha_beta", carried["params"],
+        out.file("map-alpha-beta.png"), run, "alpha_beta", carried["params"],
         "step (d): θ over (α, β) at the step (c) design (Fig. 7)",
         Marker(start["alpha"], start["beta"], d["theta_at_start_deg"], "start α, β"),
         Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"],
@@ -90,7 +89,7 @@ def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path
                                                                "it meets the bounds in one point"),
         line=((line["from"]["alpha"], line["from"]["beta"]), (line["to"]["alpha"], line["to"]["beta"])),
         line_label=f"α + β = {d['alpha_plus_beta']:.6g} rad")
-    return [n_h, alpha_beta]
+    return [str(out.final("map-n-h.png")), str(out.final("map-alpha-beta.png"))]
 
 
 def _drawn(config: Config, label: str, theta_deg: float) -> dict:
@@ -102,27 +101,28 @@ def _drawn(config: Config, label: str, theta_deg: float) -> dict:
     return {"label": label, "subtitle": subtitle, "a": a[0], "b": b[0]} | g
 
 
-def write_mechanism_figure(folder: Path, start: Config, final: Config, report: dict) -> Path:
+def write_mechanism_figure(out: RunFolder, start: Config, final: Config, report: dict) -> str:
     from .mechanism_plot import mechanism_figure
 
-    path = folder / "mechanism.png"
+    path = out.file("mechanism.png")
     mechanism_figure(path, [_drawn(start, "before", report["theta_start_deg"]),
                             _drawn(final, "after", report["theta_final_deg"])],
                      f"{figure_text(start.display_name)}: the mechanism before and after sspm optimize (neutral pose)")
-    return path
+    return str(out.final("mechanism.png"))
 
 
-def write_optimize_files(folder: Path, run: OptimizeRun, report: dict, final: Config, yaml_path: Path,
+def write_optimize_files(out: RunFolder, run: OptimizeRun, report: dict, final: Config,
                          yaml_text: str) -> list[dict]:
     """Write every file, last ``optimize.json`` (the report, listing them all); returns one
     ``{"path", "kind"}`` entry per file."""
-    files = [{"path": str(write_text(yaml_path, yaml_text)), "kind": "optimised design (YAML config)"}]
-    n_h, alpha_beta = write_map_figures(folder, run, report)
+    write_text(out.file(YAML_NAME), yaml_text)
+    files = [{"path": str(out.final(YAML_NAME)), "kind": "optimised design (YAML config)"}]
+    n_h, alpha_beta = write_map_figures(out, run, report)
     files.append({"path": str(n_h), "kind": "step (c) map over (n, h) (PNG)"})
     files.append({"path": str(alpha_beta), "kind": "step (d) map over (alpha, beta) (PNG)"})
-    mechanism = write_mechanism_figure(folder, run.config, final, report)
+    mechanism = write_mechanism_figure(out, run.config, final, report)
     files.append({"path": str(mechanism), "kind": "before/after drawing, top and side view (PNG)"})
-    files.append({"path": str(folder / "optimize.json"), "kind": "summary (JSON)"})
-    write_summary(folder / "optimize.json", report, files)
+    files.append({"path": str(out.final(OPTIMIZE_SUMMARY)), "kind": "summary (JSON)"})
+    write_summary(out.file(OPTIMIZE_SUMMARY), report, files)
     return files
 

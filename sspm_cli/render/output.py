@@ -1,7 +1,10 @@
-"""Writing result files so that they never half-exist.
+"""Writing result files so that they never half-exist and a folder holds one complete run.
 
 Each file is written to a temporary name in its destination folder and renamed into place once
-complete, so an interrupted run leaves the previous file intact.
+complete, so an interrupted run leaves the previous file intact.  A command's files go through one
+:class:`RunFolder`: written into a temporary folder inside the destination, then moved into place
+together at the end (the summary JSON, which lists them, last), the command's own earlier files
+that this run does not write removed, and never over the input config.
 """
 
 from __future__ import annotations
@@ -9,7 +12,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
+import signal
 import tempfile
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -20,8 +26,15 @@ class OutputError(OSError):
     """An output location that cannot be written, phrased for the user."""
 
 
+class WriteError(OutputError):
+    """Writing the results failed part-way (disk full, a folder in the way, permissions): nothing of
+    the run was put in place."""
+
+
 def prepare_folder(folder: str | Path) -> Path:
     """Create ``folder`` (and parents) or raise :class:`OutputError` saying why it cannot be written."""
+    if str(folder) == "":
+        raise OutputError("--out is empty: give a folder (--out . for the current one)")
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -94,3 +107,134 @@ def write_summary(path: str | Path, report: dict, details: list[dict]) -> Path:
     report["files"] = [entry["path"] for entry in details]
     report["file_details"] = details
     return write_json(path, report)
+
+
+#: Prefix of the temporary folder a run is written into (inside its destination folder).
+STAGING_PREFIX = ".sspm-run-"
+
+
+def _same_file(path: Path, others: list[str]) -> bool:
+    return os.path.realpath(path) in others
+
+
+class RunFolder:
+    """The files of one run of a command, put into ``folder`` together.
+
+    Writers write each file at :meth:`file` (inside a temporary folder in ``folder``) and list it by
+    :meth:`final` (where it ends up); :meth:`commit` then removes the previous ``summary`` (the JSON
+    that lists a run's files), removes the files that summary listed (and the ``owned`` names) which
+    this run does not write, moves the new files into place and the new summary last, so that a
+    summary present always describes the files beside it.  Made before the computing (the folder is
+    created then, so that a bad ``--out`` is reported at once); the files are written in a ``with``
+    block, committed when it ends normally and discarded (nothing changed) when it raises.
+
+    ``protected``: paths that are never written over or removed (the input configs): a file of the
+    run that would be one of them is written as ``<config stem>_<name>`` instead (see :attr:`notes`).
+    """
+
+    def __init__(self, folder: str | Path, summary: str | None, protected=(), owned=()):
+        self.folder = prepare_folder(folder)
+        self.summary = summary
+        self.owned = tuple(owned)
+        self._protected = [os.path.realpath(path) for path in protected]
+        self._protected_stems = [Path(path).stem for path in protected]
+        self.notes: list[str] = []
+        self._names: dict[str, str] = {}
+        self.staging: Path | None = None
+
+    def __enter__(self) -> "RunFolder":
+        """Start writing: the temporary folder is made here (the destination was made at once, so
+        that a folder that cannot be written is reported before any computing)."""
+        try:
+            self.staging = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=self.folder))
+        except OSError as exc:
+            raise OutputError(f"--out {self.folder}: cannot write into the folder: {exc.strerror or exc}") from None
+        return self
+
+    def _name(self, name: str) -> str:
+        if name not in self._names:
+            final = name
+            while _same_file(self.folder / final, self._protected):
+                final = f"{self._protected_stems[self._protected.index(os.path.realpath(self.folder / final))]}_{final}"
+            if final != name:
+                self.notes.append(f"note: {self.folder / name} is the input config, which sspm never writes "
+                                  f"over: writing {self.folder / final} instead")
+            self._names[name] = final
+        return self._names[name]
+
+    def file(self, name: str) -> Path:
+        """Where a writer writes the file ``name`` of this run (a temporary folder until the commit)."""
+        if self.staging is None:
+            raise RuntimeError("RunFolder.file: write inside a 'with' block of the run folder")
+        return self.staging / self._name(name)
+
+    def final(self, name: str) -> Path:
+        """Where the file ``name`` of this run ends up (the path its summary lists)."""
+        return self.folder / self._name(name)
+
+    def _previous(self) -> list[Path]:
+        """The files of the previous run of this command: its summary, the files it listed and
+        the ``owned`` names, each directly inside the folder."""
+        listed = []
+        if self.summary is not None:
+            listed.append(self.folder / self.summary)
+            try:
+                files = json.loads((self.folder / self.summary).read_text(encoding="utf-8")).get("files", [])
+            except (OSError, ValueError, AttributeError):
+                files = []
+            if isinstance(files, dict):
+                files = list(files.values())
+            listed += [Path(str(path)) for path in files if isinstance(path, (str, int, float))]
+        listed += [self.folder / name for name in self.owned]
+        inside = os.path.realpath(self.folder)
+        return [path for path in listed
+                if os.path.realpath(path.parent) == inside and not _same_file(path, self._protected)
+                and (path.is_file() or path.is_symlink())]
+
+    def commit(self) -> None:
+        """Put the run's files in place (see the class docstring)."""
+        finals = {name: self.folder / name for name in os.listdir(self.staging)}
+        summary = self._names.get(self.summary) if self.summary is not None else None
+        with _no_interrupt():
+            try:
+                for path in self._previous():
+                    if path.name not in finals or path.name == summary:
+                        path.unlink(missing_ok=True)
+                for name, final in finals.items():
+                    if name != summary:
+                        os.replace(self.staging / name, final)
+                if summary in finals:
+                    os.replace(self.staging / summary, finals[summary])
+            except OSError as exc:
+                raise WriteError(f"{self.folder}: could not put the results in place: {exc.strerror or exc}"
+                                 + (f" ({exc.filename})" if exc.filename else "")) from None
+            finally:
+                self.discard()
+
+    def discard(self) -> None:
+        if self.staging is not None:
+            shutil.rmtree(self.staging, ignore_errors=True)
+            self.staging = None
+
+    def __exit__(self, kind, error, traceback) -> None:
+        if kind is None:
+            self.commit()
+            return
+        self.discard()
+        if isinstance(error, OSError) and not isinstance(error, OutputError):
+            raise WriteError(f"{self.folder}: could not write the results: {error.strerror or error}; "
+                             f"nothing was changed") from None
+
+
+@contextmanager
+def _no_interrupt():
+    """Hold Ctrl-C (SIGINT) while a run's files are moved into place, so the folder is never left
+    between two runs by it; the interrupt is delivered right after."""
+    blockable = hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
+    if blockable:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        if blockable:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})

@@ -1,7 +1,7 @@
 """The files of ``sspm simulate``: the free-response figure, the modal coordinates against time (CSV)
 and the summary JSON.
 
-Every file is written through :mod:`sspm_cli.render.output` (complete or absent).
+Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (one complete run).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 from ..model.dynamics import ModalResponse
 from ..studies.simulate import response_csv
 from ..model.modal import MODE_LABELS
-from .output import write_json, write_text
+from .output import RunFolder, write_json, write_text
 from .text import figure_text
 
 
@@ -34,12 +34,16 @@ def write_response_figure(path: Path, report: dict, times, responses: list[Modal
     return path
 
 
-def write_simulate_files(folder: Path, report: dict, times, responses: list[ModalResponse], mode: int) -> list[Path]:
+#: The file that lists a simulate run's files.
+SIMULATE_SUMMARY = "simulate.json"
+
+
+def write_simulate_files(out: RunFolder, report: dict, times, responses: list[ModalResponse], mode: int) -> list[Path]:
     """Write ``simulate.png``, ``response.csv`` and last ``simulate.json`` (the report, whose ``files``
-    lists them all) into ``folder``; returns their paths.  ``mode``: the excited column 0..5."""
-    figure = write_response_figure(folder / "simulate.png", report, times, responses, mode)
-    csv = write_text(folder / "response.csv", response_csv(times, design_labels(report), responses))
-    files = [figure, csv, folder / "simulate.json"]
+    lists them all) into ``out``; returns where they end up.  ``mode``: the excited column 0..5."""
+    write_response_figure(out.file("simulate.png"), report, times, responses, mode)
+    write_text(out.file("response.csv"), response_csv(times, design_labels(report), responses))
+    files = [out.final(name) for name in ("simulate.png", "response.csv", SIMULATE_SUMMARY)]
     report["files"] = [str(path) for path in files]
-    write_json(folder / "simulate.json", report)
+    write_json(out.file(SIMULATE_SUMMARY), report)
     return files

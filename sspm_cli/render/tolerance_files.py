@@ -1,14 +1,14 @@
 """The files of ``sspm tolerance``: each design's samples (CSV or NPZ, :mod:`sspm_cli.render.samples`),
 the figure in the spirit of the paper's Fig. 9 and the summary JSON.
 
-Every file is written through :mod:`sspm_cli.render.output` (complete or absent).
+Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (one complete run).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .output import write_json
+from .output import RunFolder, write_json
 from .text import figure_text
 from .samples import samples_file_name, write_table
 from ..studies.tolerance import ToleranceRun, design_summaries, sample_column, sample_columns
@@ -19,14 +19,19 @@ SAMPLE_STEMS = ("samples", "samples_compare")
 INTEGER_COLUMNS = ("sample", "status")
 
 
-def write_sample_files(folder: Path, runs: list[ToleranceRun]) -> list[Path]:
-    """One samples table per run (``samples``, ``samples_compare``), block by block in bounded memory."""
+#: The file that lists a tolerance run's files.
+TOLERANCE_SUMMARY = "tolerance.json"
+
+
+def write_sample_files(out: RunFolder, runs: list[ToleranceRun]) -> list[Path]:
+    """One samples table per run (``samples``, ``samples_compare``), block by block in bounded memory;
+    returns where they end up."""
     paths = []
     for run, stem in zip(runs, SAMPLE_STEMS):
-        path = folder / samples_file_name(stem, run.draws.samples)
-        write_table(path, sample_columns(run), run.draws.samples, run.draws.blocks,
-                    lambda name, block, run=run: sample_column(run, name, block), INTEGER_COLUMNS)
-        paths.append(path)
+        name = samples_file_name(stem, run.draws.samples)
+        write_table(out.file(name), sample_columns(run), run.draws.samples, run.draws.blocks,
+                    lambda column, block, run=run: sample_column(run, column, block), INTEGER_COLUMNS)
+        paths.append(out.final(name))
     return paths
 
 
@@ -49,12 +54,12 @@ def write_tolerance_figure(path: Path, runs: list[ToleranceRun], report: dict) -
     return path
 
 
-def write_tolerance_files(folder: Path, runs: list[ToleranceRun], report: dict) -> list[Path]:
-    """Write every file into ``folder``: the samples, the figure and last ``tolerance.json`` (the
-    report, whose ``files`` lists them all); returns their paths."""
-    files = write_sample_files(folder, runs)
-    files.append(write_tolerance_figure(folder / "tolerance.png", runs, report))
-    files.append(folder / "tolerance.json")
+def write_tolerance_files(out: RunFolder, runs: list[ToleranceRun], report: dict) -> list[Path]:
+    """Write every file into ``out``: the samples, the figure and last ``tolerance.json`` (the
+    report, whose ``files`` lists them all); returns where they end up."""
+    files = write_sample_files(out, runs)
+    write_tolerance_figure(out.file("tolerance.png"), runs, report)
+    files += [out.final("tolerance.png"), out.final(TOLERANCE_SUMMARY)]
     report["files"] = [str(path) for path in files]
-    write_json(folder / "tolerance.json", report)
+    write_json(out.file(TOLERANCE_SUMMARY), report)
     return files
