@@ -1,5 +1,7 @@
 """``python -m sspm_cli``: the ``sspm`` command."""
 
+import sys
+
 from .cli.commands import main
 
-main()
+sys.exit(main())

@@ -1,61 +1,106 @@
-"""Shared test helpers: designs from the bundled configs and the real ``sspm`` entry point."""
+"""Shared fixtures: ``sspm`` runs the command line in this process, ``sspm_process`` in a real one,
+``direct_theta_deg`` builds designs by hand, ``rng`` is a seeded generator."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import shutil
 import subprocess
 import sys
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sspm_cli.config.resolve import design_from_config
-from sspm_cli.config.load import load_config
+from sspm_cli.cli import main
 from sspm_cli.model.design import make_design
+from sspm_cli.model.evaluate import evaluate
+
+#: The terminal width every CLI test sees (tables wrap at it), in-process and in a real process alike.
+COLUMNS = "200"
 
 
-def run_sspm(*args, cwd=None, check_json=False, expect=0):
-    """Run the installed ``sspm`` console script (falling back to ``python -m sspm_cli.cli``).
+@dataclass
+class Completed:
+    """What one ``sspm`` call did, as :class:`subprocess.CompletedProcess` reports it."""
 
-    With ``check_json`` the exit code must be ``expect`` and stdout one JSON object: returns both."""
-    exe = shutil.which("sspm")
-    command = [exe, *args] if exe else [sys.executable, "-m", "sspm_cli.cli", *args]
-    env = dict(os.environ, COLUMNS="200")
-    result = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=env, timeout=300)
+    args: list[str]
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def _finish(result, check_json: bool, expect: int):
+    """With ``check_json`` the exit code must be ``expect`` and stdout one JSON object: returns both."""
     if check_json:
         assert result.returncode == expect, result.stderr
         return result, json.loads(result.stdout)
     return result
 
 
-def config_design(name, *overrides):
-    return design_from_config(load_config(name, list(overrides)))
+@pytest.fixture
+def sspm(monkeypatch):
+    """Run ``sspm ARGS`` in this process through :func:`sspm_cli.cli.main`, with stdout and stderr
+    captured and ``cwd`` the working directory for the call: ``sspm(*args, cwd=None, check_json=False,
+    expect=0)``."""
+    monkeypatch.setenv("COLUMNS", COLUMNS)
+
+    def run(*args, cwd=None, check_json=False, expect=0):
+        argv = [str(arg) for arg in args]
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.chdir(cwd or Path.cwd()), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(argv)
+        return _finish(Completed(argv, code, out.getvalue(), err.getvalue()), check_json, expect)
+
+    return run
 
 
-def random_designs(rng, size, p=3, constraint="fixed_H"):
-    """Random valid designs (positive weights, rigid-body inertia, real geometry)."""
-    Ixx = rng.uniform(20, 60, size)
-    Iyy = rng.uniform(20, 60, size)
-    Izz = rng.uniform(0.6, 1.6, size) * (Ixx + Iyy) / 2
-    return make_design(p=p, r_a=rng.uniform(0.3, 1.5, size), r_b=rng.uniform(0.6, 1.6, size),
-                       alpha=rng.uniform(0, 0.9, size) * np.pi / p, beta=rng.uniform(0, 0.9, size) * np.pi / p,
-                       h=rng.uniform(-0.6, 0.6, size), mass=rng.uniform(50, 800, size), Ixx=Ixx, Iyy=Iyy,
-                       Izz=Izz, weights=rng.uniform(0.05, 1.0, (size, 5)), constraint=constraint,
-                       H=rng.uniform(0.8, 2.5, size))
+@pytest.fixture
+def sspm_process():
+    """Run the installed ``sspm`` console script in a new process (``python -m sspm_cli`` when it is
+    not on PATH): for what needs a real process (entry point, exit status, signals)."""
+
+    def run(*args, cwd=None, check_json=False, expect=0, module=False):
+        exe = shutil.which("sspm")
+        command = [exe, *args] if exe and not module else [sys.executable, "-m", "sspm_cli", *args]
+        env = dict(os.environ, COLUMNS=COLUMNS)
+        result = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=env, timeout=300)
+        return _finish(result, check_json, expect)
+
+    return run
+
+
+def _direct_theta_deg(config, weights=None, **changes):
+    """theta (deg) of designs built by hand from the config's numbers (not through the config's own
+    resolution), with ``changes`` to any of r_a, n (then r_a = n r_b), r_b, alpha, beta, h, the held
+    length (H or L), mass, Ixx, Iyy, Izz and ``weights`` (effective w1..w5); arrays broadcast.
+    NaN where the model is undefined; a float when every input is a scalar."""
+    g = config.geometry
+    ixx, iyy, izz = config.payload.inertia
+    values = {"r_b": g.r_b, "r_a": g.radius_a, "alpha": g.alpha, "beta": g.beta, "h": g.h,
+              "mass": config.payload.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz}
+    held = "H" if g.constraint == "fixed_H" else "L"
+    values[held] = getattr(g, held)
+    scalar = all(np.ndim(value) == 0 for value in changes.values())
+    if "n" in changes:
+        changes["r_a"] = np.asarray(changes.pop("n")) * changes.get("r_b", g.r_b)
+    values |= changes
+    w = np.asarray(config.effective_weights() if weights is None else weights, dtype=float)
+    evaluation = evaluate(make_design(config.p, weights=w, constraint=g.constraint, **values))
+    theta = np.where(evaluation.valid, np.degrees(evaluation.theta), np.nan)
+    return float(theta[0]) if scalar and w.ndim == 1 else theta
+
+
+@pytest.fixture
+def direct_theta_deg():
+    """:func:`_direct_theta_deg`: theta of a design built by hand, the reference the studies are held to."""
+    return _direct_theta_deg
 
 
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
-
-
-def assert_bad_input(result, message, folder=None):
-    """A rejected command: exit code 2, ``message`` on stderr, no traceback, nothing on stdout and
-    (when given) no ``folder`` created."""
-    assert result.returncode == 2, result.stderr
-    assert message in result.stderr
-    assert "Traceback" not in result.stderr and result.stdout == ""
-    if folder is not None:
-        assert not folder.exists()

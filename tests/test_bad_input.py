@@ -3,7 +3,6 @@ stderr naming the problem, no traceback, nothing written."""
 
 import pytest
 
-from conftest import run_sspm
 from sspm_cli.config.load import bundled_configs
 
 CASE_A = bundled_configs()["case_a"].read_text()
@@ -51,34 +50,34 @@ BAD_CONFIGS = {
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 @pytest.mark.parametrize("problem", sorted(BAD_CONFIGS))
-def test_bad_config_for_every_command(tmp_path, command, problem):
+def test_bad_config_for_every_command(sspm, tmp_path, command, problem):
     text, words = BAD_CONFIGS[problem]
     path = tmp_path / "bad.yaml"
     path.write_text(text)
     before = path.read_text()
-    result = run_sspm(*_call(command, str(path)), cwd=tmp_path)
+    result = sspm(*_call(command, str(path)), cwd=tmp_path)
     _assert_bad_input(result, "bad.yaml", *words, folder=tmp_path)
     assert path.read_text() == before
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
-def test_missing_config_for_every_command(tmp_path, command):
-    result = run_sspm(*_call(command, "nowhere.yaml"), cwd=tmp_path)
+def test_missing_config_for_every_command(sspm, tmp_path, command):
+    result = sspm(*_call(command, "nowhere.yaml"), cwd=tmp_path)
     _assert_bad_input(result, "nowhere.yaml", "bundled", folder=tmp_path)
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
-def test_config_that_is_a_folder(tmp_path, command):
+def test_config_that_is_a_folder(sspm, tmp_path, command):
     (tmp_path / "folder.yaml").mkdir()
-    result = run_sspm(*_call(command, "folder.yaml"), cwd=tmp_path)
+    result = sspm(*_call(command, "folder.yaml"), cwd=tmp_path)
     _assert_bad_input(result, "folder", folder=tmp_path)
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
-def test_out_that_cannot_be_written(tmp_path, command):
+def test_out_that_cannot_be_written(sspm, tmp_path, command):
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
-    result = run_sspm(*_call(command, "case_a"), "--out", str(blocker / "results"), cwd=tmp_path)
+    result = sspm(*_call(command, "case_a"), "--out", str(blocker / "results"), cwd=tmp_path)
     _assert_bad_input(result, "--out", folder=tmp_path)
     assert blocker.read_text() == "x"
 
@@ -107,6 +106,6 @@ COMMAND_OPTIONS = [
 
 
 @pytest.mark.parametrize("args, words", COMMAND_OPTIONS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
-def test_bad_options(tmp_path, args, words):
-    result = run_sspm(*args, cwd=tmp_path)
+def test_bad_options(sspm, tmp_path, args, words):
+    result = sspm(*args, cwd=tmp_path)
     _assert_bad_input(result, *words, folder=tmp_path)

@@ -6,14 +6,13 @@ import textwrap
 import numpy as np
 import pytest
 
-from conftest import run_sspm
 from sspm_cli.config.load import bundled_configs
 
 CASE_A = (bundled_configs()["case_a"]).read_text()
 
 
-def test_json_report_has_the_documented_keys(tmp_path):
-    result = run_sspm("evaluate", "case_a", "--json", "--set", "geometry.alpha=0",
+def test_json_report_has_the_documented_keys(sspm, tmp_path):
+    result = sspm("evaluate", "case_a", "--json", "--set", "geometry.alpha=0",
                       "--set", "geometry.beta=0", cwd=tmp_path)
     # alpha = beta = 0 makes neighbouring struts share a joint: the clearance spec fails (exit 3)
     assert result.returncode == 3, result.stderr
@@ -39,27 +38,27 @@ def test_json_report_has_the_documented_keys(tmp_path):
     assert "Traceback" not in result.stderr
 
 
-def test_table_output_and_default_config(tmp_path):
-    result = run_sspm("evaluate", cwd=tmp_path)
+def test_table_output_and_default_config(sspm, tmp_path):
+    result = sspm("evaluate", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "Case A" in result.stdout and "45.3476 deg" in result.stdout
     assert list(tmp_path.iterdir()) == []  # evaluate writes nothing unless --out says so
 
 
-def test_config_by_path_and_out_folder(tmp_path):
+def test_config_by_path_and_out_folder(sspm, tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text(CASE_A.replace("name: Case A", "name: Mine"))
     before = path.read_text()
     out = tmp_path / "results"
-    result, report = run_sspm("evaluate", str(path), "--json", "--out", str(out), check_json=True)
+    result, report = sspm("evaluate", str(path), "--json", "--out", str(out), check_json=True)
     assert report["name"] == "Mine"
     assert json.loads((out / "evaluate.json").read_text())["theta_deg"] == report["theta_deg"]
     assert report["files"] == [str(out / "evaluate.json")]
     assert path.read_text() == before
 
 
-def test_mass_normalisation_is_labelled(tmp_path):
-    _, report = run_sspm("evaluate", "simona", "--json", "--normalization", "mass", check_json=True)
+def test_mass_normalisation_is_labelled(sspm, tmp_path):
+    _, report = sspm("evaluate", "simona", "--json", "--normalization", "mass", check_json=True)
     assert report["normalization"] == "mass"
     D = np.asarray(report["D"])
     np.testing.assert_allclose(D, D.T, atol=1e-12 * np.abs(D).max())
@@ -98,8 +97,8 @@ BAD_OVERRIDES = [
 
 
 @pytest.mark.parametrize("args, key, hint", BAD_OVERRIDES)
-def test_bad_overrides(args, key, hint):
-    result = run_sspm("evaluate", "case_a", *args)
+def test_bad_overrides(sspm, args, key, hint):
+    result = sspm("evaluate", "case_a", *args)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
@@ -123,9 +122,9 @@ BAD_FILES = [
 
 
 @pytest.mark.parametrize("text, key, hint", BAD_FILES)
-def test_bad_files(tmp_path, text, key, hint):
+def test_bad_files(sspm, tmp_path, text, key, hint):
     path = _write(tmp_path, text)
-    result = run_sspm("evaluate", path)
+    result = sspm("evaluate", path)
     assert result.returncode == 2, result.stdout
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
@@ -133,38 +132,38 @@ def test_bad_files(tmp_path, text, key, hint):
     assert "bad.yaml" in lines[0]
 
 
-def test_missing_config_names_the_bundled_ones(tmp_path):
-    result = run_sspm("evaluate", "no_such_config", cwd=tmp_path)
+def test_missing_config_names_the_bundled_ones(sspm, tmp_path):
+    result = sspm("evaluate", "no_such_config", cwd=tmp_path)
     assert result.returncode == 2
     assert "no_such_config" in result.stderr and "case_a" in result.stderr
 
 
-def test_bundled_config_found_by_bare_name_from_any_folder(tmp_path):
+def test_bundled_config_found_by_bare_name_from_any_folder(sspm, tmp_path):
     for name in ("case_b", "case_b.yaml"):
-        _, report = run_sspm("evaluate", name, "--json", cwd=tmp_path, check_json=True)
+        _, report = sspm("evaluate", name, "--json", cwd=tmp_path, check_json=True)
         assert report["name"] == "Case B"
 
 
-def test_set_switches_alternatives(tmp_path):
-    _, report = run_sspm("evaluate", "case_a", "--json", "--set", "geometry.n=0.95",
+def test_set_switches_alternatives(sspm, tmp_path):
+    _, report = sspm("evaluate", "case_a", "--json", "--set", "geometry.n=0.95",
                          "--set", "geometry.H=1.5", "--set", "specs={}", check_json=True)
     assert report["design"]["n"] == pytest.approx(0.95)
     assert report["design"]["r_a"] == pytest.approx(0.95 * 1.2)
     assert report["constraint"] == "fixed_H" and report["design"]["H"] == 1.5
 
 
-def test_unwritable_out_is_bad_input(tmp_path):
+def test_unwritable_out_is_bad_input(sspm, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    result = run_sspm("evaluate", "case_a", "--out", str(blocker / "sub"))
+    result = sspm("evaluate", "case_a", "--out", str(blocker / "sub"))
     assert result.returncode == 2 and "--out" in result.stderr and "Traceback" not in result.stderr
 
 
-def test_failing_specification_exits_3_after_reporting():
-    result = run_sspm("evaluate", "case_a", "--json", "--set", "specs.condition_number=2")
+def test_failing_specification_exits_3_after_reporting(sspm):
+    result = sspm("evaluate", "case_a", "--json", "--set", "specs.condition_number=2")
     assert result.returncode == 3
     report = json.loads(result.stdout)
     assert report["specs"]["condition_number"]["ok"] is False
     assert report["specs"]["condition_number"]["value"] > 2
     assert "condition_number" in result.stderr
-    assert run_sspm("evaluate", "case_a").returncode == 0
+    assert sspm("evaluate", "case_a").returncode == 0

@@ -2,58 +2,60 @@
 
 import json
 
-from conftest import run_sspm
 from sspm_cli import __version__
 from sspm_cli.config.load import bundled_configs
 
 
-def test_version():
-    result = run_sspm("--version")
+def test_version(sspm):
+    result = sspm("--version")
     assert result.returncode == 0 and __version__ in result.stdout
 
 
-def test_init_writes_a_loadable_commented_config_and_never_overwrites(tmp_path):
-    result = run_sspm("init", "my rig", cwd=tmp_path)
+def test_init_writes_a_loadable_commented_config_and_never_overwrites(sspm, tmp_path):
+    result = sspm("init", "my rig", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     path = tmp_path / "my rig.yaml"
     text = path.read_text()
     assert text.count("#") > 20
-    _, report = run_sspm("evaluate", str(path), "--json", check_json=True)
+    _, report = sspm("evaluate", str(path), "--json", check_json=True)
     assert report["name"] == "my rig"
     # the optional sections shown commented out are valid once uncommented
     header = 3
     lines = text.splitlines()
     full = lines[:header] + [line[2:] if line.startswith("# ") else line for line in lines[header:]]
     (tmp_path / "full.yaml").write_text("\n".join(full) + "\n")
-    assert run_sspm("evaluate", str(tmp_path / "full.yaml")).returncode == 0
-    again = run_sspm("init", "my rig", cwd=tmp_path)
+    assert sspm("evaluate", str(tmp_path / "full.yaml")).returncode == 0
+    again = sspm("init", "my rig", cwd=tmp_path)
     assert again.returncode == 2 and "already exists" in again.stderr
     assert path.read_text() == text
 
 
-def test_configs_lists_every_bundled_config():
-    _, report = run_sspm("configs", "--json", check_json=True)
+def test_configs_lists_every_bundled_config(sspm):
+    _, report = sspm("configs", "--json", check_json=True)
     assert {row["config"] for row in report["configs"]} == set(bundled_configs())
 
 
-def test_schema_is_json_schema_of_the_config():
-    result = run_sspm("schema")
+def test_schema_is_json_schema_of_the_config(sspm):
+    result = sspm("schema")
     schema = json.loads(result.stdout)
     assert schema["type"] == "object"
     assert {"limb", "struts", "geometry", "payload", "damping"} <= set(schema["required"])
     assert schema["additionalProperties"] is False
 
 
-def test_quiet_silences_messages_not_errors(tmp_path):
-    loud = run_sspm("evaluate", "--out", str(tmp_path / "a"))
-    quiet = run_sspm("evaluate", "--quiet", "--out", str(tmp_path / "b"))
+def test_quiet_silences_messages_not_errors(sspm, tmp_path):
+    loud = sspm("evaluate", "--out", str(tmp_path / "a"))
+    quiet = sspm("evaluate", "--quiet", "--out", str(tmp_path / "b"))
     assert "wrote" in loud.stderr and quiet.stderr == ""
-    bad = run_sspm("evaluate", "-q", "--set", "payload.mass=-1")
+    bad = sspm("evaluate", "-q", "--set", "payload.mass=-1")
     assert bad.returncode == 2 and "payload.mass" in bad.stderr
+    # each call builds its own consoles: --quiet and --no-color do not outlast their call
+    again = sspm("evaluate", "--out", str(tmp_path / "c"))
+    assert "wrote" in again.stderr
 
 
-def test_no_colour_and_pure_json(tmp_path):
-    plain = run_sspm("evaluate", "--no-color")
+def test_no_colour_and_pure_json(sspm, tmp_path):
+    plain = sspm("evaluate", "--no-color")
     assert "\x1b[" not in plain.stdout
-    result = run_sspm("map", "--params", "n,h", "--resolution", "11", "--json", "--out", str(tmp_path))
+    result = sspm("map", "--params", "n,h", "--resolution", "11", "--json", "--out", str(tmp_path))
     json.loads(result.stdout)  # stdout is exactly one JSON object; messages went to stderr

@@ -16,7 +16,7 @@ from sspm_cli.model.matrices import SymmetricTaskMatrix, mass_matrix
 from sspm_cli.model.modal import modal_damping
 from sspm_cli.model.evaluate import evaluate
 
-from conftest import assert_bad_input, config_design, random_designs, run_sspm
+from helpers import assert_bad_input, config_design, random_designs
 
 K_LEG = 2.0e6
 
@@ -247,15 +247,15 @@ def test_damped_modes_dataclass_definitions():
 # ---------------------------------------------------------------------------------------------
 # CLI
 
-def _evaluate_json(*args):
+def _evaluate_json(sspm, *args):
     """``sspm evaluate --json``; exit code 3 (the design fails a step (e) specification) still reports."""
-    result = run_sspm("evaluate", *args, "--json")
+    result = sspm("evaluate", *args, "--json")
     assert result.returncode in (0, 3), result.stderr
     return json.loads(result.stdout)
 
 
-def test_evaluate_json_has_damped_modes_and_commutator():
-    report = _evaluate_json("case_a")
+def test_evaluate_json_has_damped_modes_and_commutator(sspm):
+    report = _evaluate_json(sspm, "case_a")
     assert len(report["damped_modes"]) == 6
     keys = {"eigenvalue_re", "eigenvalue_im", "frequency_hz", "damping_ratio", "mpc"}
     for row, undamped in zip(report["damped_modes"], report["modes"]):
@@ -266,17 +266,17 @@ def test_evaluate_json_has_damped_modes_and_commutator():
         assert row["frequency_hz"] == pytest.approx(undamped["frequency_hz"], rel=1e-4)
     assert 0 < report["commutator"] < 2
     # without legs.stiffness: no damped modes, the commutator (independent of k) still there
-    report_b = _evaluate_json("case_b")
+    report_b = _evaluate_json(sspm, "case_b")
     assert report_b["damped_modes"] is None
-    report_b_k = _evaluate_json("case_b", "--set", "legs.stiffness=1e7")
+    report_b_k = _evaluate_json(sspm, "case_b", "--set", "legs.stiffness=1e7")
     assert report_b["commutator"] == pytest.approx(report_b_k["commutator"], rel=1e-12)
-    assert "Damped modes" in run_sspm("evaluate", "case_a").stdout
-    assert "Damped modes" not in run_sspm("evaluate", "case_b").stdout
+    assert "Damped modes" in sspm("evaluate", "case_a").stdout
+    assert "Damped modes" not in sspm("evaluate", "case_b").stdout
 
 
-def test_simulate_cli_compare_writes_files_and_shows_smaller_cross_talk(tmp_path):
+def test_simulate_cli_compare_writes_files_and_shows_smaller_cross_talk(sspm, tmp_path):
     out = tmp_path / "sim"
-    result, report = run_sspm("simulate", "case_b", "--set", "legs.stiffness=2e6", "--compare", "case_b",
+    result, report = sspm("simulate", "case_b", "--set", "legs.stiffness=2e6", "--compare", "case_b",
                               "--compare-set", "legs.stiffness=2e6", "--compare-set", "geometry.alpha=0.105",
                               "--compare-set", "geometry.beta=0.105", "--out", str(out), "--json", check_json=True)
     assert {p.name for p in out.iterdir()} == {"simulate.png", "response.csv", "simulate.json"}
@@ -290,8 +290,8 @@ def test_simulate_cli_compare_writes_files_and_shows_smaller_cross_talk(tmp_path
     assert np.abs(data[:, 1 + 2]).max() == pytest.approx(first["cross_talk"], rel=1e-9)
 
 
-def test_simulate_cli_default_folder(tmp_path):
-    result = run_sspm("simulate", "case_a", "--mode", "yaw", "--duration", "0.2", cwd=tmp_path)
+def test_simulate_cli_default_folder(sspm, tmp_path):
+    result = sspm("simulate", "case_a", "--mode", "yaw", "--duration", "0.2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "sspm-out" / "case_a" / "simulate" / "simulate.png").exists()
     assert "cross-talk" in result.stdout
@@ -306,5 +306,5 @@ def test_simulate_cli_default_folder(tmp_path):
     (("case_a", "--compare-set", "geometry.h=0"), "--compare"),
     (("case_a", "--compare", "case_b"), "legs.stiffness"),
 ])
-def test_simulate_cli_bad_input(tmp_path, args, message):
-    assert_bad_input(run_sspm("simulate", *args, "--out", str(tmp_path / "out")), message, tmp_path / "out")
+def test_simulate_cli_bad_input(sspm, tmp_path, args, message):
+    assert_bad_input(sspm("simulate", *args, "--out", str(tmp_path / "out")), message, tmp_path / "out")

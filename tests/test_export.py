@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import assert_bad_input, config_design, random_designs, run_sspm
+from helpers import assert_bad_input, config_design, random_designs
 from sspm_cli.studies.controller import MATRICES, controller_matrices
 from sspm_cli.model.kinematics import rotation_matrix, strut_lengths
 from sspm_cli.model.matrices import mass_matrix
@@ -69,9 +69,9 @@ def test_strut_lengths_to_modal_coordinates_round_trip(designs, rng):
 
 
 @pytest.mark.parametrize("fmt", ["json", "csv", "npz"])
-def test_export_cli_formats(tmp_path, fmt):
+def test_export_cli_formats(sspm, tmp_path, fmt):
     out = tmp_path / fmt
-    result, report = run_sspm("export", "case_a", "--format", fmt, "--out", str(out), "--json", check_json=True)
+    result, report = sspm("export", "case_a", "--format", fmt, "--out", str(out), "--json", check_json=True)
     e = evaluate(config_design("case_a"))
     expected = controller_matrices(e, K_LEG)
     assert sorted(report["files"]) == sorted(str(p) for p in out.iterdir())
@@ -97,8 +97,8 @@ def test_export_cli_formats(tmp_path, fmt):
         assert np.array_equal(loaded[name], expected[name][0]), name
 
 
-def test_export_cli_default_folder_and_table(tmp_path):
-    result = run_sspm("export", "case_a", cwd=tmp_path)
+def test_export_cli_default_folder_and_table(sspm, tmp_path):
+    result = sspm("export", "case_a", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "sspm-out" / "case_a" / "export" / "controller.json").exists()
     assert "T_lq" in result.stdout
@@ -109,5 +109,5 @@ def test_export_cli_default_folder_and_table(tmp_path):
     (("case_b",), "legs.stiffness"),
     (("case_a", "--format", "mat"), "--format"),
 ])
-def test_export_cli_bad_input(tmp_path, args, message):
-    assert_bad_input(run_sspm("export", *args, "--out", str(tmp_path / "out")), message, tmp_path / "out")
+def test_export_cli_bad_input(sspm, tmp_path, args, message):
+    assert_bad_input(sspm("export", *args, "--out", str(tmp_path / "out")), message, tmp_path / "out")

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-from conftest import config_design
+from helpers import config_design
 from sspm_cli.model.dynamics import damped_modes, dense_matrices
 from sspm_cli.model.geometry import joint_points, strut_vectors
 from sspm_cli.model.joints import u_joint_axes

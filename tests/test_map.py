@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from conftest import assert_bad_input, run_sspm
+from helpers import assert_bad_input
 from sspm_cli.config.load import load_config
 from sspm_cli.studies.maps import (MASK_REASONS, acceptable_region, coupling_map, evaluate_points, refine_map,
                                    refine_optimum)
@@ -22,22 +22,6 @@ from sspm_cli.model.evaluate import evaluate
 CASE_A_FLAT = ["geometry.alpha=0", "geometry.beta=0"]
 
 
-def direct_theta_deg(config, **changes):
-    """theta (deg) of one design built by hand from the config's numbers (not through the map code)."""
-    g = config.geometry
-    ixx, iyy, izz = config.payload.inertia
-    values = {"r_b": g.r_b, "r_a": g.radius_a, "alpha": g.alpha, "beta": g.beta, "h": g.h,
-              "mass": config.payload.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz}
-    held = {"H": g.H} if g.constraint == "fixed_H" else {"L": g.L}
-    held = {k: changes.pop(k, v) for k, v in held.items()}
-    if "n" in changes:
-        changes["r_a"] = changes.pop("n") * changes.get("r_b", g.r_b)
-    values |= changes
-    design = make_design(config.p, weights=np.asarray(config.effective_weights()),
-                         constraint=g.constraint, **values, **held)
-    return float(np.degrees(evaluate(design).theta[0]))
-
-
 @pytest.mark.parametrize("name, sets, params", [
     ("case_a", [], ("n", "h")),
     ("case_b", [], ("alpha", "L")),
@@ -45,7 +29,7 @@ def direct_theta_deg(config, **changes):
     ("case_a", [], ("r_a", "mass")),
     ("case_b", [], ("beta", "Ixx")),
 ])
-def test_map_values_equal_direct_evaluation(rng, name, sets, params):
+def test_map_values_equal_direct_evaluation(direct_theta_deg, rng, name, sets, params):
     config = load_config(name, sets)
     result = coupling_map(config, params, resolution=(37, 23))
     for _ in range(12):
@@ -116,7 +100,7 @@ def test_alpha_beta_map_is_constant_along_alpha_plus_beta():
     assert np.ptp(theta) > 1.0  # and it is not constant across the lines
 
 
-def test_alpha_beta_optimum_is_a_line():
+def test_alpha_beta_optimum_is_a_line(direct_theta_deg):
     config = load_config("case_b")
     result = coupling_map(config, ("alpha", "beta"), resolution=81)
     best = refine_map(result)
@@ -147,7 +131,7 @@ def off_diagonal_pair_sums(config, params, x):
     return coupling[0] + coupling[1], coupling[2] + coupling[3]
 
 
-def test_refined_optimum_beats_a_coarse_grid_by_orders_of_magnitude():
+def test_refined_optimum_beats_a_coarse_grid_by_orders_of_magnitude(direct_theta_deg):
     """Case A, alpha = beta = 0, h fixed, n in [0.2, 1.2]: theta's minimum is a sharp V that a
     101-point grid misses; the refined optimum is >= 10 times lower and sits on the zero of an
     off-diagonal pair of D, found independently by Brent's root finder, to 1e-6."""
@@ -192,7 +176,7 @@ def test_refined_2d_optimum_is_a_local_minimum_to_1e_6(name, sets, params):
     assert np.nanmin(around) >= best["theta_deg"] * (1 - 1e-9) - 1e-13
 
 
-def test_refine_optimum_from_a_start():
+def test_refine_optimum_from_a_start(direct_theta_deg):
     config = load_config("case_a")
     best = refine_optimum(config, ("n", "h"), [(0.2, 1.0), (-0.8, 0.8)], {"n": 0.43, "h": 0.79})
     assert best["theta_deg"] < best["start_theta_deg"]
@@ -216,9 +200,9 @@ def png_size(path):
     return struct.unpack(">II", data[16:24])
 
 
-def test_cli_writes_valid_files_and_json(tmp_path):
+def test_cli_writes_valid_files_and_json(direct_theta_deg, sspm, tmp_path):
     out = tmp_path / "map"
-    result, report = run_sspm("map", "--params", "n,h", "--resolution", "41x31", "--parts", "--surface",
+    result, report = sspm("map", "--params", "n,h", "--resolution", "41x31", "--parts", "--surface",
                               "--set", "geometry.alpha=0", "--set", "geometry.beta=0", "--out", str(out),
                               "--json", check_json=True)
     for key in ("params", "ranges", "resolution", "theta_at_config_deg", "best", "acceptable_fraction",
@@ -251,8 +235,8 @@ def test_cli_writes_valid_files_and_json(tmp_path):
     assert abs(np.nanmin(data["theta_deg"]) - report["grid_best"]["theta_deg"]) == 0
 
 
-def test_cli_tables_and_default_folder(tmp_path):
-    result = run_sspm("map", "case_b", "--params", "alpha,beta", "--resolution", "21", cwd=tmp_path)
+def test_cli_tables_and_default_folder(sspm, tmp_path):
+    result = sspm("map", "case_b", "--params", "alpha,beta", "--resolution", "21", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "optimal line" in result.stdout and "alpha + beta" in result.stdout
     folder = tmp_path / "sspm-out" / "case_b" / "map-alpha-beta"
@@ -260,25 +244,25 @@ def test_cli_tables_and_default_folder(tmp_path):
     assert str(folder.relative_to(tmp_path)) in result.stderr
 
 
-def test_cli_bad_input(tmp_path):
+def test_cli_bad_input(sspm, tmp_path):
     out = tmp_path / "never"
-    assert_bad_input(run_sspm("map", "--params", "n,H", "--out", str(out)), "--set geometry.H=", out)
-    assert_bad_input(run_sspm("map", "--params", "n,h", "--range", "h=1:-1", "--out", str(out)), "--range h", out)
-    assert_bad_input(run_sspm("map", "--params", "n,h", "--range", "alpha=0:0.1", "--out", str(out)),
+    assert_bad_input(sspm("map", "--params", "n,H", "--out", str(out)), "--set geometry.H=", out)
+    assert_bad_input(sspm("map", "--params", "n,h", "--range", "h=1:-1", "--out", str(out)), "--range h", out)
+    assert_bad_input(sspm("map", "--params", "n,h", "--range", "alpha=0:0.1", "--out", str(out)),
                      "not a mapped parameter", out)
-    assert_bad_input(run_sspm("map", "--params", "alpha,beta", "--range", "alpha=0:2", "--out", str(out)),
+    assert_bad_input(sspm("map", "--params", "alpha,beta", "--range", "alpha=0:2", "--out", str(out)),
                      "pi/p", out)
-    assert_bad_input(run_sspm("map", "--params", "n,q", "--out", str(out)), "unknown parameter", out)
-    assert_bad_input(run_sspm("map", "--params", "n,h", "--resolution", "1x9", "--out", str(out)),
+    assert_bad_input(sspm("map", "--params", "n,q", "--out", str(out)), "unknown parameter", out)
+    assert_bad_input(sspm("map", "--params", "n,h", "--resolution", "1x9", "--out", str(out)),
                      "--resolution", out)
-    assert_bad_input(run_sspm("map", "--params", "n,h", "--threshold", "-3", "--out", str(out)), "--threshold", out)
-    assert_bad_input(run_sspm("map", "--params", "n,h", "--resolution", "6000", "--out", str(out)),
+    assert_bad_input(sspm("map", "--params", "n,h", "--threshold", "-3", "--out", str(out)), "--threshold", out)
+    assert_bad_input(sspm("map", "--params", "n,h", "--resolution", "6000", "--out", str(out)),
                      "lower the resolution", out)
-    assert_bad_input(run_sspm("map", "case_a", "--config", "case_b", "--params", "n,h", "--out", str(out)),
+    assert_bad_input(sspm("map", "case_a", "--config", "case_b", "--params", "n,h", "--out", str(out)),
                      "two configs", out)
 
 
-def test_cli_config_as_argument_or_option(tmp_path):
+def test_cli_config_as_argument_or_option(direct_theta_deg, sspm, tmp_path):
     """The design comes from the CONFIG argument or --config alike (both only when they agree):
     each form maps case_b, whose own theta is worked out here by hand."""
     case_b = load_config("case_b")
@@ -286,7 +270,7 @@ def test_cli_config_as_argument_or_option(tmp_path):
     assert abs(expected - direct_theta_deg(load_config("case_a"))) > 1.0  # the default would show
     grids = []
     for form in (["case_b"], ["--config", "case_b"], ["case_b", "--config", "case_b"]):
-        _, report = run_sspm("map", *form, "--params", "n,h", "--resolution", "9", "--json", cwd=tmp_path,
+        _, report = sspm("map", *form, "--params", "n,h", "--resolution", "9", "--json", cwd=tmp_path,
                              check_json=True)
         assert report["name"] == case_b.display_name
         assert math.isclose(report["theta_at_config_deg"], expected, rel_tol=1e-9, abs_tol=1e-9)
@@ -295,9 +279,9 @@ def test_cli_config_as_argument_or_option(tmp_path):
     np.testing.assert_array_equal(grids[0], grids[2])
 
 
-def test_cli_two_different_configs_are_refused(tmp_path):
+def test_cli_two_different_configs_are_refused(sspm, tmp_path):
     for form in (["case_b", "--config", "case_a"], ["--config", "case_a", "case_b"]):
-        result = run_sspm("map", *form, "--params", "n,h", "--resolution", "9", cwd=tmp_path)
+        result = sspm("map", *form, "--params", "n,h", "--resolution", "9", cwd=tmp_path)
         assert_bad_input(result, "two configs given", tmp_path / "sspm-out")
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert list(tmp_path.iterdir()) == []

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from conftest import config_design, random_designs
+from helpers import config_design, random_designs
 from sspm_cli.model.closed_form import closed_form
 from sspm_cli.model.design import make_design
 from sspm_cli.model.geometry import joint_points, strut_vectors

@@ -11,10 +11,8 @@ import shutil
 import numpy as np
 import pytest
 
-from conftest import assert_bad_input, run_sspm
+from helpers import assert_bad_input
 from sspm_cli.config.load import bundled_configs, load_config, parse_yaml
-from sspm_cli.model.design import make_design
-from sspm_cli.model.evaluate import evaluate
 from sspm_cli.studies.optimize import NAN_MARGIN, best_split, line_splits, violation
 from sspm_cli.reports.optimize import optimised_config_text
 from sspm_cli.reports.specs import config_specs
@@ -23,22 +21,9 @@ FAST = ["--set", "optimize.resolution=61"]
 NO_SPECS = ["--set", "specs={}"]
 
 
-def direct_theta_deg(config, **values):
-    """theta (deg) of one design built by hand from the config's numbers and ``values`` (n, alpha, beta, h)."""
-    g = config.geometry
-    ixx, iyy, izz = config.payload.inertia
-    n = values.get("n", g.radius_a / g.r_b)
-    held = {"H": g.H} if g.constraint == "fixed_H" else {"L": g.L}
-    design = make_design(config.p, r_a=n * g.r_b, r_b=g.r_b, alpha=values.get("alpha", g.alpha),
-                         beta=values.get("beta", g.beta), h=values.get("h", g.h), mass=config.payload.mass,
-                         Ixx=ixx, Iyy=iyy, Izz=izz, weights=np.asarray(config.effective_weights()),
-                         constraint=g.constraint, **held)
-    return np.degrees(evaluate(design, parts=False).theta)
-
-
-def optimize(tmp_path, *args, expect=0):
+def optimize(sspm, tmp_path, *args, expect=0):
     out = tmp_path / "run"
-    result = run_sspm("optimize", *args, "--out", str(out), "--json")
+    result = sspm("optimize", *args, "--out", str(out), "--json")
     assert result.returncode == expect, result.stderr
     return json.loads(result.stdout), out, result
 
@@ -47,24 +32,24 @@ def steps_by_name(report):
     return {step["step"]: step for step in report["steps"]}
 
 
-def evaluate_written(path):
-    result = run_sspm("evaluate", str(path), "--json")
+def evaluate_written(sspm, path):
+    result = sspm("evaluate", str(path), "--json")
     assert result.returncode in (0, 3), result.stderr
     return json.loads(result.stdout)
 
 
-def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(tmp_path):
+def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(sspm, direct_theta_deg, tmp_path):
     """Without specs the procedure stops at step (d); the h-held optimum of step (c) is below the
     paper's 1.40 deg (n = 0.95), it is a minimum of theta along n (a dense grid does no better, its
     neighbours are higher), and ``sspm evaluate`` of the written YAML gives the reported theta exactly."""
-    report, out, _ = optimize(tmp_path, "case_a", *FAST, *NO_SPECS)
+    report, out, _ = optimize(sspm, tmp_path, "case_a", *FAST, *NO_SPECS)
     step = steps_by_name(report)["c:h-held"]
     config = load_config("case_a", ["geometry.alpha=0", "geometry.beta=0"])
     n = step["params"]["n"]
     assert step["params"]["h"] == -0.16 and step["params"]["alpha"] == 0 and step["params"]["beta"] == 0
     assert step["theta_deg"] < 1.40 and 0.95 < n < 1.0
-    assert float(direct_theta_deg(config, n=0.95)[0]) == pytest.approx(1.406, abs=5e-4)  # the paper's point
-    assert abs(float(direct_theta_deg(config, n=n)[0]) - step["theta_deg"]) < 1e-12
+    assert direct_theta_deg(config, n=0.95) == pytest.approx(1.406, abs=5e-4)  # the paper's point
+    assert abs(direct_theta_deg(config, n=n) - step["theta_deg"]) < 1e-12
     grid = direct_theta_deg(config, n=np.linspace(0.9, 1.0, 20001))
     assert step["theta_deg"] <= np.nanmin(grid) + 1e-12
     assert np.all(direct_theta_deg(config, n=np.array([n - 1e-5, n + 1e-5])) > step["theta_deg"])
@@ -73,7 +58,7 @@ def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(tmp_
 
     written = out / "optimised.yaml"
     assert str(written) in report["files"]
-    reloaded = evaluate_written(written)
+    reloaded = evaluate_written(sspm, written)
     assert reloaded["theta_deg"] == report["final"]["theta_deg"] == report["steps"][-1]["theta_deg"]
     assert reloaded["name"] == "Case A (optimised)"
     # the written config is the input with only the geometry changed
@@ -86,14 +71,14 @@ def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(tmp_
     assert report["specs_ok"] and report["iterations"] == 1
 
 
-def test_h_free_variant_is_reported_and_not_worse(tmp_path):
-    report, _, _ = optimize(tmp_path, "case_a", *FAST, *NO_SPECS, "--set", "optimize.h=free")
+def test_h_free_variant_is_reported_and_not_worse(sspm, direct_theta_deg, tmp_path):
+    report, _, _ = optimize(sspm, tmp_path, "case_a", *FAST, *NO_SPECS, "--set", "optimize.h=free")
     steps = steps_by_name(report)
     free, held = steps["c:h-free"], steps["c:h-held"]
     assert free["carried"] and not held["carried"]
     assert free["theta_deg"] <= held["theta_deg"]
     config = load_config("case_a", ["geometry.alpha=0", "geometry.beta=0"])
-    assert abs(float(direct_theta_deg(config, n=free["params"]["n"], h=free["params"]["h"])[0])
+    assert abs(direct_theta_deg(config, n=free["params"]["n"], h=free["params"]["h"])
                - free["theta_deg"]) < 1e-12
     # step (d) starts from the h-free design
     assert steps["d"]["params"]["n"] == free["params"]["n"] and steps["d"]["params"]["h"] == free["params"]["h"]
@@ -101,11 +86,11 @@ def test_h_free_variant_is_reported_and_not_worse(tmp_path):
     assert 0 < free["acceptable_fraction"] < 1 and free["acceptable_extent"]["n"][1] == 1.0
 
 
-def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(tmp_path):
+def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(sspm, direct_theta_deg, tmp_path):
     """Case B: theta is constant along the reported line (direct evaluation at its ends), the chosen
     split lies on it, and it has the largest strut clearance of the splits (specs of configs loaded
     from scratch)."""
-    report, _, _ = optimize(tmp_path, "case_b", *FAST)
+    report, _, _ = optimize(sspm, tmp_path, "case_b", *FAST)
     d = steps_by_name(report)["d"]
     line, tie = d["line"], d["tie_break"]
     s = d["alpha_plus_beta"]
@@ -115,7 +100,7 @@ def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(tmp_path)
     assert chosen["alpha"] + chosen["beta"] == pytest.approx(s, abs=1e-15)
     config = load_config("case_b")
     n = chosen["n"]
-    ends = [direct_theta_deg(config, n=n, alpha=end["alpha"], beta=end["beta"])[0] for end in (line["from"], line["to"])]
+    ends = [direct_theta_deg(config, n=n, alpha=end["alpha"], beta=end["beta"]) for end in (line["from"], line["to"])]
     assert ends == pytest.approx([d["line_theta_deg"]] * 2, rel=1e-9)
     assert d["theta_deg"] == pytest.approx(d["line_theta_deg"], rel=1e-9)
     # every split of the line, evaluated independently: the chosen one has the largest clearance
@@ -132,10 +117,10 @@ def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(tmp_path)
 
 
 @pytest.mark.parametrize("minimizer", ["COBYLA", "COBYQA"])
-def test_a_failing_spec_forces_a_second_iteration(tmp_path, minimizer):
+def test_a_failing_spec_forces_a_second_iteration(sspm, tmp_path, minimizer):
     """Case A's step (d) design has condition number 2.02: asking for at most 2.0 makes step (e)
     fail, and the constrained iteration finds a design that meets it (checked by loading it)."""
-    report, out, _ = optimize(tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}",
+    report, out, _ = optimize(sspm, tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}",
                               "--set", f"optimize.minimizer={minimizer}")
     assert report["settings"]["minimizer"] == minimizer
     steps = steps_by_name(report)
@@ -143,7 +128,7 @@ def test_a_failing_spec_forces_a_second_iteration(tmp_path, minimizer):
     assert report["iterations"] == 2 and "e:iteration-2" in steps
     assert steps["e:iteration-2"]["constraints"] == ["condition_number"]
     assert report["specs_ok"] and report["failing"] == []
-    reloaded = evaluate_written(out / "optimised.yaml")
+    reloaded = evaluate_written(sspm, out / "optimised.yaml")
     assert reloaded["specs"]["condition_number"]["value"] <= 2.0
     assert reloaded["theta_deg"] == report["final"]["theta_deg"]
     # the constraint costs some decoupling, but far less than the start design has
@@ -151,8 +136,8 @@ def test_a_failing_spec_forces_a_second_iteration(tmp_path, minimizer):
     assert [entry["iteration"] for entry in report["iteration_log"]] == [1, 2]
 
 
-def test_a_spec_that_cannot_be_met_says_so_and_exits_3(tmp_path):
-    report, out, result = optimize(tmp_path, "case_a", *FAST, "--set", "specs={workspace_volume: 1000}",
+def test_a_spec_that_cannot_be_met_says_so_and_exits_3(sspm, tmp_path):
+    report, out, result = optimize(sspm, tmp_path, "case_a", *FAST, "--set", "specs={workspace_volume: 1000}",
                                    "--set", "optimize.max_iterations=3", expect=3)
     assert not report["specs_ok"]
     assert [f["spec"] for f in report["failing"]] == ["workspace_volume"]
@@ -164,19 +149,19 @@ def test_a_spec_that_cannot_be_met_says_so_and_exits_3(tmp_path):
     assert "no design met" in result.stderr
     assert 2 <= report["iterations"] <= 3
     # the best design found is still written, and is what the report says
-    reloaded = evaluate_written(out / "optimised.yaml")
+    reloaded = evaluate_written(sspm, out / "optimised.yaml")
     assert reloaded["specs"]["workspace_volume"]["value"] == pytest.approx(failing["value"], rel=1e-12)
 
 
 @pytest.mark.parametrize("name", ["case_b", "simona"])
-def test_bundled_cases_run_end_to_end(tmp_path, name):
-    report, out, result = optimize(tmp_path, name, *FAST)
+def test_bundled_cases_run_end_to_end(sspm, tmp_path, name):
+    report, out, result = optimize(sspm, tmp_path, name, *FAST)
     assert {"start", "final", "steps", "iterations", "specs_ok", "files"} <= set(report)
     assert [s["step"] for s in report["steps"]][:6] == ["a", "b", "c:h-free", "c:h-held", "d", "e"]
     assert all(s["step"].startswith("e:iteration-") for s in report["steps"][6:])
     assert report["specs_ok"] and report["final"]["specs_summary"]["passed"]
     assert report["theta_final_deg"] < report["theta_start_deg"]
-    reloaded = evaluate_written(out / "optimised.yaml")
+    reloaded = evaluate_written(sspm, out / "optimised.yaml")
     assert reloaded["theta_deg"] == report["final"]["theta_deg"] == report["steps"][-1]["theta_deg"]
     assert reloaded["design"] == report["final"]["design"]
     for suffix in ("optimised.yaml", "map-n-h.png", "map-alpha-beta.png", "mechanism.png", "optimize.json"):
@@ -186,11 +171,11 @@ def test_bundled_cases_run_end_to_end(tmp_path, name):
     assert json.loads((out / "optimize.json").read_text())["final"]["theta_deg"] == report["final"]["theta_deg"]
     assert "step (c)" in result.stderr and "step (d)" in result.stderr  # progress on stderr
     # the start is the config itself (the evaluate JSON of it)
-    assert report["start"]["theta_deg"] == evaluate_written(bundled_configs()[name])["theta_deg"]
+    assert report["start"]["theta_deg"] == evaluate_written(sspm, bundled_configs()[name])["theta_deg"]
 
 
-def test_tables_and_default_folder(tmp_path):
-    result = run_sspm("optimize", "case_b", *FAST, *NO_SPECS, cwd=tmp_path)
+def test_tables_and_default_folder(sspm, tmp_path):
+    result = sspm("optimize", "case_b", *FAST, *NO_SPECS, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     for text in ("Step (a)", "Step (b)", "Step (c), h free", "Step (c), h held", "Step (d)", "before and after",
                  "optimal line"):
@@ -198,11 +183,11 @@ def test_tables_and_default_folder(tmp_path):
     assert (tmp_path / "sspm-out" / "case_b" / "optimised.yaml").exists()
 
 
-def test_never_overwrites_the_input_config(tmp_path):
+def test_never_overwrites_the_input_config(sspm, tmp_path):
     config = tmp_path / "optimised.yaml"
     shutil.copy(bundled_configs()["case_b"], config)
     before = config.read_bytes()
-    result = run_sspm("optimize", str(config), *FAST, *NO_SPECS, "--out", str(tmp_path), "--json")
+    result = sspm("optimize", str(config), *FAST, *NO_SPECS, "--out", str(tmp_path), "--json")
     assert result.returncode == 0, result.stderr
     assert config.read_bytes() == before
     assert (tmp_path / "optimised_optimised.yaml").exists()
@@ -223,9 +208,9 @@ def test_never_overwrites_the_input_config(tmp_path):
     ("optimize.threshold=95", "optimize.threshold: Input should be less than 90"),
     ("optimize.treshold=5", "optimize.treshold: unknown key; did you mean 'threshold'?"),
 ])
-def test_bad_optimize_input(tmp_path, setting, message):
+def test_bad_optimize_input(sspm, tmp_path, setting, message):
     out = tmp_path / "never"
-    result = run_sspm("optimize", "case_a", "--set", setting, "--out", str(out))
+    result = sspm("optimize", "case_a", "--set", setting, "--out", str(out))
     assert_bad_input(result, message, out)
     assert len(result.stderr.strip().splitlines()) == 1
 

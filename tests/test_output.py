@@ -39,7 +39,7 @@ def test_ctrl_c_exits_130_with_a_message(tmp_path):
     """SIGINT during a command: exit code 130, a one-line note, no traceback."""
     code = ("import time, sspm_cli.cli.commands as cli\n"
             "@cli.app.command()\n@cli.user_errors\ndef slow():\n    time.sleep(30)\n"
-            "import sys; sys.argv = ['sspm', 'slow']; cli.main()\n")
+            "import sys; sys.argv = ['sspm', 'slow']; sys.exit(cli.main())\n")
     process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True)
     time.sleep(3)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from conftest import config_design
+from helpers import config_design
 from sspm_cli.config.resolve import design_from_config
 from sspm_cli.config.load import load_config
 from sspm_cli.model.evaluate import evaluate

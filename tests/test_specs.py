@@ -10,7 +10,7 @@ import pytest
 from scipy.linalg import eigh
 from scipy.optimize import minimize
 
-from conftest import config_design, random_designs, run_sspm
+from helpers import config_design, random_designs
 from rich.console import Console
 from sspm_cli.config.load import ConfigError, load_config
 from sspm_cli.config.schema import Specs
@@ -313,15 +313,15 @@ def test_bad_limits_and_specs_are_one_line_errors_naming_the_key(override, key):
     assert f": {key}:" in message and "\n" not in message
 
 
-def test_bad_limits_exit_2_without_output():
-    result = run_sspm("evaluate", "case_a", "--set", "limits.stroke=[1.9, 2.1]", "--json")
+def test_bad_limits_exit_2_without_output(sspm):
+    result = sspm("evaluate", "case_a", "--set", "limits.stroke=[1.9, 2.1]", "--json")
     assert result.returncode == 2 and result.stdout == ""
     assert "limits.stroke" in result.stderr and "neutral strut length" in result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) <= 2
 
 
-def test_evaluate_json_has_specs_and_a_failing_one_fails():
-    result, report = run_sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True, expect=3)
+def test_evaluate_json_has_specs_and_a_failing_one_fails(sspm):
+    result, report = sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True, expect=3)
     specs = report["specs"]
     assert set(specs) == {q.name for q in QUANTITIES}
     for name, entry in specs.items():
@@ -334,14 +334,14 @@ def test_evaluate_json_has_specs_and_a_failing_one_fails():
     assert result.returncode == 3  # reported in full, then the exit code for failing specifications
 
 
-def test_evaluate_table_shows_step_e():
-    result = run_sspm("evaluate", "case_a", "--set", "specs.frequency_spread=2")
+def test_evaluate_table_shows_step_e(sspm):
+    result = sspm("evaluate", "case_a", "--set", "specs.frequency_spread=2")
     assert result.returncode == 3
     assert "Step (e)" in result.stdout and "FAIL" in result.stdout and "frequency_spread" in result.stdout
 
 
-def test_evaluate_without_limits_says_what_is_needed():
-    result, report = run_sspm("evaluate", "case_b", "--set", "limits={}", "--set", "specs={}", "--json", check_json=True)
+def test_evaluate_without_limits_says_what_is_needed(sspm):
+    result, report = sspm("evaluate", "case_b", "--set", "limits={}", "--set", "specs={}", "--json", check_json=True)
     assert report["specs"]["workspace_volume"]["value"] is None
     assert report["specs"]["workspace_volume"]["note"] == "needs limits.stroke"
     assert report["specs"]["strut_clearance"]["note"] == "needs limits.stroke and limits.strut_diameter"

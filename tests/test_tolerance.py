@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from conftest import run_sspm
 from sspm_cli.config.resolve import design_from_config
 from sspm_cli.config.load import load_config
 from sspm_cli.model.limbs import series_weight
@@ -26,12 +25,6 @@ def read_csv(path):
     with open(path, newline="") as handle:
         rows = list(csv.reader(handle))
     return rows[0], np.array([[float(x) for x in row] for row in rows[1:]])
-
-
-def direct_theta(config, weights, values):
-    """theta (deg) of one sample, built from scratch: its own design, evaluated alone."""
-    evaluation = evaluate(design_from_config(config, weights=np.asarray(weights), **values))
-    return float(np.degrees(evaluation.theta[0])) if evaluation.valid[0] else np.nan
 
 
 # ---------------------------------------------------------------------------------------------
@@ -111,8 +104,8 @@ def test_tied_limbs_draw_only_their_free_weights(limb, weights, free):
     assert np.array_equal(w[:, 0], w_ucu[:, 0]) and np.array_equal(w[:, 2], w_ucu[:, 2])
 
 
-def test_sps_samples_through_the_command(tmp_path):
-    result, report = run_sspm("tolerance", "case_b", "--set", "limb=SPS", "--set", "damping.weights=[1, 1, 1, 1, null]",
+def test_sps_samples_through_the_command(sspm, tmp_path):
+    result, report = sspm("tolerance", "case_b", "--set", "limb=SPS", "--set", "damping.weights=[1, 1, 1, 1, null]",
                               "--samples", "300", "--json", "--out", str(tmp_path), check_json=True)
     header, rows = read_csv(tmp_path / "samples.csv")
     w = rows[:, 1:6]
@@ -137,20 +130,20 @@ def test_equal_weights_reproduce_evaluate_with_w_one(name):
     assert np.allclose(theta, expected, rtol=1e-12, atol=0)
 
 
-def test_one_geometry_broadcast_equals_one_design_per_sample(rng):
+def test_one_geometry_broadcast_equals_one_design_per_sample(direct_theta_deg, rng):
     """Without perturbations the model builds the matrices once and broadcasts them over the weights:
     the same numbers as a separate design per sample."""
     config = load_config("case_b")
     weights = rng.uniform(0, 1, (50, 5))
     theta, _ = evaluate_samples(config, {}, weights)
-    each = [direct_theta(config, w, {}) for w in weights]
+    each = [direct_theta_deg(config, w) for w in weights]
     assert np.allclose(theta, each, rtol=1e-12, atol=1e-12)
 
 
-def test_fraction_statistics_and_worst_match_a_direct_loop(tmp_path):
+def test_fraction_statistics_and_worst_match_a_direct_loop(direct_theta_deg, sspm, tmp_path):
     overrides = TOLERANCES + ["tolerance.inertia={normal: 0.3, relative: true}"]  # some not buildable
     args = ["tolerance", "case_a"] + [x for o in overrides for x in ("--set", o)]
-    _, report = run_sspm(*args, "--set", "geometry.alpha=0.1", "--set", "geometry.beta=0.05", "--samples", "400",
+    _, report = sspm(*args, "--set", "geometry.alpha=0.1", "--set", "geometry.beta=0.05", "--samples", "400",
                          "--seed", "5", "--threshold", "40", "--json", "--out", str(tmp_path), check_json=True)
     config = load_config("case_a", overrides + ["geometry.alpha=0.1", "geometry.beta=0.05"])
     header, rows = read_csv(tmp_path / "samples.csv")
@@ -160,7 +153,7 @@ def test_fraction_statistics_and_worst_match_a_direct_loop(tmp_path):
         values = {name[2:]: nominal[name[2:]] + row[header.index(name)] for name in header if name.startswith("d_")}
         ixx, iyy, izz = (values.get(k, nominal[k]) for k in ("Ixx", "Iyy", "Izz"))
         rigid = min(ixx, iyy, izz) > 0 and ixx + iyy >= izz and iyy + izz >= ixx and izz + ixx >= iyy
-        theta.append(direct_theta(config, row[1:6], values) if rigid and values["mass"] > 0 else np.nan)
+        theta.append(direct_theta_deg(config, row[1:6], **values) if rigid and values["mass"] > 0 else np.nan)
     theta = np.array(theta)
     assert np.allclose(rows[:, header.index("theta_deg")], theta, rtol=1e-10, equal_nan=True)
     evaluated = theta[np.isfinite(theta)]
@@ -215,8 +208,8 @@ def test_geometry_that_does_not_exist_is_counted_not_dropped():
 # ---------------------------------------------------------------------------------------------
 # the command
 
-def test_json_report_files_and_repeatability(tmp_path):
-    result, report = run_sspm("tolerance", "--config", "case_b", "--samples", "500", "--json", cwd=tmp_path,
+def test_json_report_files_and_repeatability(sspm, tmp_path):
+    result, report = sspm("tolerance", "--config", "case_b", "--samples", "500", "--json", cwd=tmp_path,
                               check_json=True)
     for key in ("samples", "seed", "threshold_deg", "stats", "fraction_below", "worst", "files",
                 "fraction_below_ci95", "ci_method", "not_buildable", "evaluated"):
@@ -233,11 +226,11 @@ def test_json_report_files_and_repeatability(tmp_path):
     low, high = report["fraction_below_ci95"]
     assert low < report["fraction_below"] < high
     # the same seed again: the same numbers; another seed: other draws
-    _, again = run_sspm("tolerance", "case_b", "--samples", "500", "--json", "--out", str(tmp_path / "again"),
+    _, again = sspm("tolerance", "case_b", "--samples", "500", "--json", "--out", str(tmp_path / "again"),
                         check_json=True)
     assert again["stats"] == report["stats"] and again["worst"] == report["worst"]
     assert (tmp_path / "again" / "samples.csv").read_text() == (folder / "samples.csv").read_text()
-    _, other = run_sspm("tolerance", "case_b", "--samples", "500", "--seed", "1", "--json", "--out",
+    _, other = sspm("tolerance", "case_b", "--samples", "500", "--seed", "1", "--json", "--out",
                         str(tmp_path / "other"), check_json=True)
     assert other["stats"]["mean"] != report["stats"]["mean"]
     _, first = read_csv(folder / "samples.csv")
@@ -245,8 +238,8 @@ def test_json_report_files_and_repeatability(tmp_path):
     assert not np.any(first[:, 1:6] == second[:, 1:6])
 
 
-def test_table_output(tmp_path):
-    result = run_sspm("tolerance", "case_b", "--samples", "200", "--set", "tolerance.h={uniform: 0.05}",
+def test_table_output(sspm, tmp_path):
+    result = sspm("tolerance", "case_b", "--samples", "200", "--set", "tolerance.h={uniform: 0.05}",
                       cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     for text in ("200 samples", "median", "99th percentile", "at or below 15 deg", "Wilson", "Worst sample",
@@ -254,30 +247,30 @@ def test_table_output(tmp_path):
         assert text in result.stdout
 
 
-def test_compare_uses_the_same_draws(tmp_path):
-    _, report = run_sspm("tolerance", "case_b", "--compare", "case_b", "--samples", "300", "--json",
+def test_compare_uses_the_same_draws(direct_theta_deg, sspm, tmp_path):
+    _, report = sspm("tolerance", "case_b", "--compare", "case_b", "--samples", "300", "--json",
                          "--set", "tolerance.r_b={uniform: 0.01}", "--out", str(tmp_path), check_json=True)
     assert report["compare"]["stats"] == report["stats"]
     assert report["compare"]["name"] == "Case B (compare)"
     a = (tmp_path / "samples.csv").read_text()
     assert a == (tmp_path / "samples_compare.csv").read_text()
-    _, mixed = run_sspm("tolerance", "case_b", "--compare", "simona", "--samples", "300", "--json",
+    _, mixed = sspm("tolerance", "case_b", "--compare", "simona", "--samples", "300", "--json",
                         "--out", str(tmp_path / "mixed"), check_json=True)
     h1, first = read_csv(tmp_path / "mixed" / "samples.csv")
     h2, second = read_csv(tmp_path / "mixed" / "samples_compare.csv")
     assert np.array_equal(first[:, 1:6], second[:, 1:6])
     simona = load_config("simona")
     assert np.allclose(second[:, h2.index("theta_deg")],
-                       [direct_theta(simona, w, {}) for w in second[:, 1:6]], rtol=1e-10)
+                       [direct_theta_deg(simona, w) for w in second[:, 1:6]], rtol=1e-10)
     assert len(mixed["files"]) == 4
 
 
-def test_large_runs_write_npz(tmp_path):
+def test_large_runs_write_npz(direct_theta_deg, sspm, tmp_path):
     samples = BLOCK + 1000
     assert samples > CSV_MAX_ROWS
     assert samples_file_name("samples", CSV_MAX_ROWS) == "samples.csv"
     assert samples_file_name("samples", CSV_MAX_ROWS + 1) == "samples.npz"
-    _, report = run_sspm("tolerance", "case_b", "--samples", f"{samples}", "--set", "tolerance.mass={normal: 500}",
+    _, report = sspm("tolerance", "case_b", "--samples", f"{samples}", "--set", "tolerance.mass={normal: 500}",
                          "--json", "--out", str(tmp_path), check_json=True)
     data = np.load(tmp_path / "samples.npz")
     assert set(data.files) == {"sample", "w1", "w2", "w3", "w4", "w5", "d_mass", "theta_deg", "status"}
@@ -288,7 +281,7 @@ def test_large_runs_write_npz(tmp_path):
     for i in (0, BLOCK - 1, samples - 1):  # both blocks, written column by column
         w = [data[f"w{k}"][i] for k in range(1, 6)]
         assert data["theta_deg"][i] == pytest.approx(
-            direct_theta(config, w, {"mass": config.payload.mass + data["d_mass"][i]}), rel=1e-10)
+            direct_theta_deg(config, w, mass=config.payload.mass + data["d_mass"][i]), rel=1e-10)
 
 
 @pytest.mark.parametrize("args, words", [
@@ -313,8 +306,8 @@ def test_large_runs_write_npz(tmp_path):
     (["--set", "tolerance.L={uniform: 0.01}", "--compare", "simona"], "fixed_H"),
     (["--config", "case_b"], "two configs"),
 ])
-def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, words):
-    result = run_sspm("tolerance", "case_a", *args, cwd=tmp_path)
+def test_bad_input_is_one_line_and_writes_nothing(sspm, tmp_path, args, words):
+    result = sspm("tolerance", "case_a", *args, cwd=tmp_path)
     assert result.returncode == 2, result.stdout + result.stderr
     assert words in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
@@ -329,9 +322,9 @@ def test_option_parsers():
     assert parse_weight_range("0.1:10", "loguniform").high == 10
 
 
-def test_no_buildable_sample_gives_empty_statistics_not_a_crash(tmp_path):
+def test_no_buildable_sample_gives_empty_statistics_not_a_crash(sspm, tmp_path):
     # alpha +- 100 rad: the one sample of seed 0 has |alpha| >= pi/3
-    result, report = run_sspm("tolerance", "case_b", "--samples", "1", "--set", "tolerance.alpha={uniform: 100}",
+    result, report = sspm("tolerance", "case_b", "--samples", "1", "--set", "tolerance.alpha={uniform: 100}",
                               "--json", "--out", str(tmp_path), check_json=True)
     assert report["not_buildable"] == {"count": 1, "reasons": {"|alpha| or |beta| >= pi/p (joint pairs overlap)": 1}}
     assert report["evaluated"] == 0 and report["worst"] is None and report["fraction_below"] is None

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import config_design, random_designs
+from helpers import config_design, random_designs
 from sspm_cli.model.design import make_design
 from sspm_cli.model.kinematics import joint_deflections, rotation_matrix, strut_lengths
 from sspm_cli.model.workspace import (MotionLimits, design_ray_limits, excursions, first_exit, motion_limits,

@@ -1,5 +1,7 @@
 """``python -m sspm_cli.cli``: the ``sspm`` command."""
 
+import sys
+
 from .commands import main
 
-main()
+sys.exit(main())

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import sys
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import List, Optional
@@ -29,11 +30,29 @@ EXIT_BAD_INPUT = 2
 EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
 EXIT_INTERRUPTED = 130  # Ctrl-C, as shells report SIGINT
 
-stdout = Console()
-stderr = Console(stderr=True)        # progress and messages; silenced by --quiet
-errors = Console(stderr=True)        # bad-input errors: never silenced
-
 GLOBAL_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--no-color": "no_color"}
+
+
+@dataclass(frozen=True)
+class Consoles:
+    """The consoles of one ``sspm`` call, built afresh by each call so that ``--quiet`` and
+    ``--no-color`` never outlive it (rich consoles write to whatever ``sys.stdout`` and ``sys.stderr``
+    are when they print)."""
+
+    stdout: Console
+    stderr: Console  # progress and messages; silenced by --quiet
+    errors: Console  # bad-input errors: never silenced
+
+    @classmethod
+    def build(cls, quiet: bool = False, no_color: bool = False) -> "Consoles":
+        colour = {"no_color": True} if no_color else {}
+        return cls(Console(**colour), Console(stderr=True, quiet=quiet, **colour), Console(stderr=True, **colour))
+
+
+#: The consoles of the call in progress (main builds them; the root callback adds its flags).
+consoles = Consoles.build()
+#: The global flags main took off the command line for the call in progress.
+_main_flags = {name: False for name in GLOBAL_FLAGS.values()}
 
 
 class Normalization(str, Enum):
@@ -48,9 +67,8 @@ def _version(value: bool):
 
 
 def _configure_consoles(quiet: bool, no_color: bool) -> None:
-    stderr.quiet = stderr.quiet or quiet
-    for console in (stdout, stderr, errors):
-        console.no_color = console.no_color or no_color
+    global consoles
+    consoles = Consoles.build(quiet=quiet or _main_flags["quiet"], no_color=no_color or _main_flags["no_color"])
 
 
 @app.callback()
@@ -77,10 +95,10 @@ def user_errors(function):
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
             # escaped: messages quote values like [min, max], which are not markup
-            errors.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True, markup=True)
+            consoles.errors.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
-            errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
+            consoles.errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
                          "is complete (files are renamed into place only once written)", highlight=False)
             raise typer.Exit(EXIT_INTERRUPTED) from None
 
@@ -126,7 +144,7 @@ def result_folder(out: Optional[Path], config: Optional[str], subfolder: str = "
 
 def say(text: str) -> None:
     """A progress line or message on stderr (silenced by --quiet)."""
-    stderr.print(text, highlight=False)
+    consoles.stderr.print(text, highlight=False)
 
 
 def say_wrote(paths) -> None:
@@ -139,14 +157,14 @@ def emit(report: dict, as_json: bool, tables) -> None:
         sys.stdout.write(dumps(report) + "\n")
         return
     for table in tables(report):
-        stdout.print(table)
+        consoles.stdout.print(table)
 
 
 def exit_on_failed_specs(report: dict) -> None:
     """Exit with :data:`EXIT_SPECS_FAILED` when the reported design fails a step (e) specification."""
     summary = report.get("specs_summary") or {}
     if summary.get("failed"):
-        stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
+        consoles.stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
                      f"(exit code {EXIT_SPECS_FAILED})", soft_wrap=True, highlight=False)
         raise typer.Exit(EXIT_SPECS_FAILED)
 
@@ -178,7 +196,7 @@ def evaluate(
         path = write_json(folder / "evaluate.json", report)
         report["files"] = [str(path)]
         if not as_json:
-            stderr.print(f"wrote {path}")
+            consoles.stderr.print(f"wrote {path}")
     emit(report, as_json, evaluate_tables)
     exit_on_failed_specs(report)
 
@@ -202,7 +220,7 @@ def init(
     if path.exists():
         raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
     write_text(path, starter_config_text(Path(filename).stem))
-    stderr.print(f"wrote {path}")
+    consoles.stderr.print(f"wrote {path}")
 
 
 @app.command()
@@ -427,14 +445,14 @@ def map_(
     folder = result_folder(out, config, f"map-{names[0]}-{names[1]}")
 
     total = shape[0] * shape[1]
-    announce = total > 1_000_000 and not stderr.quiet
-    if announce and not stderr.is_terminal:  # no live bar into a file or pipe: one line instead
+    announce = total > 1_000_000 and not consoles.stderr.quiet
+    if announce and not consoles.stderr.is_terminal:  # no live bar into a file or pipe: one line instead
         say(f"map: evaluating {total:,} designs ...")
-    if announce and stderr.is_terminal:
+    if announce and consoles.stderr.is_terminal:
         from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
         with Progress(TextColumn("map"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} designs"),
-                      TimeRemainingColumn(), console=stderr, transient=True) as bar:
+                      TimeRemainingColumn(), console=consoles.stderr, transient=True) as bar:
             task = bar.add_task("map", total=total)
             result = coupling_map(cfg, names, ranges, shape, parts=parts,
                                   progress=lambda done, _: bar.update(task, completed=done))
@@ -491,9 +509,15 @@ def optimize(
         raise typer.Exit(EXIT_SPECS_FAILED)
 
 
-def main() -> None:
+def main(argv: Optional[List[str]] = None) -> int:
+    """Run ``sspm`` on ``argv`` (default: the process's own arguments) and return its exit code.
+
+    Each call builds its own consoles, so calls in one process (the tests) do not share
+    ``--quiet`` or ``--no-color``.
+    """
+    global _main_flags
+    argv = sys.argv[1:] if argv is None else list(argv)
     # --quiet and --no-color are global: accept them after the command name too
-    argv = sys.argv[1:]
     flags = {name: False for name in GLOBAL_FLAGS.values()}
     kept = []
     for position, arg in enumerate(argv):
@@ -504,9 +528,12 @@ def main() -> None:
             flags[GLOBAL_FLAGS[arg]] = True
         else:
             kept.append(arg)
-    _configure_consoles(**flags)
-    app(args=kept, prog_name="sspm")
-
-
-if __name__ == "__main__":
-    main()
+    _main_flags = flags
+    _configure_consoles(False, False)
+    try:
+        app(args=kept, prog_name="sspm")  # standalone: always ends in SystemExit
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+    finally:
+        _main_flags = {name: False for name in GLOBAL_FLAGS.values()}
+    return 0
