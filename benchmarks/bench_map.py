@@ -41,7 +41,7 @@ def cpu_model() -> str:
 
 def theta_dense_deg(p, r_a, r_b, alpha, beta, h, H, mass, inertia, weights) -> float:
     """theta (deg) of one design the straightforward way: every strut, dense matrices, a generic
-    symmetric-definite eigensolver (MODEL.md conventions; no symmetry reduction)."""
+    symmetric-definite eigensolver (docs/model.md conventions; no symmetry reduction)."""
     J = np.zeros((2 * p, 6))
     B = np.zeros((6, 6))
     z = np.array([0.0, 0.0, 1.0])
@@ -125,7 +125,7 @@ def main() -> None:
         print(f"{label}: {best[name]:,.0f} designs/s (best of {args.repeats} x {args.loop:,} designs; "
               f"max |theta - map| {agreement[name]:.1e} deg); engine / loop = {best['engine'] / best[name]:,.0f}x")
     print("(loop B differs from the map only where two modes of different symmetry blocks nearly share an "
-          "eigenvalue: a generic eigensolver mixes them there, MODEL.md 'Degenerate modes'; the median difference is ~1e-11 deg)")
+          "eigenvalue: a generic eigensolver mixes them there, docs/model.md 'Degenerate modes'; the median difference is ~1e-11 deg)")
 
 if __name__ == "__main__":
     main()

@@ -1,3 +1,64 @@
-"""sspm: modal-space decoupled design of symmetric spatial parallel mechanisms."""
+"""sspm: modal-space decoupled design of symmetric spatial parallel mechanisms.
+
+The Python API::
+
+    import sspm_cli as sspm
+    cfg = sspm.load_config("case_a", {"geometry.alpha": 0.0, "geometry.beta": 0.0})
+    r = sspm.evaluate(cfg)                       # r.theta_deg, r.delta, r.D, r.modes, ...
+    m = sspm.coupling_map(cfg, params=("n", "h"), resolution=201)
+    run = sspm.optimize(cfg)
+    t = sspm.tolerance(cfg, samples=1000)
+
+Subpackages, each importing only those above it: ``model`` (the physics, numpy and scipy only),
+``config``, ``studies``, ``reports``, ``render`` and ``cli``. Model notes: docs/model.md.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
+
+#: Public name -> the module it lives in; imported on first use, so ``import sspm_cli`` (and the
+#: ``sspm`` command) stay fast.
+_EXPORTS = {
+    "Config": "sspm_cli.config.schema",
+    "ConfigError": "sspm_cli.config.load",
+    "load_config": "sspm_cli.config.load",
+    "bundled_configs": "sspm_cli.config.load",
+    "design_from_config": "sspm_cli.config.resolve",
+    "ConfigEvaluation": "sspm_cli.api",
+    "evaluate": "sspm_cli.api",
+    "coupling_map": "sspm_cli.api",
+    "optimize": "sspm_cli.api",
+    "tolerance": "sspm_cli.api",
+    "MapResult": "sspm_cli.studies.maps",
+    "OptimizeRun": "sspm_cli.studies.optimize",
+    "ToleranceRun": "sspm_cli.studies.tolerance",
+}
+
+__all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeRun", "ToleranceRun", "__version__",
+           "bundled_configs", "coupling_map", "design_from_config", "evaluate", "load_config", "optimize",
+           "tolerance"]
+
+if TYPE_CHECKING:
+    from .api import ConfigEvaluation, coupling_map, evaluate, optimize, tolerance
+    from .config.load import ConfigError, bundled_configs, load_config
+    from .config.resolve import design_from_config
+    from .config.schema import Config
+    from .studies.maps import MapResult
+    from .studies.optimize import OptimizeRun
+    from .studies.tolerance import ToleranceRun
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'sspm_cli' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

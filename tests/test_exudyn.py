@@ -13,7 +13,7 @@ twist through the constraints: projecting onto that null space (``q = N t``, ``N
 constraint Jacobian) is the static condensation of the massless legs and gives the 6 x 6 ``M``,
 ``K`` and ``B_t`` in platform twist coordinates (Tait-Bryan angle rates equal the angular velocity
 at the neutral pose).  exudyn's own complex eigenvalue solver (its null-space projection, its state
-matrix) gives the damped eigenvalues.  MODEL.md: ``B_t`` and ``K`` agree to about 1e-15, the damped
+matrix) gives the damped eigenvalues.  docs/model.md ("Reproduction"): ``B_t`` and ``K`` agree to about 1e-15, the damped
 eigenvalues to about 1e-8.
 """
 
@@ -114,7 +114,7 @@ def test_engine_reproduces_B_K_and_the_damped_eigenvalues(name):
         return np.max(np.abs(X - Y)) / np.max(np.abs(Y))
 
     assert relative(M_engine, M) < 1e-15   # massless legs: the platform's mass matrix
-    assert relative(K_engine, K) < 1e-14   # MODEL.md: about 1e-15
+    assert relative(K_engine, K) < 1e-14   # docs/model.md: about 1e-15
     assert relative(B_engine, B) < 1e-14
 
     roots, _ = mbs.ComputeODE2Eigenvalues(computeComplexEigenvalues=True, useAbsoluteValues=False)
@@ -125,6 +125,6 @@ def test_engine_reproduces_B_K_and_the_damped_eigenvalues(name):
     distance = np.abs(ours[:, None] - roots[None, :])
     rows, columns = linear_sum_assignment(distance)
     error = distance[rows, columns] / np.abs(ours[rows])
-    assert np.max(error) < 1e-8            # MODEL.md: about 1e-8
+    assert np.max(error) < 1e-8            # docs/model.md: about 1e-8
     # the damping part is resolved too: the decay rates agree to a small fraction of themselves
     assert np.allclose(roots[columns].real, ours[rows].real, rtol=1e-6, atol=0)

@@ -53,7 +53,7 @@ def test_chunking_does_not_change_values():
 
 def test_masked_cells_are_exactly_the_impossible_geometry():
     """fixed_L with L shorter than the strut's horizontal chord has no real H: those cells, and only
-    those, are masked (chord from the L formula of MODEL.md, computed here)."""
+    those, are masked (chord from the L formula of docs/model.md, computed here)."""
     config = load_config("case_a")
     result = coupling_map(config, ("n", "L"), {"L": (0.3, 2.0)}, resolution=(51, 61))
     n, L = np.meshgrid(*result.axes, indexing="ij")
@@ -111,7 +111,7 @@ def test_alpha_beta_optimum_is_a_line(direct_theta_deg):
         assert abs(end["alpha"] + end["beta"] - s) < 1e-12
         assert 0.0 <= end["alpha"] <= 0.5 and 0.0 <= end["beta"] <= 0.5
         assert abs(direct_theta_deg(config, alpha=end["alpha"], beta=end["beta"]) - best["theta_deg"]) < 1e-9
-    # MODEL.md: Case B's minimum is 0.222 deg on alpha + beta = 0.210
+    # docs/model.md "Reproduction": Case B's minimum is 0.222 deg on alpha + beta = 0.210
     assert abs(s - 0.210) < 5e-4 and abs(best["theta_deg"] - 0.222) < 5e-4
     # a grid over s alone, far finer than the map, finds nothing lower
     s_fine = np.linspace(s - 1e-4, s + 1e-4, 2001)
@@ -212,7 +212,7 @@ def test_cli_writes_valid_files_and_json(direct_theta_deg, sspm, tmp_path):
     assert set(report["best"]) == {"n", "h", "theta_deg"}
     config = load_config("case_a", CASE_A_FLAT)
     assert abs(report["theta_at_config_deg"] - direct_theta_deg(config)) < 1e-9
-    assert abs(report["theta_at_config_deg"] - 26.38) < 0.01  # MODEL.md's Case A at alpha = beta = 0
+    assert abs(report["theta_at_config_deg"] - 26.38) < 0.01  # docs/model.md's Case A at alpha = beta = 0
     assert abs(direct_theta_deg(config, n=report["best"]["n"], h=report["best"]["h"])
                - report["best"]["theta_deg"]) < 1e-12
     names = {entry["path"].rsplit("/", 1)[-1] for entry in report["file_details"]}

@@ -185,7 +185,7 @@ def test_matrices_are_symmetric_positive_semidefinite(rng):
 
 
 def test_delta_and_theta_are_related(rng):
-    """With a positive diagonal, tan(theta) = delta / (1 - delta) (MODEL.md)."""
+    """With a positive diagonal, tan(theta) = delta / (1 - delta) (docs/model.md, "Modal analysis and the index")."""
     e = evaluate(random_designs(rng, 50))
     np.testing.assert_allclose(np.tan(e.theta), e.delta / (1 - e.delta), rtol=1e-12)
 

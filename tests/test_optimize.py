@@ -53,7 +53,7 @@ def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(sspm
     grid = direct_theta_deg(config, n=np.linspace(0.9, 1.0, 20001))
     assert step["theta_deg"] <= np.nanmin(grid) + 1e-12
     assert np.all(direct_theta_deg(config, n=np.array([n - 1e-5, n + 1e-5])) > step["theta_deg"])
-    # the map's start point is the paper's white point (26.38 deg in this model, MODEL.md)
+    # the map's start point is the paper's white point (26.38 deg in this model, docs/model.md "Reproduction")
     assert step["theta_at_start_deg"] == pytest.approx(26.38, abs=5e-3)
 
     written = out / "optimised.yaml"

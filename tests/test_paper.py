@@ -1,4 +1,4 @@
-"""The paper's reproducible numbers, as MODEL.md states them for this model (UCU, w = 1, option b)."""
+"""The paper's reproducible numbers, as docs/model.md ("Reproduction") states them for this model (UCU, w = 1, option b)."""
 
 import numpy as np
 import pytest
@@ -27,7 +27,7 @@ def test_reproduces_model_md(name, overrides, expected):
 
 
 def test_case_b_minimum_on_the_line():
-    """MODEL.md: Case B's minimum over alpha + beta is 0.222 deg at alpha + beta = 0.210."""
+    """docs/model.md: Case B's minimum over alpha + beta is 0.222 deg at alpha + beta = 0.210."""
     s = np.linspace(0.15, 0.27, 12001)
     config = load_config("case_b")
     theta = np.degrees(evaluate(design_from_config(config, alpha=s, beta=0.0)).theta)

@@ -14,7 +14,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from .. import __version__
-from ..config.load import ConfigError, load_config
+from ..config.load import ConfigError, OverrideError, load_config
 from ..render.output import OutputError, dumps, prepare_folder, write_json
 
 app = typer.Typer(
@@ -94,8 +94,9 @@ def user_errors(function):
         try:
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
+            message = f"--set {exc}" if isinstance(exc, OverrideError) else str(exc)
             # escaped: messages quote values like [min, max], which are not markup
-            consoles.errors.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True, markup=True)
+            consoles.errors.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
             consoles.errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
@@ -492,7 +493,7 @@ def optimize(
 
     cfg = load_config(config, set_)
     raw, source = read_config_data(config)
-    raw = apply_overrides(raw, set_, source)  # the data the optimised config is a copy of
+    raw = apply_overrides(raw, set_)  # the data the optimised config is a copy of
     folder = result_folder(out, config)
     say(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2")
     run = run_optimize(cfg, progress=say)

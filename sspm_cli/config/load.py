@@ -13,6 +13,7 @@ import re
 import typing
 from importlib import resources
 from pathlib import Path
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import yaml
@@ -89,22 +90,54 @@ _ALTERNATIVES = {("geometry", "r_a"): [("geometry", "n")], ("geometry", "n"): [(
                  ("geometry", "H"): [("geometry", "L")], ("geometry", "L"): [("geometry", "H")]}
 
 
-def apply_overrides(raw: dict, overrides: list[str], source: str) -> dict:
-    """Apply ``key.path=value`` overrides (values parsed as YAML).
+class OverrideError(ConfigError):
+    """A bad override: ``key`` is the key path (or the text given), ``reason`` what is wrong.
+
+    ``str()`` is ``"key: reason"``; the CLI puts its ``--set`` in front."""
+
+    def __init__(self, key: str, reason: str):
+        super().__init__(f"{key}: {reason}")
+        self.key = key
+        self.reason = reason
+
+
+def parse_override(item: str) -> tuple[str, Any]:
+    """``"key.path=value"`` (the value in YAML) -> ``("key.path", value)``."""
+    if "=" not in item:
+        raise OverrideError(item, "expected key.path=value, for example geometry.h=-0.2")
+    key, _, text = item.partition("=")
+    if not any(key.strip().split(".")):
+        raise OverrideError(item, "empty key; for example geometry.h=-0.2")
+    try:
+        return key.strip(), parse_yaml(text, key)
+    except ConfigError as exc:
+        raise OverrideError(key, str(exc).removeprefix(f"{key}:").strip()) from None
+
+
+def override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[tuple[str, Any]]:
+    """Overrides as ``(key path, value)`` pairs: from a mapping of key paths to values, or from
+    ``"key.path=value"`` strings with YAML values."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, Mapping):
+        return list(overrides.items())
+    if isinstance(overrides, str):
+        raise TypeError("overrides: give a mapping {key.path: value} or a list of 'key.path=value' strings")
+    return [parse_override(item) for item in overrides]
+
+
+def apply_overrides(raw: dict, overrides: Mapping[str, Any] | Iterable[str] | None) -> dict:
+    """A copy of raw config data with ``overrides`` set (key paths such as ``geometry.h``).
 
     Setting one of ``r_a``/``n`` removes the other; setting ``H`` (``L``) removes ``L`` (``H``) and,
     unless ``geometry.constraint`` is also set, makes the constraint ``fixed_H`` (``fixed_L``).
     """
     raw = copy.deepcopy(raw) if raw is not None else {}
     keys_set = []
-    for item in overrides:
-        if "=" not in item:
-            raise ConfigError(f"--set {item}: expected key.path=value, for example --set geometry.h=-0.2")
-        key, _, text = item.partition("=")
+    for key, value in override_items(overrides):
         path = tuple(part for part in key.strip().split(".") if part)
         if not path:
-            raise ConfigError(f"--set {item}: empty key; for example --set geometry.h=-0.2")
-        value = parse_yaml(text, f"--set {key}")
+            raise OverrideError(key, "empty key; for example geometry.h=-0.2")
         node = raw
         for part in path[:-1]:
             child = node.get(part) if isinstance(node, dict) else None
@@ -112,9 +145,9 @@ def apply_overrides(raw: dict, overrides: list[str], source: str) -> dict:
                 child = {}
                 node[part] = child
             if not isinstance(child, dict):
-                raise ConfigError(f"--set {key}: {part} is not a section")
+                raise OverrideError(key, f"{part} is not a section")
             node = child
-        node[path[-1]] = value
+        node[path[-1]] = copy.deepcopy(value)
         for other in _ALTERNATIVES.get(path, []):
             raw.get(other[0], {}).pop(other[1], None)
         keys_set.append(path)
@@ -206,16 +239,36 @@ def read_config_data(name: str | None) -> tuple[dict, str]:
     return parse_yaml(text, source), source
 
 
-def load_config(name: str | None = None, overrides: list[str] | None = None) -> Config:
-    """Find, read, override (``--set``) and validate a config; ``None`` is the embedded default."""
+def load_config(name: str | None = None, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Config:
+    """Find, read, override and validate a config.
+
+    Parameters
+    ----------
+    name : str, optional
+        A config file, or the bare name of a bundled config (``case_a``, ``case_b``, ``simona``).
+        Default: ``case_a``.
+    overrides : mapping or iterable of str, optional
+        Values to set, by key path: ``{"geometry.alpha": 0.0}``, or ``"key.path=value"`` strings
+        with YAML values (the CLI's ``--set``). See :func:`apply_overrides` for the r_a/n and H/L rules.
+
+    Returns
+    -------
+    Config
+        The validated config; its ``name`` defaults to the file stem.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, the key and what is allowed.
+    """
     raw, source = read_config_data(name)
     if overrides:
         if not isinstance(raw, dict):
             validate_config(raw, source)
-        raw = apply_overrides(raw, overrides, source)
+        raw = apply_overrides(raw, overrides)
     config = validate_config(raw, source)
     if config.name is None:
-        config = config.model_copy(update={"name": Path(source).stem})
+        config = config.model_copy(update={"name": Path(source).stem})  # a name is always valid
     return config
 
 

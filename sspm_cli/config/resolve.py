@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.design import FIXED_H, Design, make_design
+from ..model.design import Design, make_design
 from .schema import Config
 
 
@@ -18,7 +18,7 @@ def design_from_config(config: Config, **values) -> Design:
     """
     g = config.geometry
     ixx, iyy, izz = config.payload.inertia
-    held = "H" if g.constraint == FIXED_H else "L"
+    held = config.held
     unknown = set(values) - {"r_a", "n", "r_b", "alpha", "beta", "h", held, "mass", "Ixx", "Iyy", "Izz", "weights"}
     if unknown:
         raise ValueError(f"cannot vary {sorted(unknown)} on a {g.constraint} design")

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import math
 import typing
-from typing import Literal
+from collections.abc import Mapping
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -30,12 +31,18 @@ class Geometry(BaseModel):
     L: float | None = Field(None, gt=0, allow_inf_nan=False, description="strut length, m (fixed_L)")
     H: float | None = Field(None, gt=0, allow_inf_nan=False, description="joint-plane height, m (fixed_H)")
 
+    @property
+    def held(self) -> Literal["H", "L"]:
+        """The length the constraint holds: ``"H"`` for fixed_H, ``"L"`` for fixed_L."""
+        return "H" if self.constraint == FIXED_H else "L"
+
     @model_validator(mode="after")
     def _alternatives(self):
         if (self.r_a is None) == (self.n is None):
             raise _KeyError("geometry.r_a", "give exactly one of r_a or n (= r_a / r_b)"
                             + (", not both" if self.r_a is not None else ""))
-        held, other = ("H", "L") if self.constraint == FIXED_H else ("L", "H")
+        held = self.held
+        other = "L" if held == "H" else "H"
         if getattr(self, held) is None:
             raise _KeyError(f"geometry.{held}", f"constraint {self.constraint} needs {held}")
         if getattr(self, other) is not None:
@@ -281,6 +288,13 @@ class Optimize(BaseModel):
 
 
 class Config(BaseModel):
+    """A validated design config: the machine (limb type, struts, geometry, payload, damping, legs)
+    and the settings of the studies (tolerance, limits, specs, optimize).
+
+    Build one with :func:`~sspm_cli.config.load.load_config`; change it with :meth:`replace`, which
+    validates again (a config is never changed in place).
+    """
+
     model_config = _FIELD
     name: str | None = Field(None, description="a name for tables and titles")
     limb: Literal["UCU", "UPS", "SPU", "SPS"] = Field(description="limb type")
@@ -334,9 +348,9 @@ class Config(BaseModel):
     @model_validator(mode="after")
     def _tolerance_on_the_held_length(self):
         g = self.geometry
-        other = "L" if g.constraint == FIXED_H else "H"
+        held = g.held
+        other = "L" if held == "H" else "H"
         if getattr(self.tolerance, other) is not None:
-            held = "H" if other == "L" else "L"
             raise _KeyError(f"tolerance.{other}", f"this design is {g.constraint}: {other} follows from the "
                             f"geometry, so perturb tolerance.{held} instead (or set geometry.constraint: "
                             f"fixed_{other})")
@@ -385,7 +399,42 @@ class Config(BaseModel):
 
     @property
     def p(self) -> int:
+        """Half the strut count: the machine's ``p``-fold symmetry."""
         return self.struts // 2
+
+    @property
+    def held(self) -> Literal["H", "L"]:
+        """The length the design holds: ``"H"`` (fixed_H) or ``"L"`` (fixed_L)."""
+        return self.geometry.held
+
+    def replace(self, overrides: Mapping[str, Any] | None = None, /, **sections: Any) -> Config:
+        """A new, re-validated config with changes.
+
+        Parameters
+        ----------
+        overrides : mapping, optional
+            Values by key path, as :func:`~sspm_cli.config.load.load_config` takes them:
+            ``{"geometry.alpha": 0.1}`` (setting ``n`` drops ``r_a``, setting ``H`` makes the design
+            fixed_H, and so on).
+        **sections
+            Top-level keys: ``name="variant"``, or a section as a mapping whose keys update it,
+            ``geometry={"alpha": 0.1, "beta": 0.05}``.
+
+        Raises
+        ------
+        ConfigError
+            When the changed config is not valid (the same one-line messages as a config file).
+        """
+        from .load import apply_overrides, validate_config
+
+        raw = self.model_dump(mode="json", exclude_none=True)
+        items = dict(overrides or {})
+        for key, value in sections.items():
+            if isinstance(value, Mapping):
+                items.update({f"{key}.{inner}": part for inner, part in value.items()})
+            else:
+                items[key] = value
+        return validate_config(apply_overrides(raw, items), self.display_name)
 
     @property
     def display_name(self) -> str:

@@ -1,4 +1,4 @@
-"""The paper's closed form (eqs. 13, 14, 16, 17 and Appendix B), with MODEL.md's errata applied.
+"""The paper's closed form (eqs. 13, 14, 16, 17 and Appendix B), with the errata of docs/model.md applied.
 
 A second, independent implementation of the model: everything is written from the first strut's
 ``l_n1`` and ``a_1`` in the paper's own variables and notation, and the tests hold it to the
@@ -8,7 +8,7 @@ Variables (eq. 18, paper's frame, z down): ``l_n1 = [r_a cos a - r_b cos(pi/p - 
 r_a sin a - r_b sin(pi/p - b), -H] / L`` and ``a_1 = [r_a cos a, r_a sin a, h]`` (erratum 1:
 ``a_1y = +r_a sin(alpha)``).  ``v_1 = a_1 x l_n1`` with the components printed under eq. (13).
 
-Errata applied (MODEL.md): 2 (columns 2-3 of eq. 14 use phi from t1 and Ixx), 3 (``C_cd1xx`` has
+Errata applied (docs/model.md, "Errata in the paper"): 2 (columns 2-3 of eq. 14 use phi from t1 and Ixx), 3 (``C_cd1xx`` has
 ``l_n1y^2 a_1x^2``), 4 (``B_tz`` includes ``B_cu1 C_cu1z``), 5 (``D_zz`` uses ``B_tzz``),
 6 (``rho_cu1z = +(p/L^2) l_n1z (L - l_n1 . a_1)``), 7 (the upper-right block of ``B_t`` is ``+rho~``,
 as eq. 16 uses it).

@@ -5,7 +5,7 @@ machine is a batch of one.  ``p`` (half the strut count) is shared by the batch.
 
 The two optimisation constraints of the paper (section 5.1) are resolved here:
 option a holds ``H``; option b holds the strut length ``L`` with
-``L^2 = r_a^2 + r_b^2 - 2 r_a r_b cos(pi/p - alpha - beta) + H^2`` (MODEL.md).
+``L^2 = r_a^2 + r_b^2 - 2 r_a r_b cos(pi/p - alpha - beta) + H^2`` (docs/model.md, "Frame and parameters").
 """
 
 from __future__ import annotations

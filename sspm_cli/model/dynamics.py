@@ -13,7 +13,7 @@ proportional-damping approximation); the difference between the two eigenvalue s
 theta means for the machine.
 
 Every function works on stacks ``(..., n, n)``.  At the neutral pose ``M``, ``B`` and ``K`` split
-into the symmetry blocks ``{rz}``, ``{y, rx}``, ``{z}``, ``{x, ry}`` (MODEL.md), and
+into the symmetry blocks ``{rz}``, ``{y, rx}``, ``{z}``, ``{x, ry}`` (docs/model.md, "Modal analysis and the index"), and
 :func:`damped_modes` solves each block on its own, exactly like :mod:`sspm_cli.model.modal`: modes never mix
 across blocks, so when ``Ixx = Iyy`` the degenerate pairs are still resolved deterministically (a
 12 x 12 eigensolver would return an arbitrary basis of each degenerate pair, and its MPC values

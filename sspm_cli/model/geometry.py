@@ -1,4 +1,4 @@
-"""Joint points and strut vectors of a symmetric 2p-strut mechanism at its neutral pose (MODEL.md).
+"""Joint points and strut vectors of a symmetric 2p-strut mechanism at its neutral pose (docs/model.md, "Frame and parameters").
 
 Frame: z up, origin at the payload COG.  Upper joint pairs are centred at azimuth 2 pi k / p with the
 joints at +-alpha; lower pairs at (2k+1) pi / p with joints at +-beta.  Strut 2k runs from the upper

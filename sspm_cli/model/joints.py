@@ -1,4 +1,4 @@
-"""Passive-joint rates as rows of the platform twist (paper Appendix A, MODEL.md "Passive joints").
+"""Passive-joint rates as rows of the platform twist (paper Appendix A, docs/model.md "Passive joints").
 
 For a strut with upper joint ``a`` (relative to the COG), unit vector ``n`` (lower to upper) and
 length ``L``, the upper joint velocity is ``v_a = c_dot + w x a`` (A2) and the strut's angular

@@ -1,4 +1,4 @@
-"""Limb types and the ties they put on the five joint weights (MODEL.md "Limb types").
+"""Limb types and the ties they put on the five joint weights (docs/model.md "Limb types").
 
 - UCU: w1..w5 independent.
 - UPS: the upper S joint is isotropic and carries the platform's spin about the strut: w3 = w4 = w5.

@@ -1,7 +1,7 @@
 """Undamped modal analysis in the symmetry-adapted basis and the damping coupling indices.
 
 At the neutral pose of a symmetric SSPM, ``K`` and ``M`` split into the blocks ``{rz}``, ``{y, rx}``,
-``{z}``, ``{x, ry}`` (MODEL.md).  The eigenproblem ``K u = lambda M u`` (eq. 12) is solved inside each
+``{z}``, ``{x, ry}`` (docs/model.md, "Modal analysis and the index").  The eigenproblem ``K u = lambda M u`` (eq. 12) is solved inside each
 block, which is the basis of the paper's eq. (14): modes never mix across blocks, so when
 ``Ixx = Iyy`` the degenerate (y, rx) and (x, ry) pairs are still resolved deterministically.
 Inside a 2x2 block the eigenvectors are the rotation by ``phi = 0.5 atan2(2 b, a - d)`` of the

@@ -59,7 +59,7 @@ SYMBOLS = {"alpha": "α", "beta": "β"}
 def _subtitle(result: MapResult) -> str:
     config = result.config
     point = config_point(config)
-    held = "H" if config.geometry.constraint == "fixed_H" else "L"
+    held = config.held
     fixed = [f"{SYMBOLS.get(name, name)} = {point[name]:.4g}" + (f" {PARAMETERS[name].plain_unit}" if PARAMETERS[name].unit else "")
              for name in ("n", "alpha", "beta", "h", held) if name not in result.params]
     return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(fixed)

@@ -118,7 +118,7 @@ def mechanism_figure(path, designs: list[dict], title: str) -> None:
         row.suptitle(f"{design['label']}: {design['subtitle']}", fontsize=11, x=0.02, ha="left")
     handles = [Line2D([], [], marker="o", ls="--", color=UPPER, label="upper joints, circle $r_a$"),
                Line2D([], [], marker="s", ls="--", color=LOWER, label="lower joints, circle $r_b$"),
-               Line2D([], [], color=STRUT, lw=2.2, label="struts (numbered as in MODEL.md)"),
+               Line2D([], [], color=STRUT, lw=2.2, label="struts (numbered as in docs/model.md)"),
                Line2D([], [], marker="o", ls="none", mfc="white", mec="black", ms=9, label="payload COG (origin)")]
     if len(designs) > 1:
         handles.append(Line2D([], [], color=GHOST, lw=1.4, ls="--", label=f"struts {designs[0]['label']}"))

@@ -65,13 +65,19 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
     }
 
 
-def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
-    """Evaluate a config and return its report (with step (e): ``specs``, ``specs_summary``)."""
+def config_evaluation(config: Config, normalization: str = "stiffness") -> tuple[Evaluation, dict]:
+    """The model's evaluation of a config (a batch of one) and its report, with step (e): ``specs``,
+    ``specs_summary``."""
     from .specs import config_specs, specs_report
 
     design = design_from_config(config)
-    report = evaluation_report(config, evaluate(design, normalization))
-    return report | specs_report(config, config_specs(config, design))
+    evaluation = evaluate(design, normalization)
+    return evaluation, evaluation_report(config, evaluation) | specs_report(config, config_specs(config, design))
+
+
+def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
+    """The report of a config (the ``sspm evaluate --json`` object), with step (e)."""
+    return config_evaluation(config, normalization)[1]
 
 
 def bundled_config_summaries() -> list[dict]:

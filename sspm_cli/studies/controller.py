@@ -111,7 +111,7 @@ def config_controller_matrices(config: Config) -> tuple[dict, dict[str, np.ndarr
               "normalization": "stiffness (U^T J^T J U = I, eq. 14)",
               "pose_order": "x, y, z, rx, ry, rz (m, rad); origin at the payload COG at the neutral pose",
               "strut_order": "s0 .. s(2p-1): strut 2k from the upper joint at azimuth 2 pi k/p + alpha, "
-                             "strut 2k+1 its mirror image (MODEL.md)"}
+                             "strut 2k+1 its mirror image (docs/model.md)"}
     return header, matrices
 
 

@@ -9,7 +9,7 @@ counted by reason, never given a value.
 theta has sharp V-shaped minima where an off-diagonal term of ``D`` crosses zero (the ``|D_ij|`` of
 eq. 17), so the best grid point is only a start: :func:`refine_optimum` polishes it with bracketed
 1-D searches (SciPy's bounded Brent) and, for two parameters, a zoom-and-polish search that does
-not assume smoothness.  On an (alpha, beta) map theta depends on alpha + beta only (MODEL.md, "The
+not assume smoothness.  On an (alpha, beta) map theta depends on alpha + beta only (docs/model.md, "The
 alpha + beta theorem"): the optimum is the line ``alpha + beta = s*``, which is what is reported.
 """
 
@@ -25,7 +25,6 @@ import numpy as np
 from ..config.schema import Config
 from ..config.load import ConfigError
 from ..config.resolve import design_from_config
-from ..model.design import FIXED_H
 from ..model.joints import PARTS
 from ..model.evaluate import evaluate
 
@@ -97,11 +96,6 @@ MAX_POINTS_PARTS = 5_000_000
 # ---------------------------------------------------------------------------------------------
 # parameters and ranges
 
-def held_length(config: Config) -> str:
-    """``"H"`` for a fixed_H design, ``"L"`` for fixed_L."""
-    return "H" if config.geometry.constraint == FIXED_H else "L"
-
-
 def config_point(config: Config) -> dict[str, float]:
     """Every mappable parameter's value in the config's own (resolved) design."""
     design = design_from_config(config)
@@ -122,7 +116,7 @@ def check_params(config: Config, params) -> tuple[str, ...]:
             raise MapInputError(f"--params: unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
     if len(set(params)) != len(params):
         raise MapInputError(f"--params: {params[0]} twice; give two different parameters")
-    held = held_length(config)
+    held = config.held
     for name in params:
         if name in ("H", "L") and name != held:
             value = config_point(config)[name]
@@ -566,9 +560,9 @@ def alpha_beta_segment(s, ranges, toward):
 def refine_alpha_beta(config: Config, params, ranges, start=None, step=None) -> dict:
     """The optimal line ``alpha + beta = s*`` of an (alpha, beta) map.
 
-    theta depends on alpha and beta only through s = alpha + beta (MODEL.md), so the search is 1-D
-    over s in [alpha_lo + beta_lo, alpha_hi + beta_hi]: a batched profile of s, then the zoom and
-    exact polish from its lowest local minima.  Returns ``alpha_plus_beta`` and the line's two ends
+    theta depends on alpha and beta only through s = alpha + beta (docs/model.md, "The alpha + beta
+    theorem"), so the search is 1-D over s in [alpha_lo + beta_lo, alpha_hi + beta_hi]: a batched
+    profile of s, then the zoom and exact polish from its lowest local minima.  Returns ``alpha_plus_beta`` and the line's two ends
     inside the box, ``theta_deg``, and under the names alpha, beta the point of the line nearest to
     the config's own (alpha, beta) (a representative: every point of the line has the same theta).
     """
@@ -648,7 +642,7 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
 EQUAL_INERTIA_NOTE = ("Ixx = Iyy: the (y, rx) and (x, ry) blocks are alike, both off-diagonal pairs of D vanish "
                       "together and theta = 0 along whole curves (the valleys): the refined optimum is one point "
                       "of many")
-ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (MODEL.md, the alpha + beta "
+ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (docs/model.md, the alpha + beta "
                    "theorem): the map is constant along alpha + beta = const and its optimum is the line "
                    "alpha + beta = s*, not a point")
 

@@ -7,7 +7,7 @@
   (a 2-D map) and h held at the config's value (a 1-D map over n; the payload fixes its COG).
   ``optimize.h`` says which variant carries on.
 - (d): theta over (alpha, beta) at the step (c) design.  theta depends on alpha + beta only
-  (MODEL.md), so the map's optimum is the line ``alpha + beta = s*`` (:func:`refine_alpha_beta`); the
+  (docs/model.md, "The alpha + beta theorem"), so the map's optimum is the line ``alpha + beta = s*`` (:func:`refine_alpha_beta`); the
   split along it is the one that is best by ``optimize.tie_break``, a step (e) quantity evaluated
   (batched) at :data:`SPLITS` points of the line.
 - (e): the step (e) specifications (:mod:`sspm_cli.model.specs`).  If one fails, the procedure returns to

@@ -34,7 +34,6 @@ from scipy.special import ndtri
 from ..config.schema import Config, Perturbation, Tolerance
 from ..config.load import ConfigError
 from ..config.resolve import design_from_config
-from ..model.design import FIXED_H
 from ..model.limbs import FREE_WEIGHTS, effective_weights, free_from_weights
 from ..model.evaluate import evaluate
 
@@ -154,9 +153,9 @@ def check_threshold(threshold_deg: float) -> float:
 def check_tolerance_applies(tolerance: Tolerance, config: Config, where: str) -> None:
     """A ``tolerance:`` section perturbs H or L, whichever the design holds (the config check, for a
     second design that gets another config's section)."""
-    other = "L" if config.geometry.constraint == FIXED_H else "H"
+    held = config.held
+    other = "L" if held == "H" else "H"
     if getattr(tolerance, other) is not None:
-        held = "H" if other == "L" else "L"
         raise ToleranceError(f"{where}: this design is {config.geometry.constraint}, but the tolerance "
                              f"section of --config perturbs {other}; perturb {held} there instead, or compare "
                              f"designs with the same constraint")
@@ -192,7 +191,7 @@ def nominal_values(config: Config) -> dict[str, float]:
     """The config's value of every perturbable parameter (the held length only: H or L)."""
     g = config.geometry
     ixx, iyy, izz = config.payload.inertia
-    held = "H" if g.constraint == FIXED_H else "L"
+    held = config.held
     return {"r_a": g.radius_a, "r_b": g.r_b, "alpha": g.alpha, "beta": g.beta, "h": g.h,
             held: getattr(g, held), "mass": config.payload.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz}
 
@@ -302,6 +301,11 @@ class ToleranceRun:
 
     def block(self, block: int) -> SampleBlock:
         return sample_block(self.config, self.weights, self.tolerance, self.draws, block)
+
+    def summary(self, threshold_deg: float = DEFAULT_THRESHOLD_DEG) -> dict:
+        """The share of samples with theta <= ``threshold_deg`` (with its 95 % interval), theta's
+        statistics and the worst sample: this design's entry of the ``sspm tolerance`` report."""
+        return design_summary(self, threshold_deg)
 
 
 def run_tolerance(config: Config, weights: WeightSampling, tolerance: Tolerance, draws: Draws,

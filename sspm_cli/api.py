@@ -1,0 +1,179 @@
+"""The Python API: configs in, studies out, with typed arguments (see ``sspm_cli.__all__``).
+
+Each function is a thin door onto a study; the CLI uses the same studies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config.schema import Config
+from .model.evaluate import Evaluation
+from .studies.maps import MapResult
+from .studies.optimize import OptimizeRun
+from .studies.tolerance import DEFAULT_SAMPLES, MAX_SAMPLES, ToleranceRun
+
+
+@dataclass(frozen=True)
+class ConfigEvaluation:
+    """What ``sspm evaluate`` reports about one config, as numbers and arrays.
+
+    Attributes
+    ----------
+    config : Config
+        The evaluated config.
+    theta_deg : float
+        The damping coupling angle theta (paper eq. 17), degrees.
+    delta : float
+        The coupling ratio delta (eq. 4).
+    theta_parts_deg : dict of str to float
+        theta with the damping of one joint part alone (``cd1``, ``cd2``, ``cd3``, ``cr``, ...).
+    M, K_unit, B, U, D : ndarray, shape (6, 6)
+        Mass matrix, stiffness per unit leg stiffness ``J^T J``, task-space damping (eq. 23), modal
+        matrix (eq. 14) and modal damping matrix ``D = U^T B U`` (eq. 15).
+    modes : list of dict
+        Per mode: ``label``, eigenvalue ``lambda`` and, with ``legs.stiffness``, ``frequency_hz``
+        and ``damping_ratio``.
+    specs : dict
+        The step (e) specifications, each with its value, limit and verdict.
+    report : dict
+        The whole ``sspm evaluate --json`` object.
+    evaluation : Evaluation
+        The model's result (a batch of one), for the full arrays.
+    """
+
+    config: Config
+    theta_deg: float
+    delta: float
+    theta_parts_deg: dict[str, float]
+    M: np.ndarray = field(repr=False)
+    K_unit: np.ndarray = field(repr=False)
+    B: np.ndarray = field(repr=False)
+    U: np.ndarray = field(repr=False)
+    D: np.ndarray = field(repr=False)
+    modes: list[dict] = field(repr=False)
+    specs: dict = field(repr=False)
+    report: dict = field(repr=False)
+    evaluation: Evaluation = field(repr=False)
+
+
+def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluation:
+    """Evaluate one design: its matrices, modes, coupling indices and specifications.
+
+    Parameters
+    ----------
+    config : Config
+        From :func:`load_config` (or :meth:`Config.replace`).
+    normalization : {"stiffness", "mass"}
+        How the modes are normalised (``U^T K U = k I`` or ``U^T M U = I``); theta does not depend on it.
+
+    Returns
+    -------
+    ConfigEvaluation
+    """
+    from .reports.evaluate import config_evaluation
+
+    if normalization not in ("stiffness", "mass"):
+        raise ValueError(f"normalization: 'stiffness' or 'mass', got {normalization!r}")
+    evaluation, report = config_evaluation(config, normalization)
+    return ConfigEvaluation(
+        config=config, theta_deg=report["theta_deg"], delta=report["delta"],
+        theta_parts_deg=report["theta_parts_deg"], M=report["M"], K_unit=report["K_unit"], B=report["B"],
+        U=report["U"], D=report["D"], modes=report["modes"], specs=report.get("specs", {}), report=report,
+        evaluation=evaluation)
+
+
+def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
+                 ranges: Mapping[str, tuple[float, float]] | None = None,
+                 resolution: int | tuple[int, ...] = 201, parts: bool = False,
+                 progress: Callable[[int, int], None] | None = None) -> MapResult:
+    """theta over a grid of one or two design parameters (the paper's Figs. 3-8).
+
+    Parameters
+    ----------
+    config : Config
+        The design; every parameter not mapped keeps its value.
+    params : sequence of str
+        One or two of ``n``, ``r_a``, ``r_b``, ``alpha``, ``beta``, ``h``, the held length (``H``
+        or ``L``), ``mass``, ``Ixx``, ``Iyy``, ``Izz``.
+    ranges : mapping of str to (float, float), optional
+        ``{name: (low, high)}``; the default ranges are the paper's where it has one.
+    resolution : int or tuple of int
+        Points per axis (each >= 2).
+    parts : bool
+        Also theta of each joint part's damping alone.
+    progress : callable, optional
+        ``progress(done, total)`` after each batch of grid points.
+
+    Returns
+    -------
+    MapResult
+        ``theta_deg`` over the grid (``axes``), the mask ``reason`` and the ranges.
+    """
+    from .studies.maps import coupling_map as study
+
+    return study(config, params, ranges, resolution, parts, progress=progress)
+
+
+def optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeRun:
+    """The paper's design procedure (section 5.2, steps a-e) with the config's ``optimize`` section.
+
+    Parameters
+    ----------
+    config : Config
+        The starting design and the ``optimize``, ``limits`` and ``specs`` sections.
+    progress : callable, optional
+        Called with one line of text per step.
+
+    Returns
+    -------
+    OptimizeRun
+        The steps, the maps and the final design (``run.final``), and whether every
+        specification is met (``run.specs_ok``).
+    """
+    from .studies.optimize import run_optimize
+
+    return run_optimize(config, progress=progress)
+
+
+def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, weights: str = "uniform",
+              weight_range: tuple[float, float] | None = None,
+              progress: Callable[[int, int], None] | None = None) -> ToleranceRun:
+    """theta for random joint weights and, with a ``tolerance`` section, random build and payload
+    perturbations (the paper's Fig. 9).
+
+    Parameters
+    ----------
+    config : Config
+        The design and its ``tolerance`` section.
+    samples : int
+        Number of random samples, 1 to 20 000 000.
+    seed : int
+        Random seed (>= 0); the same seed gives the same samples.
+    weights : {"uniform", "loguniform"}
+        How each free joint weight is drawn.
+    weight_range : (float, float), optional
+        Range of the weights; default (0, 1) for uniform, (0.01, 1) for loguniform.
+    progress : callable, optional
+        ``progress(done, total)`` after each block of samples.
+
+    Returns
+    -------
+    ToleranceRun
+        ``theta_deg`` and ``status`` of every sample; ``run.summary(threshold_deg)`` gives the share
+        at or below a threshold with its 95 % interval.
+    """
+    from .studies.tolerance import DEFAULT_WEIGHT_RANGES, Draws, WeightSampling, run_tolerance
+
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_SAMPLES:
+        raise ValueError(f"samples: an integer from 1 to {MAX_SAMPLES}, got {samples!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: an integer >= 0, got {seed!r}")
+    if weights not in DEFAULT_WEIGHT_RANGES:
+        raise ValueError(f"weights: one of {', '.join(DEFAULT_WEIGHT_RANGES)}, got {weights!r}")
+    low, high = weight_range if weight_range is not None else DEFAULT_WEIGHT_RANGES[weights]
+    sampling = WeightSampling(weights, float(low), float(high))
+    return run_tolerance(config, sampling, config.tolerance, Draws(int(samples), int(seed)), progress=progress)
