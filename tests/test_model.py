@@ -55,7 +55,10 @@ def test_closed_form_equals_numerical_sum(rng, p):
     design = random_designs(rng, 200, p=p)
     e = evaluate(design)
     cf = closed_form(design)
-    rel = lambda x, y: np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-300 + np.abs(y).max()))
+
+    def rel(x, y):
+        return np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-300 + np.abs(y).max()))
+
     assert rel(e.B.t, cf.B_tx) < 1e-9
     assert rel(e.B.tz, cf.B_tz) < 1e-9
     assert rel(e.B.r, cf.B_txx) < 1e-9

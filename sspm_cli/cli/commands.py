@@ -378,7 +378,8 @@ def export(
 
     Example: sspm export case_a --format csv --out controller/
     """
-    from ..studies.controller import config_controller_matrices, export_report, write_controller_files
+    from ..render.controller_files import write_controller_files
+    from ..studies.controller import config_controller_matrices, export_report
     from ..render.tables import export_table
 
     header, matrices = config_controller_matrices(load_config(config, set_))

@@ -16,15 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: The five joint parts in the order of the weights w1..w5 (eq. 23).
-PARTS = ("cd1", "cd2", "cu1", "cu2", "cr")
-PART_NAMES = {
-    "cd1": "lower U, axis 1",
-    "cd2": "lower U, axis 2",
-    "cu1": "upper U, axis 1",
-    "cu2": "upper U, axis 2",
-    "cr": "strut spin",
-}
+from ..labels import PART_NAMES, PARTS  # noqa: F401  (the model's names for the parts)
 
 Z_AXIS = np.array([0.0, 0.0, 1.0])
 

@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 LIMB_TYPES = ("UCU", "UPS", "SPU", "SPS")
@@ -56,9 +58,10 @@ def free_from_weights(limb: str, weights) -> np.ndarray:
     return np.stack(picks, axis=-1)
 
 
-def tie_violation(limb: str, weights) -> str | None:
+def tie_violation(limb: str, weights: Sequence[float | None]) -> str | None:
     """Why ``weights`` (5 numbers, w5 may be None for SPS) contradict ``limb``'s ties, or None."""
-    groups = {"UPS": [(2, 3, 4)], "SPU": [(0, 1, 4)], "SPS": [(0, 1), (2, 3)]}.get(limb, [])
+    ties: dict[str, list[tuple[int, ...]]] = {"UPS": [(2, 3, 4)], "SPU": [(0, 1, 4)], "SPS": [(0, 1), (2, 3)]}
+    groups = ties.get(limb, [])
     for group in groups:
         values = [weights[i] for i in group]
         if any(v != values[0] for v in values):

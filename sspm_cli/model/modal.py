@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..labels import MODE_LABELS  # noqa: F401  (the model's names for the modes)
 from .matrices import SymmetricTaskMatrix
 
-MODE_LABELS = ("yaw", "y-rx 1", "y-rx 2", "heave", "x-ry 1", "x-ry 2")
 NORMALIZATIONS = ("stiffness", "mass")
 
 # (mode columns (low, high), twist indices (translation, rotation), sign of the coupling entry)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..studies.maps import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
-from ..model.joints import PART_NAMES, PARTS
+from ..labels import PART_NAMES, PARTS
 from .output import atomic_path, write_summary, write_text
 
 #: Grids up to this many points are also written as CSV (one row per point); NPZ is always written.

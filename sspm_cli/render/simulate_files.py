@@ -8,9 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..model.dynamics import ModalResponse
 from ..studies.simulate import response_csv
-from ..model.modal import MODE_LABELS
+from ..labels import MODE_LABELS
 from .output import write_json, write_text
 
 
@@ -21,7 +20,7 @@ def design_labels(report: dict) -> list[str]:
             for k, d in enumerate(designs)]
 
 
-def write_response_figure(path: Path, report: dict, times, responses: list[ModalResponse], mode: int) -> Path:
+def write_response_figure(path: Path, report: dict, times, responses: list, mode: int) -> Path:
     """All six modal coordinates against time, one column per design (:func:`sspm_cli.render.plots.modal_response_figure`)."""
     from .plots import modal_response_figure
 
@@ -33,7 +32,7 @@ def write_response_figure(path: Path, report: dict, times, responses: list[Modal
     return path
 
 
-def write_simulate_files(folder: Path, report: dict, times, responses: list[ModalResponse], mode: int) -> list[Path]:
+def write_simulate_files(folder: Path, report: dict, times, responses: list, mode: int) -> list[Path]:
     """Write ``simulate.png``, ``response.csv`` and last ``simulate.json`` (the report, whose ``files``
     lists them all) into ``folder``; returns their paths.  ``mode``: the excited column 0..5."""
     figure = write_response_figure(folder / "simulate.png", report, times, responses, mode)

@@ -5,10 +5,7 @@ from __future__ import annotations
 from rich.markup import escape
 from rich.table import Table
 
-from ..model.joints import PART_NAMES
-from ..model.modal import MODE_LABELS
-
-AXES = ("x", "y", "z", "rx", "ry", "rz")
+from ..labels import AXES, MODE_LABELS, PART_NAMES
 
 
 def _number(value, digits: int = 6) -> str:

@@ -18,8 +18,6 @@ neutral pose the strut length errors are ``e = J x``, so
 
 from __future__ import annotations
 
-import io
-import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,11 +27,9 @@ from ..config.load import ConfigError
 from ..config.resolve import design_from_config
 from .simulate import require_leg_stiffness
 from ..model.matrices import strut_jacobian
-from ..model.modal import MODE_LABELS
+from ..labels import AXES, MODE_LABELS
 from ..model.evaluate import Evaluation, evaluate
-from ..render.output import atomic_path, dumps, write_text
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
 FORMATS = ("json", "csv", "npz")
 
 
@@ -130,46 +126,3 @@ def matrix_records(matrices: dict[str, np.ndarray], index: int = 0) -> dict[str,
     return {name: {"rows": list(labels(info.rows, struts)), "columns": list(labels(info.columns, struts)),
                    "unit": info.unit, "definition": info.definition, "values": matrices[name][index]}
             for name, info in MATRICES.items()}
-
-
-def _csv(values, row_labels, column_labels) -> str:
-    lines = [",".join(["row", *column_labels])]
-    lines += [",".join([label, *(f"{v:.17g}" for v in row)]) for label, row in zip(row_labels, values)]
-    return "\n".join(lines) + "\n"
-
-
-def write_controller_files(folder, fmt: str, header: dict, matrices: dict[str, np.ndarray], index: int = 0):
-    """Write one design's matrices in ``fmt`` into ``folder``; returns the paths written.
-
-    json: ``controller.json`` (the ``header`` keys plus ``matrices``: labels, unit, definition and
-    values of each); csv: one ``<name>.csv`` per matrix (a ``row`` label column, then one column per
-    label) and ``matrices.json`` with the header, labels, units and definitions; npz:
-    ``controller.npz`` with each matrix, ``<name>_rows`` and ``<name>_columns`` label arrays and
-    ``metadata`` (a JSON string).  Every file is written under a temporary name and renamed into place.
-    """
-    if fmt not in FORMATS:
-        raise ValueError(f"format must be one of {FORMATS}")
-    records = matrix_records(matrices, index)
-    if fmt == "json":
-        return [write_text(folder / "controller.json", dumps(header | {"matrices": records}) + "\n")]
-    if fmt == "csv":
-        # render everything first, so that a failure leaves no partial set behind
-        texts = {f"{name}.csv": _csv(r["values"], r["rows"], r["columns"]) for name, r in records.items()}
-        meta = header | {"matrices": {name: {k: v for k, v in r.items() if k != "values"} | {"file": f"{name}.csv"}
-                                      for name, r in records.items()}}
-        texts["matrices.json"] = dumps(meta) + "\n"
-        return [write_text(folder / filename, text) for filename, text in texts.items()]
-    arrays = {}
-    for name, record in records.items():
-        arrays[name] = np.asarray(record["values"], dtype=float)
-        arrays[f"{name}_rows"] = np.array(record["rows"])
-        arrays[f"{name}_columns"] = np.array(record["columns"])
-    meta = header | {"matrices": {name: {"unit": r["unit"], "definition": r["definition"]}
-                                  for name, r in records.items()}}
-    arrays["metadata"] = np.array(json.dumps(json.loads(dumps(meta))))
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    path = folder / "controller.npz"
-    with atomic_path(path) as temporary:
-        temporary.write_bytes(buffer.getvalue())
-    return [path]

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -368,7 +368,7 @@ def coupling_map(config: Config, params, ranges=None, resolution=201, parts: boo
         values = evaluate_points(config, params, columns, parts)
         theta[begin:end] = values.theta_deg
         reason[begin:end] = values.reason
-        if parts:
+        if theta_parts is not None:
             theta_parts[begin:end] = values.theta_parts_deg
         if progress is not None:
             progress(end, total)
@@ -465,7 +465,7 @@ def _epigraph_polish(objective: _Objective, start):
     """Minimise |G_1| + |G_2| from ``start`` (u) as the smooth problem min t_1 + t_2, t_k >= +-G_k."""
     dims = len(start)
     eye = np.eye(dims)
-    cache = {}
+    cache: dict[tuple, Any] = {}
 
     def jacobian_batch(u):
         key = tuple(u)
@@ -631,7 +631,9 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
             candidate = refine_optimum(result.config, result.params, result.ranges, start, step)
             if best is None or candidate["theta_deg"] < best["theta_deg"]:
                 best = candidate
+        assert best is not None  # the grid's best point is among the local minima
         best["start_theta_deg"] = grid_best["theta_deg"]
+    assert best is not None
     best["grid"] = grid_best
     return best
 
@@ -671,6 +673,7 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
     at_config = evaluate_points(config, result.params, [np.atleast_1d(config_values[name]) for name in result.params],
                                 parts=True)
     theta_config = float(at_config.theta_deg[0])
+    assert at_config.theta_parts_deg is not None  # evaluated with parts
     inside = all(low <= config_values[name] <= high for name, (low, high) in zip(result.params, result.ranges))
     line = set(result.params) == {"alpha", "beta"}
     ixx, iyy, _ = config.payload.inertia

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.special import ndtri
@@ -360,7 +361,7 @@ def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[f
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def theta_statistics(theta_deg) -> dict[str, float]:
+def theta_statistics(theta_deg) -> dict[str, float | None]:
     """min, median, mean, 90th and 99th percentile (numpy's linear interpolation) and max; None
     without samples."""
     theta_deg = np.asarray(theta_deg, dtype=float)
@@ -418,7 +419,7 @@ def tolerance_report(runs: list[ToleranceRun], threshold_deg: float) -> dict:
     """The ``sspm tolerance --json`` object: the first run's summary at the top level, the second
     (``--compare``) under ``compare``."""
     first = runs[0]
-    report = {
+    report: dict[str, Any] = {
         "command": "tolerance",
         "samples": first.draws.samples,
         "seed": first.draws.seed,
