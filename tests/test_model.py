@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from conftest import config_design, random_designs
+from helpers import config_design, random_designs
 from sspm_cli.model.closed_form import closed_form
 from sspm_cli.model.design import make_design
 from sspm_cli.model.geometry import joint_points, strut_vectors
@@ -55,7 +55,10 @@ def test_closed_form_equals_numerical_sum(rng, p):
     design = random_designs(rng, 200, p=p)
     e = evaluate(design)
     cf = closed_form(design)
-    rel = lambda x, y: np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-300 + np.abs(y).max()))
+
+    def rel(x, y):
+        return np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-300 + np.abs(y).max()))
+
     assert rel(e.B.t, cf.B_tx) < 1e-9
     assert rel(e.B.tz, cf.B_tz) < 1e-9
     assert rel(e.B.r, cf.B_txx) < 1e-9
@@ -185,7 +188,7 @@ def test_matrices_are_symmetric_positive_semidefinite(rng):
 
 
 def test_delta_and_theta_are_related(rng):
-    """With a positive diagonal, tan(theta) = delta / (1 - delta) (MODEL.md)."""
+    """With a positive diagonal, tan(theta) = delta / (1 - delta) (docs/model.md, "Modal analysis and the index")."""
     e = evaluate(random_designs(rng, 50))
     np.testing.assert_allclose(np.tan(e.theta), e.delta / (1 - e.delta), rtol=1e-12)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import sys
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import List, Optional
@@ -12,7 +13,7 @@ import typer
 from rich.console import Console
 
 from .. import __version__
-from ..config.load import ConfigError, ConfigFile, load_config, open_config
+from ..config.load import ConfigError, ConfigFile, OverrideError, load_config, open_config
 from ..render.output import OutputError, RunFolder, dumps, prepare_folder, write_json
 from ..render.text import literal, visible
 
@@ -29,11 +30,30 @@ EXIT_BAD_INPUT = 2
 EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
 EXIT_INTERRUPTED = 130  # Ctrl-C, as shells report SIGINT
 
-stdout = Console()
-stderr = Console(stderr=True)        # progress and messages; silenced by --quiet
-errors = Console(stderr=True)        # bad-input errors: never silenced
-
 GLOBAL_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--no-color": "no_color"}
+
+
+@dataclass(frozen=True)
+class Consoles:
+    """The consoles of one ``sspm`` call, built afresh by each call so that ``--quiet`` and
+    ``--no-color`` never outlive it (rich consoles write to whatever ``sys.stdout`` and ``sys.stderr``
+    are when they print)."""
+
+    stdout: Console
+    stderr: Console  # progress and messages; silenced by --quiet
+    errors: Console  # bad-input errors: never silenced
+
+    @classmethod
+    def build(cls, quiet: bool = False, no_color: bool = False) -> "Consoles":
+        # emoji off: ":b:" in a user's value is text, not a picture
+        colour = {"no_color": True, "emoji": False} if no_color else {"emoji": False}
+        return cls(Console(**colour), Console(stderr=True, quiet=quiet, **colour), Console(stderr=True, **colour))
+
+
+#: The consoles of the call in progress (main builds them; the root callback adds its flags).
+consoles = Consoles.build()
+#: The global flags main took off the command line for the call in progress.
+_main_flags = {name: False for name in GLOBAL_FLAGS.values()}
 
 
 class Normalization(str, Enum):
@@ -48,9 +68,8 @@ def _version(value: bool):
 
 
 def _configure_consoles(quiet: bool, no_color: bool) -> None:
-    stderr.quiet = stderr.quiet or quiet
-    for console in (stdout, stderr, errors):
-        console.no_color = console.no_color or no_color
+    global consoles
+    consoles = Consoles.build(quiet=quiet or _main_flags["quiet"], no_color=no_color or _main_flags["no_color"])
 
 
 @app.callback()
@@ -76,11 +95,13 @@ def user_errors(function):
         try:
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
+            message = f"--set {exc}" if isinstance(exc, OverrideError) else str(exc)
             # escaped: messages quote values like [min, max], which are not markup
-            errors.print(f"[bold red]error:[/] {literal(exc)}", highlight=False, soft_wrap=True, markup=True, emoji=False)
+            consoles.errors.print(f"[bold red]error:[/] {literal(message)}", highlight=False, soft_wrap=True,
+                                  markup=True, emoji=False)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
-            errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
+            consoles.errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
                          "is complete (files are renamed into place only once written)", highlight=False)
             raise typer.Exit(EXIT_INTERRUPTED) from None
 
@@ -142,7 +163,7 @@ def say_wrote(run: RunFolder, paths) -> None:
 def say(text: str) -> None:
     """A progress line or message on stderr (silenced by --quiet), shown literally (names and paths in
     it are not markup)."""
-    stderr.print(visible(text), highlight=False, markup=False, emoji=False)
+    consoles.stderr.print(visible(text), highlight=False, markup=False, emoji=False)
 
 
 def emit(report: dict, as_json: bool, tables) -> None:
@@ -151,14 +172,14 @@ def emit(report: dict, as_json: bool, tables) -> None:
         sys.stdout.write(dumps(report) + "\n")
         return
     for table in tables(report):
-        stdout.print(table)
+        consoles.stdout.print(table)
 
 
 def exit_on_failed_specs(report: dict) -> None:
     """Exit with :data:`EXIT_SPECS_FAILED` when the reported design fails a step (e) specification."""
     summary = report.get("specs_summary") or {}
     if summary.get("failed"):
-        stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
+        consoles.stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
                      f"(exit code {EXIT_SPECS_FAILED})", soft_wrap=True, highlight=False)
         raise typer.Exit(EXIT_SPECS_FAILED)
 
@@ -216,7 +237,7 @@ def init(
     if path.exists():
         raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
     write_text(path, starter_config_text(Path(filename).stem))
-    stderr.print(f"wrote {path}")
+    say(f"wrote {path}")
 
 
 @app.command()
@@ -381,8 +402,8 @@ def export(
 
     Example: sspm export case_a --format csv --out controller/
     """
+    from ..render.controller_files import EXPORT_FILES, EXPORT_SUMMARY, write_controller_files
     from ..studies.controller import config_controller_matrices, export_report
-    from ..render.export_files import EXPORT_FILES, EXPORT_SUMMARY, write_controller_files
     from ..render.tables import export_table
 
     config_file = open_config(config)
@@ -452,14 +473,14 @@ def map_(
     folder = run_folder(out, config_file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
 
     total = shape[0] * shape[1]
-    announce = total > 1_000_000 and not stderr.quiet
-    if announce and not stderr.is_terminal:  # no live bar into a file or pipe: one line instead
+    announce = total > 1_000_000 and not consoles.stderr.quiet
+    if announce and not consoles.stderr.is_terminal:  # no live bar into a file or pipe: one line instead
         say(f"map: evaluating {total:,} designs ...")
-    if announce and stderr.is_terminal:
+    if announce and consoles.stderr.is_terminal:
         from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
         with Progress(TextColumn("map"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} designs"),
-                      TimeRemainingColumn(), console=stderr, transient=True) as bar:
+                      TimeRemainingColumn(), console=consoles.stderr, transient=True) as bar:
             task = bar.add_task("map", total=total)
             result = coupling_map(cfg, names, ranges, shape, parts=parts,
                                   progress=lambda done, _: bar.update(task, completed=done))
@@ -500,7 +521,7 @@ def optimize(
 
     config_file = open_config(config)
     cfg = load_config(config_file, set_)
-    raw = apply_overrides(config_file.raw, set_, config_file.source)  # the data the optimised config is a copy of
+    raw = apply_overrides(config_file.raw, set_)  # the data the optimised config is a copy of
     folder = run_folder(out, config_file, "optimize", OPTIMIZE_SUMMARY)
     say(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2")
     run = run_optimize(cfg, progress=say)
@@ -517,9 +538,15 @@ def optimize(
         raise typer.Exit(EXIT_SPECS_FAILED)
 
 
-def main() -> None:
+def main(argv: Optional[List[str]] = None) -> int:
+    """Run ``sspm`` on ``argv`` (default: the process's own arguments) and return its exit code.
+
+    Each call builds its own consoles, so calls in one process (the tests) do not share
+    ``--quiet`` or ``--no-color``.
+    """
+    global _main_flags
+    argv = sys.argv[1:] if argv is None else list(argv)
     # --quiet and --no-color are global: accept them after the command name too
-    argv = sys.argv[1:]
     flags = {name: False for name in GLOBAL_FLAGS.values()}
     kept = []
     for position, arg in enumerate(argv):
@@ -530,9 +557,12 @@ def main() -> None:
             flags[GLOBAL_FLAGS[arg]] = True
         else:
             kept.append(arg)
-    _configure_consoles(**flags)
-    app(args=kept, prog_name="sspm")
-
-
-if __name__ == "__main__":
-    main()
+    _main_flags = flags
+    _configure_consoles(False, False)
+    try:
+        app(args=kept, prog_name="sspm")  # standalone: always ends in SystemExit
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+    finally:
+        _main_flags = {name: False for name in GLOBAL_FLAGS.values()}
+    return 0

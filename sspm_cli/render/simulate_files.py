@@ -8,9 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..model.dynamics import ModalResponse
 from ..studies.simulate import response_csv
-from ..model.modal import MODE_LABELS
+from ..labels import MODE_LABELS
 from .output import RunFolder, write_json, write_text
 from .text import figure_text
 
@@ -22,7 +21,7 @@ def design_labels(report: dict) -> list[str]:
             for k, d in enumerate(designs)]
 
 
-def write_response_figure(path: Path, report: dict, times, responses: list[ModalResponse], mode: int) -> Path:
+def write_response_figure(path: Path, report: dict, times, responses: list, mode: int) -> Path:
     """All six modal coordinates against time, one column per design (:func:`sspm_cli.render.plots.modal_response_figure`)."""
     from .plots import modal_response_figure
 
@@ -38,7 +37,7 @@ def write_response_figure(path: Path, report: dict, times, responses: list[Modal
 SIMULATE_SUMMARY = "simulate.json"
 
 
-def write_simulate_files(out: RunFolder, report: dict, times, responses: list[ModalResponse], mode: int) -> list[Path]:
+def write_simulate_files(out: RunFolder, report: dict, times, responses: list, mode: int) -> list[Path]:
     """Write ``simulate.png``, ``response.csv`` and last ``simulate.json`` (the report, whose ``files``
     lists them all) into ``out``; returns where they end up.  ``mode``: the excited column 0..5."""
     write_response_figure(out.file("simulate.png"), report, times, responses, mode)

@@ -5,11 +5,8 @@ from __future__ import annotations
 from rich.markup import escape
 from rich.table import Table
 
-from ..model.joints import PART_NAMES
-from ..model.modal import MODE_LABELS
+from ..labels import AXES, MODE_LABELS, PART_NAMES
 from .text import literal
-
-AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def _number(value, digits: int = 6) -> str:

@@ -8,23 +8,16 @@ before it is shown, so it appears as typed, with control characters made visible
 
 from __future__ import annotations
 
-import re
+from rich.markup import escape
 
-# C0 and C1 control characters (tab and newline included: a name is one line) and the bidirectional
-# overrides, which reorder what the terminal shows
-_INVISIBLE = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+from ..config.text import visible
 
-
-def visible(text) -> str:
-    """``str(text)`` with control characters written as Python escapes (``\\x1b``, ``\\n``)."""
-    return _INVISIBLE.sub(lambda match: match.group().encode("unicode_escape").decode("ascii"), str(text))
+__all__ = ["figure_text", "literal", "visible"]
 
 
 def literal(text) -> str:
     """``text`` for rich markup: control characters visible and markup escaped, so that rich prints it
     exactly as given (print with ``emoji=False`` so that ``:name:`` stays as typed)."""
-    from rich.markup import escape  # here, so that plain-data modules may use visible() without rich
-
     return escape(visible(text))
 
 

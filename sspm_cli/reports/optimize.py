@@ -14,7 +14,7 @@ import yaml
 
 from ..config.schema import Config
 from ..config.load import parse_yaml, validate_config
-from ..render.text import visible
+from ..config.text import visible
 from ..model.design import FIXED_H
 from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeRun
 from .evaluate import evaluate_config

@@ -1,4 +1,4 @@
-"""The matrices a modal-space controller needs (written as JSON, CSV or NPZ by :mod:`sspm_cli.render.export_files`).
+"""The matrices a modal-space controller needs (written as JSON, CSV or NPZ by :mod:`sspm_cli.render.controller_files`).
 
 With the stiffness-normalised modes ``U`` of eq. (14) (``U^T J^T J U = I``), ``x = U q`` turns
 ``M x'' + B x' + K x = W`` (``W = J^T f`` the wrench of the strut forces ``f``) into
@@ -27,10 +27,9 @@ from ..config.load import ConfigError
 from ..config.resolve import design_from_config
 from .simulate import require_leg_stiffness
 from ..model.matrices import strut_jacobian
-from ..model.modal import MODE_LABELS
+from ..labels import AXES, MODE_LABELS
 from ..model.evaluate import Evaluation, evaluate
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
 FORMATS = ("json", "csv", "npz")
 
 
@@ -108,7 +107,7 @@ def config_controller_matrices(config: Config) -> tuple[dict, dict[str, np.ndarr
               "normalization": "stiffness (U^T J^T J U = I, eq. 14)",
               "pose_order": "x, y, z, rx, ry, rz (m, rad); origin at the payload COG at the neutral pose",
               "strut_order": "s0 .. s(2p-1): strut 2k from the upper joint at azimuth 2 pi k/p + alpha, "
-                             "strut 2k+1 its mirror image (MODEL.md)"}
+                             "strut 2k+1 its mirror image (docs/model.md)"}
     return header, matrices
 
 
