@@ -13,8 +13,9 @@ import typer
 from rich.console import Console
 
 from .. import __version__
+from . import EXIT_INTERRUPTED
 from ..config.load import ConfigError, ConfigFile, OverrideError, load_config, open_config
-from ..render.output import OutputError, RunFolder, dumps, prepare_folder, write_json
+from ..render.output import OutputError, RunFolder, WriteError, dumps, prepare_folder, write_json
 from ..render.text import literal, visible
 
 app = typer.Typer(
@@ -28,7 +29,7 @@ app = typer.Typer(
 
 EXIT_BAD_INPUT = 2
 EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
-EXIT_INTERRUPTED = 130  # Ctrl-C, as shells report SIGINT
+EXIT_WRITE_FAILED = 4   # the results could not be written (disk full, permissions); nothing was changed
 
 GLOBAL_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--no-color": "no_color"}
 
@@ -94,18 +95,29 @@ def user_errors(function):
     def wrapper(*args, **kwargs):
         try:
             return function(*args, **kwargs)
+        except WriteError as exc:
+            print_error(str(exc))
+            raise typer.Exit(EXIT_WRITE_FAILED) from None
         except (ConfigError, OutputError) as exc:
-            message = f"--set {exc}" if isinstance(exc, OverrideError) else str(exc)
-            # escaped: messages quote values like [min, max], which are not markup
-            consoles.errors.print(f"[bold red]error:[/] {literal(message)}", highlight=False, soft_wrap=True,
-                                  markup=True, emoji=False)
+            print_error(f"--set {exc}" if isinstance(exc, OverrideError) else str(exc))
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
-            consoles.errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
-                         "is complete (files are renamed into place only once written)", highlight=False)
+            interrupted(f"sspm {function.__name__.rstrip('_')}")
             raise typer.Exit(EXIT_INTERRUPTED) from None
 
     return wrapper
+
+
+def print_error(message: str) -> None:
+    """One line on stderr, never silenced; the message is shown literally (it quotes the user's
+    values, such as [min, max] or a name, which are not markup)."""
+    consoles.errors.print(f"[bold red]error:[/] {literal(message)}", highlight=False, soft_wrap=True, markup=True,
+                          emoji=False)
+
+
+def interrupted(command: str) -> None:
+    consoles.errors.print(f"interrupted: {command} did not finish; its output folder is as it was (a run's "
+                          "files are moved into place together, at the end)", highlight=False, markup=False)
 
 
 ConfigArgument = typer.Argument(
@@ -560,9 +572,19 @@ def main(argv: Optional[List[str]] = None) -> int:
     _main_flags = flags
     _configure_consoles(False, False)
     try:
-        app(args=kept, prog_name="sspm")  # standalone: always ends in SystemExit
+        # not standalone: a command-line error comes back here as an exception, to be one line
+        code = app(args=kept, prog_name="sspm", standalone_mode=False)
+    except typer.TyperException as exc:  # a usage error: unknown option, bad value, missing argument
+        context = getattr(exc, "ctx", None)
+        command = context.command_path if context is not None else "sspm"
+        text = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        print_error(f"{text} (see {command} --help)")
+        return EXIT_BAD_INPUT
+    except (typer.Abort, KeyboardInterrupt):  # Ctrl-C before a command started
+        interrupted("sspm")
+        return EXIT_INTERRUPTED
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else int(exc.code is not None)
     finally:
         _main_flags = {name: False for name in GLOBAL_FLAGS.values()}
-    return 0
+    return code if isinstance(code, int) else 0
