@@ -74,6 +74,74 @@ def sspm_process():
     return run
 
 
+#: The limits of a bounded call: seconds, and megabytes of peak memory (in-process: Python and numpy
+#: allocations as tracemalloc sees them; in a process: its address space, libraries included).
+TIME_LIMIT_S = 60
+MEMORY_LIMIT_MB = 500
+PROCESS_MEMORY_LIMIT_MB = 3000
+
+
+class OverTime(Exception):
+    pass
+
+
+@pytest.fixture
+def bounded_sspm(sspm):
+    """``sspm`` in this process under a time limit (an alarm interrupts the call) and a memory limit
+    (the tracemalloc peak of the call): ``bounded_sspm(*args, cwd=None, seconds=TIME_LIMIT_S,
+    megabytes=MEMORY_LIMIT_MB)``; the limits are asserted."""
+    import signal
+    import tracemalloc
+
+    def run(*args, cwd=None, seconds=TIME_LIMIT_S, megabytes=MEMORY_LIMIT_MB):
+        def alarm(signum, frame):
+            raise OverTime(f"sspm {' '.join(map(str, args))[:200]} took more than {seconds} s")
+
+        previous = signal.signal(signal.SIGALRM, alarm)
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+        tracemalloc.start()
+        try:
+            result = sspm(*args, cwd=cwd)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+        assert peak < megabytes * 2**20, f"peak memory {peak / 2**20:.0f} MB > {megabytes} MB"
+        return result
+
+    return run
+
+
+@pytest.fixture
+def bounded_process():
+    """``sspm`` in a new process whose address space is limited (RLIMIT_AS) and which is killed after
+    a time limit: ``bounded_process(*args, cwd=None, seconds=TIME_LIMIT_S, megabytes=PROCESS_MEMORY_LIMIT_MB,
+    file_bytes=None)`` (``file_bytes``: RLIMIT_FSIZE, a file system that fills up, with SIGXFSZ
+    ignored so that a write fails with EFBIG instead of killing the process).  A call over the time
+    limit fails the test; over the memory limit, Python's MemoryError ends it with a traceback."""
+    import resource
+    import signal
+
+    def run(*args, cwd=None, seconds=TIME_LIMIT_S, megabytes=PROCESS_MEMORY_LIMIT_MB, file_bytes=None, env=None):
+        def limits():
+            resource.setrlimit(resource.RLIMIT_AS, (megabytes * 2**20, megabytes * 2**20))
+            if file_bytes is not None:
+                signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+                resource.setrlimit(resource.RLIMIT_FSIZE, (file_bytes, file_bytes))
+
+        command = [sys.executable, "-c", "import sys; from sspm_cli.cli import main; sys.exit(main(sys.argv[1:]))",
+                   *map(str, args)]
+        environment = dict(os.environ, COLUMNS=COLUMNS, **(env or {}))
+        try:
+            return subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=environment,
+                                  timeout=seconds, preexec_fn=limits)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"sspm {' '.join(map(str, args))[:200]} took more than {seconds} s")
+
+    return run
+
+
 def _direct_theta_deg(config, weights=None, **changes):
     """theta (deg) of designs built by hand from the config's numbers (not through the config's own
     resolution), with ``changes`` to any of r_a, n (then r_a = n r_b), r_b, alpha, beta, h, the held

@@ -109,3 +109,242 @@ COMMAND_OPTIONS = [
 def test_bad_options(sspm, tmp_path, args, words):
     result = sspm(*args, cwd=tmp_path)
     _assert_bad_input(result, *words, folder=tmp_path)
+
+
+# ---------------------------------------------------------------------------------------------
+# hostile inputs (issue 12): each call bounded in time and memory (tests/conftest.py)
+
+def _bomb(levels: int, width: int) -> str:
+    """A "billion laughs" file: ``levels`` of ``width`` aliases each, under ``name``."""
+    lines = ['a0: &a0 "lol"']
+    lines += [f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * width)}]" for k in range(1, levels + 1)]
+    return "\n".join(lines) + f"\nname: *a{levels}\n" + CASE_A.replace("name: Case A\n", "")
+
+
+#: Inputs that used to take gigabytes or minutes: run in a process with a limited address space.
+HOSTILE_FILES = {
+    "alias bomb 9x9": (_bomb(9, 9), ["aliases", "100,000"]),
+    "alias bomb depth 7": (_bomb(7, 9), ["aliases"]),
+    "huge file": (CASE_A.replace("[1, 1, 1, 1, 1]", "[" + ", ".join(["1"] * 400_000) + "]"), ["1,000,000 bytes"]),
+    "deep nesting": ("name: " + "[" * 50_000 + "]" * 50_000 + "\n", ["nested"]),
+    "recursive alias": ("name: &a [*a]\n", ["recursive"]),
+    "5000-digit integer": (CASE_A.replace("struts: 6", "struts: " + "7" * 5000), ["4300 digits"]),
+    "struts 1e400": (CASE_A.replace("struts: 6", "struts: 1" + "0" * 400), ["struts", "64"]),
+}
+
+
+@pytest.mark.parametrize("problem", sorted(HOSTILE_FILES))
+def test_hostile_config_files(bounded_process, tmp_path, problem):
+    text, words = HOSTILE_FILES[problem]
+    path = tmp_path / "hostile.yaml"
+    path.write_text(text)
+    result = bounded_process("evaluate", path, cwd=tmp_path, seconds=30)
+    _assert_bad_input(result, "hostile.yaml", *words, folder=tmp_path)
+    assert len(result.stderr) < 400  # never echoes the input at length
+
+
+@pytest.mark.parametrize("command", ["evaluate", "optimize", "map", "tolerance"])
+def test_too_many_struts_is_refused_at_once(bounded_process, tmp_path, command):
+    """2000 struts took 21 GB in evaluate; the bound (2p <= 64) refuses it before any computing."""
+    result = bounded_process(*_call(command, "case_a"), "--set", "struts=2000", "--set", "geometry.alpha=0.001",
+                             "--set", "geometry.beta=0.0005", cwd=tmp_path, seconds=30)
+    _assert_bad_input(result, "struts", "at most 64", folder=tmp_path)
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo"])
+def test_config_that_is_not_a_regular_file(bounded_process, tmp_path, kind):
+    path = "/dev/zero" if kind == "device" else tmp_path / "pipe.yaml"
+    if kind == "fifo":
+        import os
+        os.mkfifo(path)
+    result = bounded_process("evaluate", path, cwd=tmp_path, seconds=30)
+    _assert_bad_input(result, "not a regular file", folder=tmp_path)
+
+
+_LATIN_1 = CASE_A.replace("Case A", "Caf\xe9").encode("latin-1")
+ENCODINGS = {
+    "latin-1": (_LATIN_1, ["UTF-8", f"byte {_LATIN_1.index(0xe9)} is 0xe9"]),
+    "utf-16": (CASE_A.encode("utf-16"), ["UTF-16", "byte 0"]),
+    "binary": (bytes(range(256)) * 4, ["UTF-8", "byte 128"]),
+}
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_non_utf8_config(bounded_sspm, tmp_path, command, encoding):
+    data, words = ENCODINGS[encoding]
+    (tmp_path / "coded.yaml").write_bytes(data)
+    result = bounded_sspm(*_call(command, str(tmp_path / "coded.yaml")), cwd=tmp_path)
+    _assert_bad_input(result, "coded.yaml", *words, folder=tmp_path)
+
+
+DUPLICATES = {
+    "struts": (CASE_A.replace("struts: 6", "struts: 6\nstruts: 8"), ["'struts' given twice", "lines 4 and 5"]),
+    "geometry": (CASE_A + "geometry:\n  r_b: 1\n", ["'geometry' given twice", "lines 5 and"]),
+    "nested": (CASE_A.replace("  h: -0.16", "  h: -0.16\n  h: 0.2"), ["'h' given twice"]),
+}
+
+
+@pytest.mark.parametrize("key", sorted(DUPLICATES))
+def test_duplicate_keys(bounded_sspm, tmp_path, key):
+    text, words = DUPLICATES[key]
+    (tmp_path / "twice.yaml").write_text(text)
+    _assert_bad_input(bounded_sspm("evaluate", tmp_path / "twice.yaml", cwd=tmp_path), *words, folder=tmp_path)
+
+
+#: Values that pass the type checks but made a command crash or print nan.
+EXTREMES = [
+    (["evaluate", "--set", "damping.weights=[1e200, 1, 1, 1, 1]"], ["damping.weights", "w1"]),
+    (["evaluate", "--set", "damping.weights=[1e11, 1e-3, 1, 1, 1]"], ["damping.weights", "w2"]),
+    (["evaluate", "--set", "legs.stiffness=1e308"], ["legs.stiffness"]),
+    (["evaluate", "--set", "payload.mass=1e30"], ["payload.mass"]),
+    (["evaluate", "--set", "payload.mass=1e-15"], ["payload.inertia", "radius of gyration"]),
+    (["evaluate", "--set", "payload.inertia=[1e20, 1e20, 1e20]"], ["payload.inertia"]),
+    (["evaluate", "--set", "geometry.h=1e8"], ["geometry.h"]),
+    (["evaluate", "--set", "geometry.r_b=1e-8"], ["geometry"]),
+    (["evaluate", "--set", "geometry.alpha=1.04719754", "--set", "geometry.beta=0"], ["geometry.alpha", "pi/p"]),
+    (["evaluate", "--set", "struts=66"], ["struts", "64"]),
+    (["evaluate", "--set", "struts=" + "9" * 5000], ["--set struts", "4300 digits"]),
+    (["evaluate", "--set", "name=" + "[" * 50_000], ["--set name"]),
+    (["map", "--params", "n,h", "--range", "h=-1e308:1e308"], ["--range h", "10000"]),
+    (["map", "--params", "n,h", "--range", "n=1e-3:1e6"], ["--range n"]),
+    (["evaluate", ""], ["empty"]),
+    (["evaluate", "--out", ""], ["--out", "empty"]),
+    (["init", "x" * 300], ["File name too long"]),
+    (["optimize", "--set", "struts=200"], ["struts"]),
+]
+
+
+@pytest.mark.parametrize("args, words", EXTREMES, ids=lambda v: " ".join(v)[:60] if isinstance(v, list) else None)
+def test_extreme_values(bounded_sspm, tmp_path, args, words):
+    _assert_bad_input(bounded_sspm(*args, cwd=tmp_path), *words, folder=tmp_path)
+    assert not any(tmp_path.iterdir())
+
+
+COMMAND_LINE_ERRORS = [
+    (["evaluate", "--bogus"], ["No such option: --bogus", "sspm evaluate --help"]),
+    (["evaluate", "case_a", "case_b"], ["unexpected extra argument"]),
+    (["map"], ["Missing option '--params'", "sspm map --help"]),
+    (["nope"], ["No such command 'nope'"]),
+    (["evaluate", "--normalization", "x"], ["--normalization"]),
+    (["tolerance", "--seed", "abc"], ["--seed"]),
+]
+
+
+@pytest.mark.parametrize("args, words", COMMAND_LINE_ERRORS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
+def test_command_line_errors_are_one_line(bounded_sspm, tmp_path, args, words):
+    _assert_bad_input(bounded_sspm(*args, cwd=tmp_path), *words, folder=tmp_path)
+
+
+NAMES = ["Rig [/]", "Rig [v2]", "[bold]Rig[/bold]", "Rig :smile: :b:", "Rig $x$ $\\frac$", "Rig\x1b[31mRED\x07"]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_names_are_shown_literally(bounded_sspm, tmp_path, name):
+    """A config's name is never markup, an emoji code or terminal control (tables, messages, figures)."""
+    import json as json_module
+
+    shown = name.replace("\x1b", "\\x1b").replace("\x07", "\\x07")
+    value = json_module.dumps(name)
+    result = bounded_sspm("evaluate", "--set", f"name={value}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert shown in result.stdout and "\x1b" not in result.stdout
+    result = bounded_sspm("map", "--set", f"name={value}", "--params", "n,h", "--resolution", "11",
+                          "--out", tmp_path / "map", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert shown in result.stdout and "\x1b" not in result.stdout + result.stderr
+    assert (tmp_path / "map" / "map.png").stat().st_size > 0
+
+
+def test_messages_show_user_text_literally(bounded_sspm, tmp_path):
+    result = bounded_sspm("map", "--params", "n,h", "--range", "n=a:b:", cwd=tmp_path)
+    _assert_bad_input(result, "--range n=a:b:", folder=tmp_path)
+
+
+# ---------------------------------------------------------------------------------------------
+# outputs never replace the input config; a bundled name is never a folder
+
+SUMMARIES = {
+    "evaluate": ["evaluate", "{config}", "--out", "{out}"],
+    "map": ["map", "{config}", "--params", "n,h", "--resolution", "11", "--out", "{out}"],
+    "tolerance": ["tolerance", "{config}", "--samples", "20", "--out", "{out}"],
+    "simulate": ["simulate", "{config}", "--duration", "0.05", "--out", "{out}"],
+    "export": ["export", "{config}", "--out", "{out}"],
+    "optimize": ["optimize", "{config}", "--set", "optimize.resolution=21", "--set", "specs={}", "--out", "{out}"],
+}
+#: The file of each command that a config copied into the output folder could be named.
+CLASHES = {"evaluate": "evaluate.json", "map": "map.json", "tolerance": "tolerance.json",
+           "simulate": "simulate.json", "export": "controller.json", "optimize": "optimize.json"}
+
+
+@pytest.mark.parametrize("link", [False, True], ids=["copy", "symlink"])
+@pytest.mark.parametrize("command", sorted(SUMMARIES))
+def test_outputs_never_replace_the_config(bounded_sspm, tmp_path, command, link):
+    out = tmp_path / "own"
+    out.mkdir()
+    original = tmp_path / "rig.yaml"
+    original.write_text(CASE_A)
+    config = out / CLASHES[command]
+    if link:
+        config.symlink_to(original)
+    else:
+        config.write_text(CASE_A)
+    args = [a.replace("{config}", str(config)).replace("{out}", str(out)) for a in SUMMARIES[command]]
+    result = bounded_sspm(*args, cwd=tmp_path)
+    assert result.returncode in (0, 3), result.stderr
+    assert config.read_text() == CASE_A and original.read_text() == CASE_A
+    assert config.is_symlink() == link
+    beside = out / f"{config.stem}_{CLASHES[command]}"
+    assert beside.exists() and "never writes over" in result.stderr and str(beside) in result.stderr
+
+
+def test_optimised_yaml_symlink_to_the_config(bounded_sspm, tmp_path):
+    original = tmp_path / "rig.yaml"
+    original.write_text(CASE_A)
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "optimised.yaml").symlink_to(original)
+    result = bounded_sspm(*[a.replace("{config}", str(original)).replace("{out}", str(out))
+                            for a in SUMMARIES["optimize"]], cwd=tmp_path)
+    assert result.returncode in (0, 3), result.stderr
+    assert original.read_text() == CASE_A and (out / "optimised.yaml").is_symlink()
+    assert (out / "rig_optimised.yaml").exists()
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_a_bundled_name_beside_a_folder_of_that_name(bounded_sspm, tmp_path, command):
+    (tmp_path / "case_a").mkdir()
+    result = bounded_sspm(*_call(command, "case_a"), cwd=tmp_path)
+    assert result.returncode in (0, 3), result.stderr
+
+
+def test_optimize_into_a_folder_named_like_the_config(bounded_sspm, tmp_path):
+    """The config is resolved once, at the start: creating --out case_a does not make it a folder config."""
+    result = bounded_sspm("optimize", "case_a", "--set", "optimize.resolution=21", "--set", "specs={}",
+                          "--out", "case_a", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "case_a" / "optimize.json").exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# writing fails part-way: exit 4, one line, the folder as it was
+
+def test_a_folder_in_the_way_of_a_file(bounded_sspm, tmp_path):
+    (tmp_path / "out" / "evaluate.json").mkdir(parents=True)
+    result = bounded_sspm("evaluate", "--out", tmp_path / "out", cwd=tmp_path)
+    assert result.returncode == 4, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "is a folder" in result.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["evaluate.json"]
+
+
+def test_disk_full_leaves_the_previous_run(bounded_sspm, bounded_process, tmp_path):
+    out = tmp_path / "out"
+    assert bounded_sspm("map", "--params", "n,h", "--resolution", "11", "--out", out, cwd=tmp_path).returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # a file system that is full after 64 kB: the 301 x 301 grid does not fit
+    result = bounded_process("map", "--params", "n,h", "--resolution", "301", "--out", out, cwd=tmp_path,
+                             file_bytes=65_536)
+    assert result.returncode == 4, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+    assert "nothing was changed" in result.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before

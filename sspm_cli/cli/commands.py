@@ -16,6 +16,7 @@ from .. import __version__
 from . import EXIT_INTERRUPTED
 from ..config.load import ConfigError, ConfigFile, OverrideError, load_config, open_config
 from ..render.output import OutputError, RunFolder, WriteError, dumps, prepare_folder, write_json
+from ..config.text import shorten
 from ..render.text import literal, visible
 
 app = typer.Typer(
@@ -246,9 +247,15 @@ def init(
     filename = name if name.endswith((".yaml", ".yml")) else f"{name}.yaml"
     folder = prepare_folder(out) if out is not None else Path(".")
     path = folder / Path(filename).name
-    if path.exists():
-        raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
-    write_text(path, starter_config_text(Path(filename).stem))
+    try:
+        if path.exists():
+            raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
+        write_text(path, starter_config_text(Path(filename).stem))
+    except OutputError:
+        raise
+    except OSError as exc:  # a read-only folder, a name too long for the file system
+        raise OutputError(f"{shorten(path)}: cannot write the config: {exc.strerror or exc}; choose another NAME "
+                          f"or --out folder") from None
     say(f"wrote {path}")
 
 

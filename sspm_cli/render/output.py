@@ -195,6 +195,11 @@ class RunFolder:
         """Put the run's files in place (see the class docstring)."""
         finals = {name: self.folder / name for name in os.listdir(self.staging)}
         summary = self._names.get(self.summary) if self.summary is not None else None
+        blocked = [str(final) for final in finals.values() if final.is_dir() and not final.is_symlink()]
+        if blocked:
+            self.discard()
+            raise WriteError(f"{blocked[0]}: is a folder, where sspm writes a file of this run; move it away or "
+                             f"choose another --out (nothing was changed)")
         with _no_interrupt():
             try:
                 for path in self._previous():

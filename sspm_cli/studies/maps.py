@@ -22,7 +22,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..config.schema import Config
+from ..config.schema import MAX_LENGTH, MAX_LENGTH_RATIO, Config
+from ..config.text import shorten
 from ..config.load import ConfigError
 from ..config.resolve import design_from_config
 from ..model.joints import PARTS
@@ -157,6 +158,10 @@ def check_range(config: Config, name: str, low: float, high: float) -> tuple[flo
                                 f"pairs do not overlap")
     elif name != "h" and low <= 0:
         raise MapInputError(f"{option}: {name} must be > 0")
+    bound = MAX_LENGTH_RATIO if name == "n" else MAX_LENGTH  # as in a config (README "Limits")
+    if max(abs(low), abs(high)) > bound:
+        raise MapInputError(f"{option}: {name} must lie within +-{bound:g}" + ("" if name == "n" else " m")
+                            + ", the bound of a config's values")
     return float(low), float(high)
 
 
@@ -169,7 +174,7 @@ def parse_range(text: str) -> tuple[str, float, float]:
             raise ValueError
         return name.strip(), float(low), float(high)
     except ValueError:
-        raise MapInputError(f"--range {text}: expected P=lo:hi, for example --range n=0.2:1 "
+        raise MapInputError(f"--range {shorten(text, 80)}: expected P=lo:hi, for example --range n=0.2:1 "
                             f"or --range h=-0.8:0.8") from None
 
 

@@ -70,6 +70,15 @@ PRUNE_TOLERANCE = 1e-9
 #: :data:`LARGEST_BATCH` (large batches are cheaper per design, small ones stop sooner).
 FIRST_BATCH = 64
 LARGEST_BATCH = 1024
+#: Designs x strut pairs evaluated together by the full specs (their workspace samples times strut
+#: pairs set the memory, about 2 MB per design at 6 struts): 6 struts (15 pairs) 34 designs, 64 struts one.
+SPEC_PAIR_BUDGET = 512
+
+
+def spec_chunk(struts: int) -> int:
+    """Designs per chunk of a full spec evaluation (:data:`SPEC_PAIR_BUDGET`)."""
+    return max(1, SPEC_PAIR_BUDGET // (struts * (struts - 1) // 2))
+
 #: A feasible theta this small (deg) is zero up to round-off: the refinement is skipped.
 ROUND_OFF_DEG = 1e-9
 #: K has a smallest eigenvalue below this fraction of its largest: a singular design, not searched.
@@ -266,7 +275,16 @@ class DesignSpace:
 
     def margins(self, design: Design) -> tuple[dict, np.ndarray]:
         """Relative margin (>= 0 when met, NaN where it cannot be computed) of every required spec of
-        a batch, and the tie-break quantity."""
+        a batch, and the tie-break quantity; evaluated in chunks of :func:`spec_chunk` designs so that
+        the memory stays bounded whatever the batch and the strut count (each design alone)."""
+        chunk = spec_chunk(design.struts)
+        if design.size <= chunk:
+            return self._margins(design)
+        parts = [self._margins(design.take(slice(start, start + chunk))) for start in range(0, design.size, chunk)]
+        margins = {name: np.concatenate([part[0][name] for part in parts]) for name in parts[0][0]}
+        return margins, np.concatenate([part[1] for part in parts])
+
+    def _margins(self, design: Design) -> tuple[dict, np.ndarray]:
         evaluation = self.evaluate_specs(design, self.spec_names + [self.tie])
         margins = evaluation.margins()
         if NEUTRAL_IN_STROKE in self.required:
