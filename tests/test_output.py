@@ -55,3 +55,92 @@ def test_files_get_ordinary_permissions(tmp_path):
     plain = tmp_path / "plain.txt"
     plain.write_text("x")
     assert os.stat(target).st_mode & 0o777 == os.stat(plain).st_mode & 0o777
+
+
+# ---------------------------------------------------------------------------------------------
+# a folder holds one complete run: the run folder, stale files, interruptions
+
+def test_ctrl_c_at_any_moment_of_start_up_is_one_line(tmp_path):
+    """Ctrl-C while the libraries load or the command line is parsed: exit 130, no traceback."""
+    for delay in (0.05, 0.15, 0.4):
+        process = subprocess.Popen([sys.executable, "-c", "import sys; from sspm_cli.cli import main; "
+                                    "sys.exit(main(['map', '--params', 'n,h', '--resolution', '401']))"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+        assert process.returncode in (130, -signal.SIGINT), (delay, err)
+        assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, (delay, err)
+        if err.strip():
+            assert "interrupted" in err and "map_" not in err
+
+
+def _consistent(folder):
+    """The summary there describes the files beside it: each listed file exists, the sample count is
+    the samples file's, and nothing else of the command is there."""
+    summary = json.loads((folder / "tolerance.json").read_text())
+    names = {p.name for p in folder.iterdir() if not p.name.startswith(".sspm-run-")}  # a killed run's work
+    assert names == {p.split("/")[-1] for p in summary["files"]}, (names, summary["files"])
+    samples = [folder / name for name in names if name.startswith("samples")]
+    rows = (np.load(samples[0])["sample"].size if samples[0].suffix == ".npz"
+            else len(samples[0].read_text().splitlines()) - 1)
+    assert rows == summary["samples"]
+    return rows
+
+
+@pytest.mark.parametrize("kill", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_an_interrupted_run_leaves_one_complete_run(bounded_sspm, tmp_path, kill):
+    """tolerance.json said 200000 samples while samples.npz held 1,000,000 after a SIGINT or SIGKILL."""
+    out = tmp_path / "out"
+    assert bounded_sspm("tolerance", "--samples", "200", "--out", out, "-q").returncode == 0
+    counts = set()
+    for delay in (1.5, 4.0):
+        process = subprocess.Popen([sys.executable, "-c", "import sys; from sspm_cli.cli import main; "
+                                    f"sys.exit(main(['tolerance', '--samples', '300000', '--out', '{out}', '-q']))"],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        process.send_signal(kill)
+        _, err = process.communicate(timeout=120)
+        assert "Traceback" not in err
+        counts.add(_consistent(out))
+    assert counts <= {200, 300000}
+    # the next run removes what a killed one left
+    assert bounded_sspm("tolerance", "--samples", "200", "--out", out, "-q").returncode == 0
+    assert not list(out.glob(".sspm-run-*"))
+
+
+def test_a_command_removes_its_own_stale_files_and_nothing_else(bounded_sspm, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert bounded_sspm("export", "--format", "csv", "--out", out, "-q").returncode == 0
+    assert bounded_sspm("tolerance", "--samples", "50", "--out", out, "-q").returncode == 0
+    assert (out / "samples.csv").exists()
+    assert bounded_sspm("tolerance", "--samples", "100001", "--out", out, "-q").returncode == 0
+    assert (out / "samples.npz").exists() and not (out / "samples.csv").exists()   # the CSV was stale
+    assert bounded_sspm("export", "--format", "json", "--out", out, "-q").returncode == 0
+    names = {p.name for p in out.iterdir()}
+    assert "controller.json" in names and "J.csv" not in names and "matrices.json" not in names
+    assert {"notes.txt", "tolerance.json", "tolerance.png", "samples.npz"} <= names   # others' files stay
+    assert not [name for name in names if name.startswith(".sspm-run-")]
+
+
+def test_a_map_grid_csv_does_not_outlive_its_run(bounded_sspm, tmp_path):
+    out = tmp_path / "map"
+    assert bounded_sspm("map", "--params", "n,h", "--resolution", "11", "--out", out, "-q").returncode == 0
+    assert (out / "map-grid.csv").exists()
+    result = bounded_sspm("map", "--params", "n,h", "--resolution", "501", "--out", out, "--json", "-q")
+    assert result.returncode == 0
+    listed = {p.split("/")[-1] for p in json.loads(result.stdout)["files"]}
+    assert {p.name for p in out.iterdir()} == listed and "map-grid.csv" not in listed
+
+
+def test_each_command_has_its_own_default_folder(bounded_sspm, tmp_path):
+    assert bounded_sspm("optimize", "case_b", "--set", "optimize.resolution=21", "--set", "specs={}", "-q",
+                        cwd=tmp_path).returncode == 0
+    assert bounded_sspm("map", "case_b", "--params", "alpha,beta", "--resolution", "11", "-q",
+                        cwd=tmp_path).returncode == 0
+    case = tmp_path / "sspm-out" / "case_b"
+    assert sorted(p.name for p in case.iterdir()) == ["map-alpha-beta", "optimize"]
+    assert "map-alpha-beta.png" in {p.name for p in (case / "optimize").iterdir()}
+    assert "map.png" in {p.name for p in (case / "map-alpha-beta").iterdir()}

@@ -118,7 +118,7 @@ def print_error(message: str) -> None:
 
 def interrupted(command: str) -> None:
     consoles.errors.print(f"interrupted: {command} did not finish; its output folder is as it was (a run's "
-                          "files are moved into place together, at the end)", highlight=False, markup=False)
+                          "files are moved into place together, at the end)", highlight=False, markup=False, soft_wrap=True)
 
 
 ConfigArgument = typer.Argument(

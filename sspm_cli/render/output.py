@@ -145,8 +145,9 @@ class RunFolder:
     def __enter__(self) -> "RunFolder":
         """Start writing: the temporary folder is made here (the destination was made at once, so
         that a folder that cannot be written is reported before any computing)."""
+        _remove_abandoned_runs(self.folder)
         try:
-            self.staging = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=self.folder))
+            self.staging = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", dir=self.folder))
         except OSError as exc:
             raise OutputError(f"--out {self.folder}: cannot write into the folder: {exc.strerror or exc}") from None
         return self
@@ -229,6 +230,21 @@ class RunFolder:
         if isinstance(error, OSError) and not isinstance(error, OutputError):
             raise WriteError(f"{self.folder}: could not write the results: {error.strerror or error}; "
                              f"nothing was changed") from None
+
+
+def _remove_abandoned_runs(folder: Path) -> None:
+    """Remove the temporary folders of runs whose process is gone (killed before its commit, e.g. by
+    SIGKILL): ``.sspm-run-<pid>-*`` of a process id that no longer exists."""
+    for entry in folder.glob(f"{STAGING_PREFIX}*"):
+        pid = entry.name[len(STAGING_PREFIX):].split("-")[0]
+        if not (pid.isdigit() and entry.is_dir()) or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(entry, ignore_errors=True)
+        except OSError:  # another user's live process
+            pass
 
 
 @contextmanager
