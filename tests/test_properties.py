@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -114,3 +115,75 @@ def test_no_command_crashes_on_valid_configs(tmp_path, config, command):
     files = report["files"]
     files = files if isinstance(files, list) else list(files.values())
     assert files and all(Path(str(f)).exists() for f in files)
+
+
+# ---------------------------------------------------------------------------------------------
+# extreme values anywhere (issue 12): through the real entry point, bounded in time and memory
+
+EXTREME_FLOATS = st.one_of(
+    st.sampled_from([1e308, -1e308, 5e-324, 1e-300, 1e-15, 0.0, -0.0, 1e30, 1e200, 1e15, 1e9, 1e-9]),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-10**400, max_value=10**400))
+EXTREME_VALUES = st.one_of(EXTREME_FLOATS, st.text(max_size=30), st.lists(EXTREME_FLOATS, max_size=6),
+                           st.none(), st.booleans())
+#: Where an extreme value goes: a key path, or (section, key, index) for a list entry.
+TARGETS = [("payload", "mass"), ("payload", "inertia", 0), ("payload", "inertia", 2), ("geometry", "r_b"),
+           ("geometry", "n"), ("geometry", "h"), ("geometry", "alpha"), ("geometry", "beta"), ("geometry", "H"),
+           ("geometry", "L"), ("damping", "weights", 0), ("damping", "weights", 4), ("legs", "stiffness"),
+           ("struts",), ("name",)]
+
+
+def _place(config, target, value):
+    if len(target) == 1:
+        config[target[0]] = value
+    elif len(target) == 2:
+        config.setdefault(target[0], {})[target[1]] = value
+    else:
+        config[target[0]][target[1]][target[2]] = value
+
+
+def _assert_no_crash(result):
+    """Exit 0 or 3 with a finite theta in [0, 90) deg, or exit 2 with one line; never a traceback or
+    a raw numpy warning."""
+    assert "Traceback" not in result.stderr and "Warning" not in result.stderr, result.stderr[-2000:]
+    if result.returncode == 2:
+        assert len(result.stderr.strip().splitlines()) == 1 and len(result.stderr) < 600, result.stderr
+        return
+    assert result.returncode in (0, 3), (result.returncode, result.stderr[-2000:])
+    theta = json.loads(result.stdout)["theta_deg"]
+    assert theta is not None and 0.0 <= theta < 90.0
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # a raw numpy warning is a failure (results stay finite)
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(config=valid_configs(), target=st.sampled_from(TARGETS), value=EXTREME_VALUES)
+def test_extreme_values_never_crash(bounded_sspm, tmp_path, config, target, value):
+    config["legs"] = {"stiffness": 1e6}
+    if target[-1] == "n":
+        config["geometry"].pop("r_a", None)
+    if target[-1] in ("H", "L"):
+        config["geometry"].pop("L" if target[-1] == "H" else "H", None)
+        config["geometry"]["constraint"] = f"fixed_{target[-1]}"
+    _place(config, target, value)
+    path = tmp_path / "extreme.yaml"
+    path.write_text(yaml.safe_dump(config))
+    _assert_no_crash(bounded_sspm("evaluate", path, "--json", seconds=30))
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(config=valid_configs(), command=st.sampled_from(sorted(COMMAND_ARGS)), target=st.sampled_from(TARGETS),
+       value=st.sampled_from([1e308, 1e-300, 1e30, 10**400, 1e15, 63, 1e-9]))
+def test_extreme_values_never_crash_any_command(bounded_sspm, tmp_path, config, command, target, value):
+    config["legs"] = {"stiffness": 1e6}
+    if target[-1] in ("H", "L", "n"):
+        return  # the geometry alternatives are covered by test_extreme_values_never_crash
+    _place(config, target, value)
+    path = tmp_path / "extreme.yaml"
+    path.write_text(yaml.safe_dump(config))
+    args = [a.replace("{path}", str(path)).replace("{out}", str(tmp_path / "out")) for a in COMMAND_ARGS[command]]
+    result = bounded_sspm(*args, seconds=120)
+    assert "Traceback" not in result.stderr and "Warning" not in result.stderr, result.stderr[-2000:]
+    assert result.returncode in (0, 2, 3), (result.returncode, result.stderr[-2000:])
+    if result.returncode == 2:
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr

@@ -24,36 +24,36 @@ FiniteFloat = Field(allow_inf_nan=False)
 # depends on dimensionless ratios, so those are bounded too.
 #: At most this many struts (2p <= 64): a study's memory grows with the square of the strut count.
 MAX_STRUTS = 64
-#: Lengths (r_a, r_b, H, L, |h|), m.
-MAX_LENGTH = 1e4
+#: Lengths (r_a, r_b, H, L at least MIN_LENGTH; |h| at most MAX_LENGTH), m.
+MIN_LENGTH, MAX_LENGTH = 1e-6, 1e4
 #: Payload mass, kg.
-MAX_MASS = 1e9
+MIN_MASS, MAX_MASS = 1e-6, 1e9
 #: Axial leg stiffness, N/m.
-MAX_STIFFNESS = 1e15
-#: Each joint weight, N m s/rad.
-MAX_WEIGHT = 1e12
+MIN_STIFFNESS, MAX_STIFFNESS = 1.0, 1e15
+#: Each joint weight that is not 0, N m s/rad.
+MIN_WEIGHT, MAX_WEIGHT = 1e-12, 1e12
 #: A weight that is not 0 is at least this fraction of the largest (give 0 for none).
 MIN_WEIGHT_FRACTION = 1e-9
 #: r_a / r_b, H / r_b, L / r_b and |h| / r_b at most this, r_a / r_b, H / r_b and L / r_b at least its inverse.
 MAX_LENGTH_RATIO = 1e3
 #: Each principal moment over m r_b^2 (a radius of gyration over r_b, squared) within [1/this, this].
-MAX_INERTIA_RATIO = 1e6
+MAX_INERTIA_RATIO = 1e12
 #: sin(pi/p - alpha - beta) at least this: nearer, K is numerically singular (struts in vertical planes).
 MIN_PLANAR_SINE = 1e-6
 
 
 class Geometry(BaseModel):
     model_config = _FIELD
-    r_b: float = Field(gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="lower joint circle radius, m")
-    r_a: float | None = Field(None, gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="upper joint circle radius, m")
+    r_b: float = Field(ge=MIN_LENGTH, le=MAX_LENGTH, allow_inf_nan=False, description="lower joint circle radius, m")
+    r_a: float | None = Field(None, ge=MIN_LENGTH, le=MAX_LENGTH, allow_inf_nan=False, description="upper joint circle radius, m")
     n: float | None = Field(None, gt=0, le=MAX_LENGTH_RATIO, allow_inf_nan=False, description="radius ratio r_a / r_b")
     alpha: float = Field(ge=0, allow_inf_nan=False, description="half central angle of the upper joint pairs, rad")
     beta: float = Field(ge=0, allow_inf_nan=False, description="half central angle of the lower joint pairs, rad")
     h: float = Field(ge=-MAX_LENGTH, le=MAX_LENGTH, allow_inf_nan=False,
                      description="payload COG height above the upper joint plane, m")
     constraint: Literal["fixed_H", "fixed_L"] = Field(description="fixed_H (option a) or fixed_L (option b)")
-    L: float | None = Field(None, gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="strut length, m (fixed_L)")
-    H: float | None = Field(None, gt=0, le=MAX_LENGTH, allow_inf_nan=False, description="joint-plane height, m (fixed_H)")
+    L: float | None = Field(None, ge=MIN_LENGTH, le=MAX_LENGTH, allow_inf_nan=False, description="strut length, m (fixed_L)")
+    H: float | None = Field(None, ge=MIN_LENGTH, le=MAX_LENGTH, allow_inf_nan=False, description="joint-plane height, m (fixed_H)")
 
     @property
     def held(self) -> Literal["H", "L"]:
@@ -81,7 +81,7 @@ class Geometry(BaseModel):
 
 class Payload(BaseModel):
     model_config = _FIELD
-    mass: float = Field(gt=0, le=MAX_MASS, allow_inf_nan=False, description="payload mass, kg")
+    mass: float = Field(ge=MIN_MASS, le=MAX_MASS, allow_inf_nan=False, description="payload mass, kg")
     inertia: list[float] = Field(min_length=3, max_length=3, description="Ixx, Iyy, Izz about the COG, kg m^2")
 
     @field_validator("inertia")
@@ -106,8 +106,9 @@ class Damping(BaseModel):
     @classmethod
     def _finite(cls, value):
         for i, v in enumerate(value):
-            if v is not None and not (math.isfinite(v) and 0 <= v <= MAX_WEIGHT):
-                raise ValueError(f"w{i + 1} must be a finite number from 0 to {MAX_WEIGHT:g}, got {shorten(v, 30)}")
+            if v is not None and not (math.isfinite(v) and (v == 0 or MIN_WEIGHT <= v <= MAX_WEIGHT)):
+                raise ValueError(f"w{i + 1} must be 0 or a number from {MIN_WEIGHT:g} to {MAX_WEIGHT:g}, "
+                                 f"got {shorten(v, 30)}")
         largest = max((v for v in value if v is not None), default=0.0)
         for i, v in enumerate(value):
             if v and v < MIN_WEIGHT_FRACTION * largest:
@@ -118,7 +119,7 @@ class Damping(BaseModel):
 
 class Legs(BaseModel):
     model_config = _FIELD
-    stiffness: float | None = Field(None, gt=0, le=MAX_STIFFNESS, allow_inf_nan=False,
+    stiffness: float | None = Field(None, ge=MIN_STIFFNESS, le=MAX_STIFFNESS, allow_inf_nan=False,
                                     description="axial leg stiffness k, N/m")
 
 
