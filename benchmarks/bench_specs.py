@@ -1,27 +1,34 @@
-"""Speed of the step (e) evaluation: one design (what the optimiser calls in its loop) and a batch.
+"""Speed of the step (e) evaluation against the straightforward implementation it replaced.
 
-Run: python benchmarks/bench_specs.py [BATCH]
+Run: python benchmarks/bench_specs.py [BATCH ...]   (default batches 256 1024)
 
-Prints the median time of one full spec evaluation of each bundled config (workspace volume with its
-error estimate, excursions, samples, indices, clearance) and the time per design of a random batch.
+Prints, side by side in one run, the median time per design of the full spec evaluation (workspace
+volume with its error estimate, excursions, samples, indices, strut clearance) by the reference
+(tests/reference_specs.py, the implementation before issue 11) and by sspm_cli.specs: one design (each
+bundled config) and random batches; then the speed-up and the largest relative difference of any value
+or pose between the two.
 """
 
 from __future__ import annotations
 
+import pathlib
 import statistics
 import sys
 import time
 
 import numpy as np
 
-from sspm_cli.config import load_config
-from sspm_cli.design import make_design
-from sspm_cli.spec_report import config_specs
-from sspm_cli.specs import evaluate_specs
-from sspm_cli.workspace import motion_limits
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+
+import reference_specs  # noqa: E402
+from sspm_cli.config import design_from_config, load_config  # noqa: E402
+from sspm_cli.design import make_design  # noqa: E402
+from sspm_cli.spec_report import config_limits  # noqa: E402
+from sspm_cli.specs import evaluate_specs  # noqa: E402
+from sspm_cli.workspace import motion_limits  # noqa: E402
 
 
-def median_time(function, repeats: int = 20) -> float:
+def median_time(function, repeats: int) -> float:
     function()
     times = []
     for _ in range(repeats):
@@ -31,19 +38,37 @@ def median_time(function, repeats: int = 20) -> float:
     return statistics.median(times)
 
 
+def random_batch(size: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    design = make_design(3, r_a=rng.uniform(0.4, 1.5, size), r_b=rng.uniform(0.8, 1.6, size),
+                         alpha=rng.uniform(0.05, 0.4, size), beta=rng.uniform(0.05, 0.4, size),
+                         h=rng.uniform(-0.5, 0.5, size), mass=500.0, Ixx=60.0, Iyy=60.0, Izz=90.0,
+                         weights=np.ones(5), constraint="fixed_H", H=rng.uniform(1.0, 2.5, size))
+    return design, motion_limits(design, 0.17 * design.L, 0.6), 0.1
+
+
+def compare(label: str, design, limits, diameter, characteristic_length=None, repeats: int = 5) -> float:
+    kwargs = dict(strut_diameter=diameter, characteristic_length=characteristic_length)
+    ref = median_time(lambda: reference_specs.evaluate_specs(design, limits, **kwargs), max(1, repeats // 2))
+    new = median_time(lambda: evaluate_specs(design, limits, **kwargs), repeats)
+    gaps = reference_specs.differences(evaluate_specs(design, limits, **kwargs),
+                                       reference_specs.evaluate_specs(design, limits, **kwargs))
+    key = max(gaps, key=gaps.get)
+    per = 1e3 / design.size
+    print(f"{label:<16} {ref * per:9.3f} {new * per:9.3f} {ref / new:8.1f}x   {gaps[key]:.1e} ({key})")
+    return gaps[key]
+
+
 def main() -> None:
-    batch = int(sys.argv[1]) if len(sys.argv) > 1 else 50
+    batches = [int(x) for x in sys.argv[1:]] or [256, 1024]
+    print(f"{'ms per design':<16} {'reference':>9} {'new':>9} {'speed-up':>9}   largest relative difference")
     for name in ("case_a", "case_b", "simona"):
         config = load_config(name)
-        print(f"{name}: one design {1e3 * median_time(lambda: config_specs(config)):.1f} ms")
-    rng = np.random.default_rng(0)
-    design = make_design(3, r_a=rng.uniform(0.4, 1.5, batch), r_b=rng.uniform(0.8, 1.6, batch),
-                         alpha=rng.uniform(0.05, 0.4, batch), beta=rng.uniform(0.05, 0.4, batch),
-                         h=rng.uniform(-0.5, 0.5, batch), mass=500.0, Ixx=60.0, Iyy=60.0, Izz=90.0,
-                         weights=np.ones(5), constraint="fixed_H", H=rng.uniform(1.0, 2.5, batch))
-    limits = motion_limits(design, 0.17 * design.L, 0.6)
-    seconds = median_time(lambda: evaluate_specs(design, limits, strut_diameter=0.1), repeats=3)
-    print(f"batch of {batch}: {1e3 * seconds / batch:.1f} ms per design")
+        design = design_from_config(config)
+        compare(f"{name} (one)", design, config_limits(config, design), config.limits.strut_diameter,
+                config.limits.characteristic_length, repeats=21)
+    for size in batches:
+        compare(f"batch of {size}", *random_batch(size), repeats=5 if size <= 256 else 3)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ import pytest
 from scipy.linalg import eigh
 from scipy.optimize import minimize
 
+import reference_specs
 from conftest import config_design, random_designs, run_sspm
 from rich.console import Console
 from sspm_cli.config import ConfigError, Specs, load_config
@@ -17,7 +18,7 @@ from sspm_cli.geometry import joint_points
 from sspm_cli.kinematics import rotation_matrix, strut_lengths
 from sspm_cli.matrices import mass_matrix, stiffness_unit, strut_jacobian
 from sspm_cli.segments import segment_distance
-from sspm_cli.spec_report import config_specs, specs_report
+from sspm_cli.spec_report import config_limits, config_specs, specs_report
 from sspm_cli.specs import (QUANTITIES, QUANTITY, evaluate_specs, frequency_spread, homogenised, pose_jacobian,
                             singular_values, strut_distances, strut_pairs)
 from sspm_cli.tables import specs_table
@@ -356,3 +357,39 @@ def test_bundled_designs_meet_their_bundled_specs(name):
     report = specs_report(config)
     assert report["specs_summary"]["passed"], report["specs_summary"]["failed"]
     assert report["specs_summary"]["star_shaped"]
+
+
+# ---------------------------------------------------------------------------------------------
+# the fast evaluation against the straightforward one it replaced (issue 11, item 5)
+
+def assert_as_reference(new, ref, tolerance=1e-9):
+    gaps = reference_specs.differences(new, ref)
+    worst = {key: value for key, value in gaps.items() if not value <= tolerance}
+    assert not worst, worst
+    for name in ref.values:  # NaN in the same places
+        np.testing.assert_array_equal(np.isnan(new.values[name]), np.isnan(ref.values[name]), err_msg=name)
+
+
+@pytest.mark.parametrize("name", ["case_a", "case_b", "simona"])
+def test_bundled_configs_evaluate_as_the_reference(name):
+    """Every value, pose, cause and underlying result of a bundled config equals the reference
+    implementation's to 1e-9 relative (causes exactly)."""
+    config = load_config(name)
+    design = config_design(name)
+    new = config_specs(config, design)
+    ref = reference_specs.evaluate_specs(design, config_limits(config, design), config.specs.required(),
+                                         strut_diameter=config.limits.strut_diameter,
+                                         characteristic_length=config.limits.characteristic_length)
+    assert_as_reference(new, ref)
+
+
+def test_varied_batches_evaluate_as_the_reference():
+    """72 random designs of p = 3, 4, 5, with and without a joint limit, some without geometry and some
+    with the neutral length outside the stroke: the same numbers (NaN in the same places), poses and
+    causes as the reference, to 1e-9 relative."""
+    rng = np.random.default_rng(11)
+    for design, limits, diameter in reference_specs.varied_batches(rng):
+        new = evaluate_specs(design, limits, strut_diameter=diameter)
+        ref = reference_specs.evaluate_specs(design, limits, strut_diameter=diameter)
+        assert np.any(~design.exists) and np.any(np.isfinite(ref.values["strut_clearance"]))
+        assert_as_reference(new, ref)
