@@ -16,17 +16,14 @@ import numpy as np
 
 
 def _dot(u, v):
-    return np.einsum("...i,...i->...", u, v)
+    """``u . v`` of component tuples, summed as ``(u0 v0 + u2 v2) + u1 v1`` (the order of numpy's einsum)."""
+    return (u[0] * v[0] + u[2] * v[2]) + u[1] * v[1]
 
 
-def segment_distance(p1, q1, p2, q2):
-    """Distance (...) between segments ``[p1, q1]`` and ``[p2, q2]`` (each (..., 3), broadcast together),
-    and the parameters ``s``, ``t`` (...) of the closest points ``p1 + s (q1 - p1)``, ``p2 + t (q2 - p2)``.
-    """
-    p1, q1, p2, q2 = (np.asarray(x, dtype=float) for x in (p1, q1, p2, q2))
-    d1 = q1 - p1
-    d2 = q2 - p2
-    r = p1 - p2
+def segment_candidates(d1, d2, r):
+    """The five candidate closest-point pairs of segments with directions ``d1 = q1 - p1``,
+    ``d2 = q2 - p2`` and offset ``r = p1 - p2`` (component tuples, each (...)): their distances, ``s``
+    and ``t``, each (5, ...): the clamped common perpendicular, then the edges s = 0, s = 1, t = 0, t = 1."""
     a = _dot(d1, d1)
     e = _dot(d2, d2)
     b = _dot(d1, d2)
@@ -36,10 +33,52 @@ def segment_distance(p1, q1, p2, q2):
     with np.errstate(divide="ignore", invalid="ignore"):
         # the common perpendicular (clamped into the square: any point of the square is a candidate)
         s_line = np.where(denom > 0, np.clip((b * f - c * e) / np.where(denom > 0, denom, 1.0), 0.0, 1.0), 0.0)
-    t_line = np.clip((b * s_line + f) / e, 0.0, 1.0)
-    # the edges s = 0, s = 1, t = 0, t = 1: the clamped projections
-    s = np.stack([s_line, np.zeros_like(a), np.ones_like(a), np.clip(-c / a, 0.0, 1.0), np.clip((b - c) / a, 0.0, 1.0)])
-    t = np.stack([t_line, np.clip(f / e, 0.0, 1.0), np.clip((b + f) / e, 0.0, 1.0), np.zeros_like(a), np.ones_like(a)])
-    distance = np.linalg.norm(r + s[..., None] * d1 - t[..., None] * d2, axis=-1)
+        t_line = np.clip((b * s_line + f) / e, 0.0, 1.0)
+        # the edges s = 0, s = 1, t = 0, t = 1: the clamped projections
+        zero, one = np.zeros_like(a), np.ones_like(a)
+        s = np.stack([s_line, zero, one, np.clip(-c / a, 0.0, 1.0), np.clip((b - c) / a, 0.0, 1.0)])
+        t = np.stack([t_line, np.clip(f / e, 0.0, 1.0), np.clip((b + f) / e, 0.0, 1.0), zero, one])
+    square = 0.0
+    for k in range(3):
+        gap = r[k] + s * d1[k] - t * d2[k]
+        square = square + gap * gap
+    return np.sqrt(square), s, t
+
+
+def segment_distance(p1, q1, p2, q2):
+    """Distance (...) between segments ``[p1, q1]`` and ``[p2, q2]`` (each (..., 3), broadcast together),
+    and the parameters ``s``, ``t`` (...) of the closest points ``p1 + s (q1 - p1)``, ``p2 + t (q2 - p2)``.
+    """
+    p1, q1, p2, q2 = (np.asarray(x, dtype=float) for x in (p1, q1, p2, q2))
+    d1, d2, r = (tuple(x[..., k] for k in range(3)) for x in (q1 - p1, q2 - p2, p1 - p2))
+    distance, s, t = segment_candidates(d1, d2, r)
     best = np.argmin(distance, axis=0)[None]
     return tuple(np.take_along_axis(x, best, axis=0)[0] for x in (distance, s, t))
+
+
+def segment_distance_components(d1, d2, r, a, e):
+    """The same distance for component-major inputs, by one clamped candidate instead of five (the
+    closed form of Ericson 5.1.9: the perpendicular's ``s`` clamped, ``t`` from it, and where ``t``
+    leaves ``[0, 1]`` it is clamped and ``s`` re-projected).  ``d1``, ``d2``, ``r``: tuples of the
+    three components of ``q1 - p1``, ``q2 - p2``, ``p1 - p2``; ``a = |d1|^2``, ``e = |d2|^2``.
+
+    Equal to :func:`segment_distance` up to round-off; a third of its arithmetic, for screening many
+    segment pairs (the strut clearance takes its exact minimum from :func:`segment_distance`).
+    """
+    b = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]
+    c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2]
+    f = d2[0] * r[0] + d2[1] * r[1] + d2[2] * r[2]
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 0, (b * f - c * e) / denom, 0.0)
+        np.clip(s, 0.0, 1.0, out=s)
+        t = (b * s + f) / e
+        s = np.where(t < 0, -c / a, np.where(t > 1, (b - c) / a, s))
+    np.clip(s, 0.0, 1.0, out=s)
+    np.clip(t, 0.0, 1.0, out=t)
+    gap = r[0] + s * d1[0] - t * d2[0]
+    square = gap * gap
+    for k in (1, 2):
+        gap = r[k] + s * d1[k] - t * d2[k]
+        square += gap * gap
+    return np.sqrt(square, out=square)

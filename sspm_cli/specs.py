@@ -31,10 +31,11 @@ import numpy as np
 
 from .design import Design
 from .geometry import joint_points
-from .kinematics import pose_points
+from .kinematics import pose_points, rotation_matrix
+from .joints import cross_components
 from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
-from .segments import segment_distance
+from .segments import segment_candidates, segment_distance, segment_distance_components
 from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, MotionLimits, binding_limit,
                         design_ray_limits, excursions, neutral_within, pose_from_vector, radial_rule,
                         sphere_rule, translation_workspace)
@@ -193,6 +194,172 @@ def workspace_samples(design: Design, limits: MotionLimits, excursion_result=Non
 
 
 # ---------------------------------------------------------------------------------------------
+# indices over the samples, batched
+
+#: The fast estimates (eigenvalues of ``J_h^T J_h``, one-candidate segment distances) only choose the
+#: candidates: the minima reported are the SVD's and :func:`segment_distance`'s at every sample within
+#: this relative margin of the smallest estimate, and the first of the smallest wins, so values, poses and
+#: ties are those of a full evaluation by those two.
+CANDIDATE_MARGIN = 1e-7
+#: Where ``lambda_min / lambda_max`` of ``J_h^T J_h`` is below this (``cond(J_h)`` above ~300), its
+#: eigenvalues would lose more than ~1e-10 of ``sigma_min``'s relative accuracy: such samples take the SVD.
+ILL_CONDITIONED = 1e-5
+
+
+def _first_minimum(estimate, exact, margin: float, absolute=0.0):
+    """Per design, the first index (over axis 0 of ``estimate`` (Q, N)) of the smallest exact value, and
+    that value.  ``estimate`` is within ``margin`` (relative, plus ``absolute`` (N,)) of the exact values;
+    ``exact(q, n)`` gives them at index arrays.  Where a design's estimates hold NaN (or are all inf),
+    its first NaN (first inf) is taken, as :func:`numpy.argmin` would."""
+    columns = np.arange(estimate.shape[1])
+    first = np.argmin(estimate, axis=0)
+    low = estimate[first, columns]
+    index, value = first.copy(), np.full(estimate.shape[1], np.nan)
+    finite = np.isfinite(low)
+    with np.errstate(invalid="ignore"):
+        bound = np.where(finite, low + margin * np.abs(low) + absolute, -np.inf)
+        q, k = np.nonzero(estimate <= bound)
+    if q.size:
+        exact_value = exact(q, k)
+        order = np.lexsort((q, exact_value, k))
+        keep = order[np.unique(k[order], return_index=True)[1]]
+        index[k[keep]], value[k[keep]] = q[keep], exact_value[keep]
+    value[~finite] = low[~finite]
+    return index, value
+
+
+def _upper_joints(a, c, R):
+    """The upper joints ``c + R a`` (eq. A1) at sample poses, component-major: 3 arrays (Q, N, 2p) for ``c``
+    (Q, N, 3) and ``R`` (Q, N, 3, 3) (the arithmetic of :func:`~sspm_cli.kinematics.pose_points`)."""
+    return tuple(c[..., k, None] + (R[..., k, 0, None] * a[..., 0] + R[..., k, 1, None] * a[..., 1]
+                                    + R[..., k, 2, None] * a[..., 2]) for k in range(3))
+
+
+def _sample_jacobian(design: Design, samples: WorkspaceSamples, characteristic_length, q, k):
+    """``J_h`` (K, 2p, 6) at samples ``q`` of designs ``k`` (index arrays), as :func:`pose_jacobian`."""
+    c, R = pose_from_vector(samples.pose[q, k])
+    return homogenised(pose_jacobian(design.take(k), c, R), characteristic_length[k])
+
+
+def sample_indices(design: Design, samples: WorkspaceSamples, characteristic_length, strut_diameter=None) -> dict:
+    """Global conditioning index, singularity margin and (with ``strut_diameter``) strut clearance over the
+    samples: name -> (value (N,), pose (N, 6), cause).
+
+    The singular values of ``J_h`` at every sample come from the eigenvalues of ``J_h^T J_h``
+    (``sigma^2``), the SVD where that is ill-conditioned and at the candidates of each minimum
+    (:data:`CANDIDATE_MARGIN`).  Strut distances: every pair of neighbouring struts (sharing a joint pair)
+    by :func:`segment_distance_components`; any other pair only where its lower bound, the neutral
+    distance less the two upper joints' displacements, does not rule it out.
+    """
+    L_c = np.asarray(characteristic_length, dtype=float)
+    a, b = joint_points(design)
+    pose = samples.pose
+    rotated = np.nonzero(np.any(pose[..., 3:] != 0.0, axis=(1, 2)))[0]
+    upper = tuple(pose[..., k, None] + a[..., k] for k in range(3))       # R = I
+    if rotated.size:
+        moved = _upper_joints(a, pose[rotated, :, :3], rotation_matrix(pose[rotated, :, 3:]))
+        for k in range(3):
+            upper[k][rotated] = moved[k]
+    strut = tuple(upper[k] - b[..., k] for k in range(3))
+    length_sq = strut[0] * strut[0] + strut[1] * strut[1] + strut[2] * strut[2]
+    length = np.sqrt(length_sq)
+    n = tuple(x / length for x in strut)
+    arm = tuple(upper[k] - pose[..., k, None] for k in range(3))
+    scale = (1.0 / L_c)[:, None]
+    jacobian = np.stack(n + tuple(x * scale for x in cross_components(arm, n)), axis=-1)  # (Q, N, 2p, 6)
+    finite = np.all(np.isfinite(jacobian), axis=(-2, -1))
+    gram = np.matmul(np.swapaxes(jacobian, -1, -2), jacobian)
+    gram[~finite] = 0.0
+    lam = np.linalg.eigvalsh(gram)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sigma_min = np.where(finite, np.sqrt(np.maximum(lam[..., 0], 0.0)), np.nan)
+        sigma_max = np.where(finite, np.sqrt(lam[..., -1]), np.nan)
+        inverse_cond = sigma_min / sigma_max
+        ill = np.nonzero(finite & ~(lam[..., 0] >= ILL_CONDITIONED * lam[..., -1]))
+    if ill[0].size:
+        sigma = singular_values(_sample_jacobian(design, samples, L_c, *ill))
+        sigma_min[ill] = sigma[:, -1]
+        inverse_cond[ill] = 1.0 / condition_number(sigma)
+
+    def exact_sigma(q, k):
+        return singular_values(_sample_jacobian(design, samples, L_c, q, k))
+
+    out = {}
+    weighted = samples.weight > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        gci = np.sum(samples.weight * inverse_cond, axis=0) / np.sum(samples.weight, axis=0)
+    worst, _ = _first_minimum(np.where(weighted, inverse_cond, np.inf),
+                              lambda q, k: 1.0 / condition_number(exact_sigma(q, k)), CANDIDATE_MARGIN)
+    out["global_conditioning"] = (gci, _take(pose, worst), {"text": "largest cond"})
+    lowest, margin = _first_minimum(sigma_min, lambda q, k: exact_sigma(q, k)[:, -1], CANDIDATE_MARGIN)
+    out["singularity_margin"] = (margin, _take(pose, lowest), {"text": "smallest sigma_min"})
+    if strut_diameter is not None:
+        where, closest, pair = _closest_struts(design, samples, a, b, upper, strut, length_sq)
+        i, j = strut_pairs(design.struts)
+        out["strut_clearance"] = (closest - strut_diameter, _take(pose, where),
+                                  {"pair": np.stack([i[pair], j[pair]], axis=-1)})
+    return out
+
+
+def neighbour_pairs(p: int):
+    """(2p,) indices into :func:`strut_pairs` of the struts that share a joint pair: ``2k, 2k+1`` (the upper
+    pair at azimuth 2 pi k / p) and ``2k, 2k+3`` (mod 2p; the lower pair at (2k+1) pi / p)."""
+    i, j = strut_pairs(2 * p)
+    k = 2 * np.arange(p)
+    lookup = {(x, y): m for m, (x, y) in enumerate(zip(i.tolist(), j.tolist()))}
+    wanted = [tuple(sorted((int(x), int(y)))) for x, y in zip(np.r_[k, k], np.r_[k + 1, (k + 3) % (2 * p)])]
+    return np.array([lookup[w] for w in wanted])
+
+
+def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, strut, length_sq):
+    """Per design, the sample index, distance and pair index of the closest two strut centre lines over
+    the samples (the first of the smallest in sample then pair order, as one array of all distances gives)."""
+    Q, N = samples.pose.shape[:2]
+    i, j = strut_pairs(design.struts)
+    P = i.size
+    estimate = np.full((Q, P, N), np.inf)
+    r = tuple(b[..., k][:, i] - b[..., k][:, j] for k in range(3))                  # (N, P)
+
+    def screen(q, k, pairs):
+        """One-candidate distances of strut pairs ``pairs`` at samples ``q`` of designs ``k`` (broadcast)."""
+        return segment_distance_components(tuple(x[q, k, i[pairs]] for x in strut),
+                                           tuple(x[q, k, j[pairs]] for x in strut),
+                                           tuple(x[k, pairs] for x in r), length_sq[q, k, i[pairs]],
+                                           length_sq[q, k, j[pairs]])
+
+    near = neighbour_pairs(design.p)
+    every_q, every_k = np.arange(Q)[:, None, None], np.arange(N)[None, :, None]
+    estimate[:, near] = np.moveaxis(screen(every_q, every_k, near[None, None, :]), -1, 1)
+    scale = design.L
+    absolute = 1e-10 * np.where(np.isfinite(scale), scale, 0.0)
+    with np.errstate(invalid="ignore"):
+        bound = np.min(estimate[:, near], axis=(0, 1))
+        bound = bound + CANDIDATE_MARGIN * np.abs(bound) + absolute                     # (N,)
+    others = np.setdiff1d(np.arange(P), near)
+    if others.size:
+        neutral = segment_distance(b[:, i[others]], a[:, i[others]], b[:, j[others]], a[:, j[others]])[0]
+        shift = np.sqrt(sum((upper[k] - a[..., k]) ** 2 for k in range(3)))              # (Q, N, 2p)
+        with np.errstate(invalid="ignore"):
+            possible = ~(neutral - shift[..., i[others]] - shift[..., j[others]] > bound[:, None])
+        q, k, m = np.nonzero(possible)
+        if q.size:
+            estimate[q, others[m], k] = screen(q, k, others[m])
+    # NaN geometry: the first entry, as argmin over all distances gives
+    nan = np.nonzero(~np.all(np.isfinite(b), axis=(1, 2)))[0]
+    estimate[:, :, nan] = np.nan
+
+    def exact(flat, k):
+        q, pairs = np.divmod(flat, P)
+        distance = segment_candidates(tuple(x[q, k, i[pairs]] for x in strut), tuple(x[q, k, j[pairs]] for x in strut),
+                                      tuple(x[k, pairs] for x in r))[0]
+        return np.min(distance, axis=0)
+
+    flat, closest = _first_minimum(estimate.reshape(Q * P, N), exact, CANDIDATE_MARGIN, absolute)
+    where, pair = np.divmod(flat, P)
+    return where, closest, pair
+
+
+# ---------------------------------------------------------------------------------------------
 # the evaluation
 
 @dataclass(frozen=True)
@@ -321,30 +488,12 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
             causes[name] = {"strut": binding["strut"][k], "limit": binding["limit"][k], "unlimited": free}
         # indices over the workspace samples
         samples = workspace_samples(design, limits, excursion_result, sample_polar, sample_radial)
-        c, R = pose_from_vector(samples.pose)
-        sigma = singular_values(homogenised(pose_jacobian(design, c, R), L_c))    # (Q, N, 6)
-        inverse_cond = 1.0 / condition_number(sigma)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            gci = np.sum(samples.weight * inverse_cond, axis=0) / np.sum(samples.weight, axis=0)
-        worst = np.argmin(np.where(samples.weight > 0, inverse_cond, np.inf), axis=0)
-        values["global_conditioning"], poses["global_conditioning"] = gci, _take(samples.pose, worst)
-        causes["global_conditioning"] = {"text": "largest cond"}
-        lowest = np.argmin(sigma[..., -1], axis=0)
-        values["singularity_margin"] = _take(sigma[..., -1], lowest)
-        poses["singularity_margin"], causes["singularity_margin"] = _take(samples.pose, lowest), {"text": "smallest sigma_min"}
+        found = sample_indices(design, samples, L_c, strut_diameter)
+        for name, (value, pose, cause) in found.items():
+            values[name], poses[name], causes[name] = value, pose, cause
         if strut_diameter is None:
             values["strut_clearance"], poses["strut_clearance"] = np.full(n, np.nan), np.full((n, 6), np.nan)
             missing["strut_clearance"] = ("strut_diameter",)
-        else:
-            distance = strut_distances(design, c, R)                             # (Q, N, pairs)
-            pair = np.argmin(distance, axis=-1)
-            closest = np.take_along_axis(distance, pair[..., None], -1)[..., 0]  # (Q, N)
-            where = np.argmin(closest, axis=0)
-            i, j = strut_pairs(design.struts)
-            best = _take(pair, where)
-            values["strut_clearance"] = _take(closest, where) - strut_diameter
-            poses["strut_clearance"] = _take(samples.pose, where)
-            causes["strut_clearance"] = {"pair": np.stack([i[best], j[best]], axis=-1)}
         for name in ("global_conditioning", "singularity_margin", "strut_clearance"):
             values[name] = np.where(ok, values[name], np.nan)
     return SpecEvaluation(values=values, poses=poses, causes=causes, required=required,
