@@ -302,17 +302,84 @@ class TranslationWorkspace:
     directions: int
 
 
-def _volumes(design: Design, limits: MotionLimits, polar: int):
+#: Designs per block of the volume's ray arrays (blocks that stay in cache).
+RAY_BLOCK = 8
+
+
+def _cone_exit(s, length, tan_gamma):
+    """The cone crossing of :func:`ray_limits` for ``s = d . u`` and strut lengths ``length``."""
+    u_par = s / length
+    slope = np.sqrt(np.maximum(1.0 - u_par * u_par, 0.0)) - tan_gamma * u_par
+    with np.errstate(divide="ignore"):
+        return np.where(slope > 0, length * tan_gamma / np.where(slope > 0, slope, 1.0), np.inf)
+
+
+def ray_reach(design: Design, limits: MotionLimits, u, measure: bool = True):
+    """``r*(u)`` (N, K) of :func:`design_ray_limits` and (with ``measure``) :meth:`RayLimits.measure`,
+    computed block by block without keeping the per-strut crossings.
+
+    The same closed forms, with the too-long root always in its product form ``q / (s + root)`` (its
+    cancellation for ``s < 0`` costs ``~eps L / stroke``), and the joint cone only for designs where it
+    can bind: it never binds before ``L sin(joint_angle)``, the distance from a neutral strut's tip to its
+    cone.
+    """
+    d = neutral_strut_vectors(design)
+    u = np.asarray(u, dtype=float)
+    reach = np.zeros((design.size, len(u)))
+    out = np.zeros_like(reach) if measure else None
+    valid = np.nonzero(neutral_within(design, limits))[0]
+    gamma = limits.joint_angle
+    for start in range(0, valid.size, RAY_BLOCK):
+        rows = valid[start:start + RAY_BLOCK]
+        s = np.matmul(d[rows], u.T)                                            # (n, m, K)
+        length_sq = np.sum(d[rows] * d[rows], axis=-1)[:, :, None]
+        q = limits.stroke_max[rows, None, None] ** 2 - length_sq
+        p = length_sq - limits.stroke_min[rows, None, None] ** 2
+        square = s * s
+        too_long = square + q
+        np.sqrt(too_long, out=too_long)
+        too_long += s
+        np.divide(q, too_long, out=too_long)
+        disc = square - p
+        gap = (disc > 0) & (s < 0)
+        np.sqrt(np.where(gap, disc, 0.0), out=disc)
+        short_to = disc - s                                                     # where gap
+        short_from = np.where(gap, p / short_to, np.inf)
+        first = np.minimum(too_long, short_from)
+        block = np.min(first, axis=1)
+        end = np.min(too_long, axis=1)
+        if gamma is not None:
+            length = np.sqrt(length_sq)
+            # only designs whose reach without the cone exceeds L sin(gamma) anywhere can meet it
+            cone_binds = np.nonzero(np.max(np.maximum(block, end), axis=-1)
+                                    >= (1.0 - 1e-12) * np.min(length[:, :, 0], axis=-1) * np.sin(gamma))[0]
+            if cone_binds.size:
+                cone = _cone_exit(s[cone_binds], length[cone_binds], np.tan(gamma))
+                block[cone_binds] = np.minimum(block[cone_binds], np.min(cone, axis=1))
+                end[cone_binds] = np.minimum(end[cone_binds], np.min(cone, axis=1))
+        reach[rows] = block
+        if measure:
+            result = block**3 / 3.0
+            short_to[~gap] = np.inf
+            again = np.nonzero(np.any(short_to < end[:, None, :], axis=1))
+            if again[0].size:
+                result[again] = _gapped_measure(end[again], np.moveaxis(short_from, 1, 2)[again],
+                                                np.moveaxis(short_to, 1, 2)[again])
+            out[rows] = result
+    return reach, out
+
+
+def _volumes(design: Design, limits: MotionLimits, polar: int, measure: bool = True):
     u, w = sphere_rule(polar, design.p)
-    rays = design_ray_limits(design, limits, u)
-    return u, w, rays.reach, rays.measure()
+    reach, whole = ray_reach(design, limits, u, measure)
+    return u, w, reach, whole
 
 
 def translation_workspace(design: Design, limits: MotionLimits, polar: int = VOLUME_POLAR) -> TranslationWorkspace:
     """Volume of the constant-orientation translational workspace: the exact radial integral on each
     ray of the sphere rule of :func:`sphere_rule` (see the module docstring)."""
     u, w, reach, measure = _volumes(design, limits, polar)
-    _, w_coarse, reach_coarse, _ = _volumes(design, limits, max(polar // 2, 2))
+    _, w_coarse, reach_coarse, _ = _volumes(design, limits, max(polar // 2, 2), measure=False)
     radial = reach**3 / 3.0
     volume = radial @ w
     beyond = measure - radial  # >= 0: feasible pieces of a ray after its first exit
