@@ -35,7 +35,7 @@ from scipy.special import roots_jacobi, roots_legendre
 
 from .design import Design
 from .geometry import joint_points
-from .kinematics import joint_deflections, rotation_matrix, strut_lengths
+from .kinematics import joint_deflections, neutral_frames, rotation_matrix, strut_lengths
 
 #: Single-axis motions of a data sheet, in pose-coordinate order.
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -120,25 +120,52 @@ def first_exit(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 1
     exit is refined ``rounds`` times by ``split``-fold subdivision of its bracket, so the result is
     within ``upper / (scan * split**rounds)`` of the exit (an exit and re-entry between two scan points
     is not seen).  Returns ``(t, exited)``: ``t`` P (``upper`` where the path never leaves) and
-    ``exited`` P.
+    ``exited`` P.  (:func:`first_exits` with ``feasible`` evaluated on every path.)
     """
     upper = np.asarray(upper, dtype=float)
+
+    def on_paths(t, paths):
+        full = np.zeros((t.shape[0], upper.size))
+        full[:, paths] = t
+        return feasible(full.reshape((-1,) + upper.shape)).reshape(t.shape[0], -1)[:, paths]
+
+    return first_exits(on_paths, upper, scan, rounds, split)
+
+
+def first_exits(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 16, block: int = 8):
+    """:func:`first_exit` evaluating only the paths that need it: ``feasible(t, paths)`` maps parameters
+    ``t`` (K, M) of the paths ``paths`` (M,) (flat indices into ``upper``) to booleans (K, M).
+
+    The scan goes ``block`` points at a time and drops each path at its first infeasible point (the
+    same first exit as scanning every point); only paths that exit are refined.
+    """
+    upper = np.asarray(upper, dtype=float)
+    flat = upper.ravel()
     steps = np.arange(1, scan + 1) / scan
-    t = upper * steps.reshape((-1,) + (1,) * upper.ndim)
-    inside = feasible(t)
-    exited = ~np.all(inside, axis=0)
-    first_out = np.argmin(inside, axis=0)  # the first False (0 where all are True: masked below)
-    width = upper / scan
-    low = np.where(exited, first_out * width, upper)
-    fractions = (np.arange(1, split) / split).reshape((-1,) + (1,) * upper.ndim)
+    first_out = np.full(flat.size, scan)
+    pending = np.arange(flat.size)
+    for start in range(0, scan, block):
+        if not pending.size:
+            break
+        inside = feasible(flat[pending] * steps[start:start + block, None], pending)
+        out = ~np.all(inside, axis=0)
+        first_out[pending[out]] = start + np.argmin(inside[:, out], axis=0)
+        pending = pending[~out]
+    exited = first_out < scan
+    width = flat / scan
+    low = np.where(exited, first_out * width, flat)
+    paths = np.nonzero(exited)[0]
+    fractions = (np.arange(1, split) / split)[:, None]
+    bracket, width = low[paths], width[paths]
     for _ in range(rounds):
         width = width / split
-        trial = low + fractions * width * split
-        inside = feasible(np.where(exited, trial, 0.0))
+        trial = bracket + fractions * width * split
+        inside = feasible(trial, paths)
         # the bracket's left end moves to the last trial point before the first infeasible one
         steps_inside = np.argmin(np.concatenate([inside, np.zeros_like(inside[:1])], axis=0), axis=0)
-        low = np.where(exited, low + steps_inside * width, upper)
-    return low, exited
+        bracket = bracket + steps_inside * width
+    low[paths] = bracket
+    return low.reshape(upper.shape), exited.reshape(upper.shape)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -428,22 +455,61 @@ class Excursions:
         return fractions[:, None, None, None] * self.reach[None, :, :, None] * EXCURSION_DIRECTIONS
 
 
+#: The rotation axes searched: +x, +y, -y, +z.  A rotation by ``-theta`` about x or z is the mirror image
+#: in the xz-plane of ``+theta`` (the mirror maps the rotation vector (rx, ry, rz) to (-rx, ry, -rz) and
+#: the machine to itself), so those two excursions are copied; ``-ry`` is its own mirror image.
+ROTATION_AXES = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+#: Rows of :data:`ROTATION_AXES` for +rx, +ry, +rz, -rx, -ry, -rz.
+ROTATION_ORDER = np.array([0, 1, 3, 0, 2, 3])
+
+
+def rotation_feasibility(design: Design, limits: MotionLimits, axes):
+    """``feasible(angle, paths)`` for :func:`first_exits`: whether rotating each design by ``angle`` about
+    an axis through the COG (``c = 0``) keeps every strut and joint within the limits.
+
+    Paths are flat indices into (axes, N).  The strut lengths ``|R a - b|`` (eq. A1) against the
+    stroke, and the joint deflections by their cosines: the lower ``n . n0 >= cos(joint_angle)``
+    and the upper ``n . (R n0) >= cos(joint_angle)`` with ``(R a - b) . (R n0) = a . n0 - b . (R n0)``
+    (the conditions of :func:`within_limits`, as cosines of angles below pi/2).
+    """
+    a, b = joint_points(design)
+    n0, _ = neutral_frames(design)
+    a_n0 = np.sum(a * n0, axis=-1)
+    N = design.size
+    cos_gamma = None if limits.joint_angle is None else np.cos(limits.joint_angle)
+
+    def feasible(angle, paths):
+        axis, k = np.divmod(paths, N)
+        R = rotation_matrix(angle[..., None] * axes[axis])[..., None, :, :]          # (K, M, 1, 3, 3)
+        ak, bk = a[k], b[k]
+        strut = [R[..., i, 0] * ak[..., 0] + R[..., i, 1] * ak[..., 1] + R[..., i, 2] * ak[..., 2] - bk[..., i]
+                 for i in range(3)]
+        length = np.sqrt(strut[0] * strut[0] + strut[1] * strut[1] + strut[2] * strut[2])   # (K, M, 2p)
+        ok = (length <= limits.stroke_max[k, None]) & (length >= limits.stroke_min[k, None])
+        if cos_gamma is not None:
+            nk = n0[k]
+            reach = cos_gamma * length
+            ok &= strut[0] * nk[..., 0] + strut[1] * nk[..., 1] + strut[2] * nk[..., 2] >= reach
+            turned = [R[..., i, 0] * nk[..., 0] + R[..., i, 1] * nk[..., 1] + R[..., i, 2] * nk[..., 2]
+                      for i in range(3)]
+            ok &= a_n0[k] - (bk[..., 0] * turned[0] + bk[..., 1] * turned[1] + bk[..., 2] * turned[2]) >= reach
+        return np.all(ok, axis=-1)
+
+    return feasible
+
+
 def excursions(design: Design, limits: MotionLimits, scan: int = 96, rounds: int = 5, split: int = 12) -> Excursions:
     """Single-axis excursions: translations by the closed form of :func:`ray_limits`; rotations about the
-    COG by :func:`first_exit` on the full inverse kinematics (resolution ``pi / (scan * split**rounds)``,
+    COG by :func:`first_exits` on the full inverse kinematics (resolution ``pi / (scan * split**rounds)``,
     1.3e-7 rad by default; the scan step pi / 96 = 0.033 rad only misses a limit that is crossed and
-    re-crossed within one step)."""
+    re-crossed within one step), the negative x and z rotations as mirror images of the positive ones."""
     translations = np.concatenate([np.eye(3), -np.eye(3)])
     reach_t = design_ray_limits(design, limits, translations).reach               # (N, 6): +x +y +z -x -y -z
-    axes = np.concatenate([np.eye(3), -np.eye(3)])                                 # (6, 3) rotation axes
-
-    def feasible(angle):  # angle (K, 6, N)
-        c, R = np.zeros(3), rotation_matrix(angle[..., None] * axes[:, None, :])
-        return within_limits(design, limits, c, R)
-
-    upper = np.full((6, design.size), MAX_ROTATION)
-    angle, exited = first_exit(feasible, upper, scan, rounds, split)
     ok = neutral_within(design, limits)
+    upper = np.full((len(ROTATION_AXES), design.size), MAX_ROTATION)
+    upper[:, ~ok] = 0.0                                                            # nothing to search
+    angle, exited = first_exits(rotation_feasibility(design, limits, ROTATION_AXES), upper, scan, rounds, split)
+    angle, exited = angle[ROTATION_ORDER], exited[ROTATION_ORDER] | ~ok
     reach_r = np.where(ok[:, None], angle.T, 0.0)                                  # (N, 6): +rx +ry +rz -rx ...
     reach = np.concatenate([reach_t[:, :3], reach_r[:, :3], reach_t[:, 3:], reach_r[:, 3:]], axis=-1)
     unlimited = np.concatenate([np.zeros((design.size, 3), bool), ~exited.T[:, :3] & ok[:, None],
