@@ -56,14 +56,15 @@ def segment_distance(p1, q1, p2, q2):
     return tuple(np.take_along_axis(x, best, axis=0)[0] for x in (distance, s, t))
 
 
-def segment_distance_components(d1, d2, r, a, e):
-    """The same distance for component-major inputs, by one clamped candidate instead of five (the
+def segment_distance_squared(d1, d2, r, a, e):
+    """The squared distance for component-major inputs, by one clamped candidate instead of five (the
     closed form of Ericson 5.1.9: the perpendicular's ``s`` clamped, ``t`` from it, and where ``t``
     leaves ``[0, 1]`` it is clamped and ``s`` re-projected).  ``d1``, ``d2``, ``r``: tuples of the
     three components of ``q1 - p1``, ``q2 - p2``, ``p1 - p2``; ``a = |d1|^2``, ``e = |d2|^2``.
 
-    Equal to :func:`segment_distance` up to round-off; a third of its arithmetic, for screening many
-    segment pairs (the strut clearance takes its exact minimum from :func:`segment_distance`).
+    The square of :func:`segment_distance` up to round-off (``~eps`` times the squared lengths); a third
+    of its arithmetic, for screening many segment pairs (the strut clearance takes its minimum from
+    :func:`segment_candidates`).
     """
     b = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]
     c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2]
@@ -81,4 +82,4 @@ def segment_distance_components(d1, d2, r, a, e):
     for k in (1, 2):
         gap = r[k] + s * d1[k] - t * d2[k]
         square += gap * gap
-    return np.sqrt(square, out=square)
+    return square

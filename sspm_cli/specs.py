@@ -35,7 +35,7 @@ from .kinematics import pose_points, rotation_matrix
 from .joints import cross_components
 from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
-from .segments import segment_candidates, segment_distance, segment_distance_components
+from .segments import segment_candidates, segment_distance, segment_distance_squared
 from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, MotionLimits, binding_limit,
                         design_ray_limits, excursions, neutral_within, pose_from_vector, radial_rule,
                         sphere_rule, translation_workspace)
@@ -248,7 +248,7 @@ def sample_indices(design: Design, samples: WorkspaceSamples, characteristic_len
     The singular values of ``J_h`` at every sample come from the eigenvalues of ``J_h^T J_h``
     (``sigma^2``), the SVD where that is ill-conditioned and at the candidates of each minimum
     (:data:`CANDIDATE_MARGIN`).  Strut distances: every pair of neighbouring struts (sharing a joint pair)
-    by :func:`segment_distance_components`; any other pair only where its lower bound, the neutral
+    by :func:`segment_distance_squared`; any other pair only where its lower bound, the neutral
     distance less the two upper joints' displacements, does not rule it out.
     """
     L_c = np.asarray(characteristic_length, dtype=float)
@@ -311,6 +311,11 @@ def neighbour_pairs(p: int):
     return np.array([lookup[w] for w in wanted])
 
 
+#: The one-candidate squared distances are within ``~eps`` of the squared lengths of the five-candidate
+#: ones: candidates of the clearance are within this of the smallest, times ``L^2``.
+SQUARED_MARGIN = 1e-12
+
+
 def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, strut, length_sq):
     """Per design, the sample index, distance and pair index of the closest two strut centre lines over
     the samples (the first of the smallest in sample then pair order, as one array of all distances gives)."""
@@ -319,34 +324,30 @@ def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, stru
     P = i.size
     estimate = np.full((Q, P, N), np.inf)
     r = tuple(b[..., k][:, i] - b[..., k][:, j] for k in range(3))                  # (N, P)
-
-    def screen(q, k, pairs):
-        """One-candidate distances of strut pairs ``pairs`` at samples ``q`` of designs ``k`` (broadcast)."""
-        return segment_distance_components(tuple(x[q, k, i[pairs]] for x in strut),
-                                           tuple(x[q, k, j[pairs]] for x in strut),
-                                           tuple(x[k, pairs] for x in r), length_sq[q, k, i[pairs]],
-                                           length_sq[q, k, j[pairs]])
-
     near = neighbour_pairs(design.p)
-    every_q, every_k = np.arange(Q)[:, None, None], np.arange(N)[None, :, None]
-    estimate[:, near] = np.moveaxis(screen(every_q, every_k, near[None, None, :]), -1, 1)
-    scale = design.L
-    absolute = 1e-10 * np.where(np.isfinite(scale), scale, 0.0)
+    estimate[:, near] = np.moveaxis(segment_distance_squared(
+        tuple(x[:, :, i[near]] for x in strut), tuple(x[:, :, j[near]] for x in strut),
+        tuple(x[:, near] for x in r), length_sq[:, :, i[near]], length_sq[:, :, j[near]]), -1, 1)
+    absolute = SQUARED_MARGIN * np.where(np.isfinite(design.L), design.L, 0.0) ** 2
     with np.errstate(invalid="ignore"):
-        bound = np.min(estimate[:, near], axis=(0, 1))
-        bound = bound + CANDIDATE_MARGIN * np.abs(bound) + absolute                     # (N,)
+        # no candidate's exact distance exceeds this: the candidates' estimates are within `absolute` of
+        # the smallest neighbour estimate, and the exact squares within `absolute` of the estimates
+        bound = (1.0 + 1e-9) * np.sqrt(np.min(estimate[:, near], axis=(0, 1)) + 2.0 * absolute)  # (N,)
     others = np.setdiff1d(np.arange(P), near)
     if others.size:
+        # a segment whose moving end moves by delta moves nowhere by more: distance >= neutral - both deltas
         neutral = segment_distance(b[:, i[others]], a[:, i[others]], b[:, j[others]], a[:, j[others]])[0]
         shift = np.sqrt(sum((upper[k] - a[..., k]) ** 2 for k in range(3)))              # (Q, N, 2p)
         with np.errstate(invalid="ignore"):
             possible = ~(neutral - shift[..., i[others]] - shift[..., j[others]] > bound[:, None])
         q, k, m = np.nonzero(possible)
         if q.size:
-            estimate[q, others[m], k] = screen(q, k, others[m])
+            pairs = others[m]
+            estimate[q, pairs, k] = segment_distance_squared(
+                tuple(x[q, k, i[pairs]] for x in strut), tuple(x[q, k, j[pairs]] for x in strut),
+                tuple(x[k, pairs] for x in r), length_sq[q, k, i[pairs]], length_sq[q, k, j[pairs]])
     # NaN geometry: the first entry, as argmin over all distances gives
-    nan = np.nonzero(~np.all(np.isfinite(b), axis=(1, 2)))[0]
-    estimate[:, :, nan] = np.nan
+    estimate[:, :, ~np.all(np.isfinite(b), axis=(1, 2))] = np.nan
 
     def exact(flat, k):
         q, pairs = np.divmod(flat, P)
@@ -354,7 +355,7 @@ def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, stru
                                       tuple(x[k, pairs] for x in r))[0]
         return np.min(distance, axis=0)
 
-    flat, closest = _first_minimum(estimate.reshape(Q * P, N), exact, CANDIDATE_MARGIN, absolute)
+    flat, closest = _first_minimum(estimate.reshape(Q * P, N), exact, 0.0, absolute)
     where, pair = np.divmod(flat, P)
     return where, closest, pair
 
