@@ -25,7 +25,7 @@ Everything is batched over designs; one design is a batch of one.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -36,9 +36,9 @@ from .joints import cross_components
 from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
 from .segments import segment_candidates, segment_distance, segment_distance_squared
-from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, MotionLimits, binding_limit,
-                        design_ray_limits, excursions, neutral_within, pose_from_vector, radial_rule,
-                        sphere_rule, translation_workspace)
+from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
+                        binding_limit, design_ray_limits, excursions, neutral_within, pose_from_vector,
+                        radial_rule, sphere_rule, translation_workspace)
 
 AT_LEAST = "at least"
 AT_MOST = "at most"
@@ -434,6 +434,11 @@ def _take(array, index):
     return array[index, np.arange(array.shape[1])]
 
 
+#: Designs per block: :func:`evaluate_specs` works through a larger batch in blocks, whose arrays stay in
+#: cache (every design's evaluation is independent of the others).
+BLOCK = 32
+
+
 def evaluate_specs(design: Design, limits: MotionLimits | None = None, required: dict | None = None,
                    strut_diameter: float | None = None, characteristic_length=None,
                    volume_polar: int | None = None, sample_polar: int = SAMPLE_POLAR,
@@ -452,6 +457,41 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
         raise ValueError(f"unknown specs: {sorted(unknown)}")
     L_c = design.r_a if characteristic_length is None else np.broadcast_to(
         np.asarray(characteristic_length, dtype=float), (n,))
+    options = dict(required=required, strut_diameter=strut_diameter, volume_polar=volume_polar,
+                   sample_polar=sample_polar, sample_radial=sample_radial)
+    if n <= BLOCK:
+        return _evaluate_block(design, limits, L_c, **options)
+    parts = []
+    for start in range(0, n, BLOCK):
+        rows = slice(start, start + BLOCK)
+        part_limits = None if limits is None else MotionLimits(
+            stroke_min=limits.stroke_min[rows], stroke_max=limits.stroke_max[rows], joint_angle=limits.joint_angle)
+        parts.append(_evaluate_block(design.take(rows), part_limits, L_c[rows], **options))
+    return _joined(parts, limits)
+
+
+def _joined(parts, limits):
+    """One :class:`SpecEvaluation` of the blocks ``parts`` in order (arrays joined along the design axis)."""
+    def join(items, axis=0):
+        first = items[0]
+        if isinstance(first, np.ndarray):
+            return np.concatenate(items, axis=axis)
+        if isinstance(first, dict):
+            return {key: join([item[key] for item in items], axis) for key in first}
+        if isinstance(first, (TranslationWorkspace, Excursions, WorkspaceSamples)):
+            axis = 1 if isinstance(first, WorkspaceSamples) else 0
+            return type(first)(**{f.name: join([getattr(item, f.name) for item in items], axis)
+                                  for f in fields(first)})
+        return first                                   # the same in every block: text, numbers, None
+
+    whole = {f.name: join([getattr(part, f.name) for part in parts]) for f in fields(SpecEvaluation)}
+    return SpecEvaluation(**(whole | {"limits": limits}))
+
+
+def _evaluate_block(design: Design, limits: MotionLimits | None, L_c, required: dict, strut_diameter,
+                    volume_polar, sample_polar: int, sample_radial: int) -> SpecEvaluation:
+    """:func:`evaluate_specs` of one block."""
+    n = design.size
     neutral = np.zeros((n, 6))
     values, poses, causes = {}, {}, {}
 

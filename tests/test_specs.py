@@ -383,10 +383,13 @@ def test_bundled_configs_evaluate_as_the_reference(name):
     assert_as_reference(new, ref)
 
 
-def test_varied_batches_evaluate_as_the_reference():
+def test_varied_batches_evaluate_as_the_reference(monkeypatch):
     """72 random designs of p = 3, 4, 5, with and without a joint limit, some without geometry and some
     with the neutral length outside the stroke: the same numbers (NaN in the same places), poses and
-    causes as the reference, to 1e-9 relative."""
+    causes as the reference, to 1e-9 relative; each batch of 12 in blocks of 5 (as a large batch is)."""
+    import sspm_cli.specs
+
+    monkeypatch.setattr(sspm_cli.specs, "BLOCK", 5)
     rng = np.random.default_rng(11)
     for design, limits, diameter in reference_specs.varied_batches(rng):
         new = evaluate_specs(design, limits, strut_diameter=diameter)
