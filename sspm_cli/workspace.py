@@ -377,20 +377,17 @@ def ray_reach(design: Design, limits: MotionLimits, u, measure: bool = True):
         end = np.min(too_long, axis=1)
         if gamma is not None:
             length = np.sqrt(length_sq)
-            # the cone never binds before L sin(gamma): only designs reaching that far on some ray need it
-            cone_binds = np.nonzero(np.max(block, axis=-1)
-                                    >= (1.0 - 1e-12) * np.min(length[:, :, 0], axis=-1) * np.sin(gamma))[0]
-            if cone_binds.size:
-                cone = np.min(_cone_exit(s[cone_binds], length[cone_binds], np.tan(gamma)), axis=1)
-                block[cone_binds] = np.minimum(block[cone_binds], cone)
-                end[cone_binds] = np.minimum(end[cone_binds], cone)
-            if measure:  # elsewhere the cone can still end a ray beyond a gap: on the rays with a gap
-                rest = np.setdiff1d(np.arange(rows.size), cone_binds)
-                k, ray = np.nonzero(np.any(gap[rest], axis=1))
-                if k.size:
-                    k = rest[k]
-                    cone = _cone_exit(s[k, :, ray], length[k, :, 0], np.tan(gamma))
-                    end[k, ray] = np.minimum(end[k, ray], np.min(cone, axis=-1))
+            # the cone never binds before L sin(gamma), the distance from a neutral strut's tip to its cone:
+            # only on rays that reach that far, or (for the measure) that reach it beyond a gap
+            floor = (1.0 - 1e-12) * np.min(length[:, :, 0], axis=-1, keepdims=True) * np.sin(gamma)
+            need = block >= floor
+            if measure:
+                need |= np.any(gap, axis=1) & (end >= floor)
+            k, ray = np.nonzero(need)
+            if k.size:
+                cone = np.min(_cone_exit(s[k, :, ray], length[k, :, 0], np.tan(gamma)), axis=-1)
+                block[k, ray] = np.minimum(block[k, ray], cone)
+                end[k, ray] = np.minimum(end[k, ray], cone)
         reach[rows] = block
         if measure:
             result = block**3 / 3.0
