@@ -29,6 +29,7 @@ A design whose neutral strut length is outside its stroke has an empty workspace
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.special import roots_jacobi, roots_legendre
@@ -269,6 +270,7 @@ def design_ray_limits(design: Design, limits: MotionLimits, u) -> RayLimits:
 # ---------------------------------------------------------------------------------------------
 # the unit sphere of directions
 
+@lru_cache(maxsize=32)
 def sphere_rule(polar: int, p: int | None = None):
     """A product rule on the unit sphere: directions (K, 3) and weights (K,) that sum to ``4 pi``.
 
@@ -289,14 +291,21 @@ def sphere_rule(polar: int, p: int | None = None):
     rho = np.sqrt(1.0 - z * z)
     directions = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=-1).reshape(-1, 3)
     weights = np.repeat(wz * (copies * sector / azimuths), azimuths)
-    return directions, weights
+    return _read_only(directions), _read_only(weights)
 
 
+def _read_only(array):
+    """``array`` made read-only: the rules are cached and shared by every caller."""
+    array.flags.writeable = False
+    return array
+
+
+@lru_cache(maxsize=32)
 def radial_rule(nodes: int):
     """Nodes ``t`` (n,) in ``(0, 1)`` and weights with ``sum w f(t) ~ integral_0^1 f(t) t^2 dt``
     (Gauss-Jacobi with weight ``t^2``, exact for polynomials of degree < 2n)."""
     x, w = roots_jacobi(nodes, 0.0, 2.0)  # weight (1 + x)^2 on [-1, 1]
-    return 0.5 * (x + 1.0), w / 8.0
+    return _read_only(0.5 * (x + 1.0)), _read_only(w / 8.0)
 
 
 # ---------------------------------------------------------------------------------------------
