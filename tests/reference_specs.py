@@ -1,25 +1,24 @@
 """The step (e) evaluation as it was before the batched speed-up (issue 11, item 5), kept verbatim as
-the reference the fast product code is held to (tests/test_spec_reference.py, benchmarks/bench_specs.py).
+the reference the fast product code is held to (tests/test_specs.py, benchmarks/bench_specs.py).
 
 Straightforward array code: every sample pose gets its own SVD, every strut pair its segment distance,
 every rotational excursion the full inverse kinematics at all scan points.  Not used by the product.
-Imports only numpy and product helpers the speed-up leaves unchanged.
+Imports only numpy and the product helpers the speed-up left unchanged (the Jacobian at a pose, the
+SVD, the ray closed forms, the sample poses).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
 from sspm_cli.design import Design
 from sspm_cli.geometry import joint_points
 from sspm_cli.kinematics import pose_points, rotation_matrix
-from sspm_cli.matrices import leg_jacobian
-from sspm_cli.specs import (AXES, QUANTITIES, QUANTITY, SAMPLE_POLAR, SAMPLE_RADIAL, PATH_FRACTIONS, SpecEvaluation,
-                            WorkspaceSamples, accuracy, condition_number, frequency_spread, manipulability)
+from sspm_cli.specs import (AXES, QUANTITIES, QUANTITY, SAMPLE_POLAR, SAMPLE_RADIAL, SpecEvaluation, accuracy,
+                            condition_number, frequency_spread, homogenised, manipulability, pose_jacobian,
+                            singular_values, workspace_samples)
 from sspm_cli.workspace import (MAX_ROTATION, VOLUME_POLAR, Excursions, MotionLimits, TranslationWorkspace,
-                                binding_limit, neutral_within, pose_from_vector, radial_rule, sphere_rule,
+                                binding_limit, design_ray_limits, neutral_within, pose_from_vector, sphere_rule,
                                 within_limits)
 
 
@@ -75,77 +74,6 @@ def first_exit(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 1
     return low, exited
 
 
-def neutral_strut_vectors(design: Design):
-    a, b = joint_points(design)
-    return a - b
-
-
-@dataclass(frozen=True)
-class RayLimits:
-    too_long: np.ndarray
-    short_from: np.ndarray
-    short_to: np.ndarray
-    cone: np.ndarray
-
-    @property
-    def reach(self):
-        first = np.minimum(np.minimum(self.too_long, self.cone), self.short_from)
-        return np.min(first, axis=-1)
-
-    def measure(self):
-        end = np.min(np.minimum(self.too_long, self.cone), axis=-1)
-        out = self.reach**3 / 3.0
-        again = np.nonzero(np.any(self.short_to < end[..., None], axis=-1))
-        if again[0].size:
-            out[again] = _gapped_measure(end[again], self.short_from[again], self.short_to[again])
-        return out
-
-
-def _gapped_measure(end, gap_from, gap_to):
-    end = end[:, None]
-    cuts = np.sort(np.concatenate([np.zeros_like(end), np.minimum(gap_from, end), np.minimum(gap_to, end), end],
-                                  axis=-1), axis=-1)
-    mid = 0.5 * (cuts[:, 1:] + cuts[:, :-1])
-    in_gap = (gap_from[:, None, :] < mid[:, :, None]) & (mid[:, :, None] < gap_to[:, None, :])
-    feasible = ~np.any(in_gap, axis=-1)
-    return np.sum(np.where(feasible, (cuts[:, 1:] ** 3 - cuts[:, :-1] ** 3) / 3.0, 0.0), axis=-1)
-
-
-def ray_limits(d, u, stroke_min, stroke_max, joint_angle: float | None) -> RayLimits:
-    d = np.asarray(d, dtype=float)
-    s = np.einsum("nmi,ki->nkm", d, np.asarray(u, dtype=float))
-    length_sq = np.sum(d * d, axis=-1)[:, None, :]
-    hi_sq = (np.asarray(stroke_max, dtype=float) ** 2)[:, None, None]
-    lo_sq = (np.asarray(stroke_min, dtype=float) ** 2)[:, None, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        q = hi_sq - length_sq
-        root = np.sqrt(s * s + q)
-        too_long = np.where(s > 0, q / (s + root), root - s)
-        p = length_sq - lo_sq
-        disc = s * s - p
-        gap = (s < 0) & (disc > 0)
-        root = np.sqrt(np.where(gap, disc, 0.0))
-        short_from = np.where(gap, p / (-s + root), np.inf)
-        short_to = np.where(gap, -s + root, np.inf)
-        if joint_angle is None:
-            cone = np.full_like(s, np.inf)
-        else:
-            tan_gamma = np.tan(joint_angle)
-            length = np.sqrt(length_sq)
-            u_par = s / length
-            u_perp = np.sqrt(np.maximum(1.0 - u_par * u_par, 0.0))
-            slope = u_perp - tan_gamma * u_par
-            cone = np.where(slope > 0, length * tan_gamma / np.where(slope > 0, slope, 1.0), np.inf)
-    return RayLimits(too_long=too_long, short_from=short_from, short_to=short_to, cone=cone)
-
-
-def design_ray_limits(design: Design, limits: MotionLimits, u) -> RayLimits:
-    rays = ray_limits(neutral_strut_vectors(design), u, limits.stroke_min, limits.stroke_max, limits.joint_angle)
-    ok = neutral_within(design, limits)[:, None, None]
-    return RayLimits(too_long=np.where(ok, rays.too_long, 0.0), short_from=np.where(ok, rays.short_from, 0.0),
-                     short_to=np.where(ok, rays.short_to, np.inf), cone=np.where(ok, rays.cone, 0.0))
-
-
 def _volumes(design: Design, limits: MotionLimits, polar: int):
     u, w = sphere_rule(polar, design.p)
     rays = design_ray_limits(design, limits, u)
@@ -191,29 +119,6 @@ def excursions(design: Design, limits: MotionLimits, scan: int = 96, rounds: int
 # specs
 
 
-def pose_jacobian(design: Design, c, R):
-    a, b = joint_points(design)
-    c = np.asarray(c, dtype=float)[..., None, :]
-    R = np.asarray(R, dtype=float)[..., None, :, :]
-    moved = pose_points(a, c, R)
-    strut = moved - b
-    n = strut / np.linalg.norm(strut, axis=-1, keepdims=True)
-    return leg_jacobian(np.broadcast_to(moved - c, n.shape), n)
-
-
-def homogenised(jacobian, characteristic_length):
-    scale = np.concatenate([np.ones((np.size(characteristic_length), 3)),
-                            np.broadcast_to(1.0 / np.asarray(characteristic_length, dtype=float)[:, None],
-                                            (np.size(characteristic_length), 3))], axis=-1)
-    return jacobian * scale[:, None, :]
-
-
-def singular_values(jacobian):
-    finite = np.all(np.isfinite(jacobian), axis=(-2, -1))
-    sigma = np.linalg.svd(np.where(finite[..., None, None], jacobian, 0.0), compute_uv=False)
-    return np.where(finite[..., None], sigma, np.nan)
-
-
 def strut_pairs(struts: int):
     return np.triu_indices(struts, k=1)
 
@@ -224,27 +129,6 @@ def strut_distances(design: Design, c, R):
     b = np.broadcast_to(b, upper.shape)
     i, j = strut_pairs(design.struts)
     return segment_distance(b[..., i, :], upper[..., i, :], b[..., j, :], upper[..., j, :])[0]
-
-
-def workspace_samples(design: Design, limits: MotionLimits, excursion_result=None, polar: int = SAMPLE_POLAR,
-                      radial: int = SAMPLE_RADIAL, fractions=PATH_FRACTIONS) -> WorkspaceSamples:
-    u, w = sphere_rule(polar, design.p)
-    reach = design_ray_limits(design, limits, u).reach.T
-    t, wt = radial_rule(radial)
-    t = np.append(t, 1.0)
-    wt = np.append(wt, 0.0)
-    positions = t[:, None, None, None] * reach[None, :, :, None] * u[None, :, None, :]
-    weights = wt[:, None, None] * w[None, :, None] * reach[None] ** 3
-    if excursion_result is None:
-        excursion_result = excursions(design, limits)
-    path = excursion_result.path_poses(fractions)
-    path = np.moveaxis(path, 2, 1).reshape(-1, design.size, 6)
-    positions = positions.reshape(-1, design.size, 3)
-    pose = np.concatenate([np.zeros((1, design.size, 6)),
-                           np.concatenate([positions, np.zeros_like(positions)], axis=-1), path])
-    weight = np.concatenate([np.zeros((1, design.size)), weights.reshape(-1, design.size),
-                             np.zeros(path.shape[:2])])
-    return WorkspaceSamples(pose=pose, weight=weight)
 
 
 def _take(array, index):
