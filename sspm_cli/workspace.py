@@ -352,12 +352,16 @@ def _cone_exit(s, length, tan_gamma):
 
 def ray_reach(design: Design, limits: MotionLimits, u, measure: bool = True):
     """``r*(u)`` (N, K) of :func:`design_ray_limits` and (with ``measure``) :meth:`RayLimits.measure`,
-    computed block by block without keeping the per-strut crossings.
+    computed block by block from the extreme struts of each ray.
 
-    The same closed forms, with the too-long root always in its product form ``q / (s + root)`` (its
-    cancellation for ``s < 0`` costs ``~eps L / stroke``), and the joint cone only for designs where it
-    can bind: it never binds before ``L sin(joint_angle)``, the distance from a neutral strut's tip to its
-    cone.
+    The closed forms of :func:`ray_limits` depend on a strut only through ``s = d . u`` (every strut has
+    the length ``L`` and the stroke): the too-long crossing ``q / (s + sqrt(s^2 + q))`` decreases with
+    ``s``, so the struts' first is the one of the largest ``s``; the too-short gap
+    ``(p / (-s + root), -s + root)``, ``root = sqrt(s^2 - p)``, opens earliest for the smallest ``s``
+    and closes earliest for the largest ``s`` that has one; the joint cone's crossing falls with ``s`` up
+    to ``s = -L sin(joint_angle)`` (where it is ``L sin(joint_angle)``, the distance from a neutral
+    strut's tip to its cone) and rises after it, so the first is one of the two struts nearest that ``s``.
+    Rays whose gap closes before their end (the reach and the measure differ) take every strut's gap.
     """
     d = neutral_strut_vectors(design)
     u = np.asarray(u, dtype=float)
@@ -368,43 +372,45 @@ def ray_reach(design: Design, limits: MotionLimits, u, measure: bool = True):
     for start in range(0, valid.size, RAY_BLOCK):
         rows = valid[start:start + RAY_BLOCK]
         s = np.matmul(d[rows], u.T)                                            # (n, m, K)
-        length_sq = np.sum(d[rows] * d[rows], axis=-1)[:, :, None]
-        q = limits.stroke_max[rows, None, None] ** 2 - length_sq
-        p = length_sq - limits.stroke_min[rows, None, None] ** 2
-        square = s * s
-        too_long = square + q
-        np.sqrt(too_long, out=too_long)
-        too_long += s
-        np.divide(q, too_long, out=too_long)
-        disc = square - p
-        gap = (disc > 0) & (s < 0)
-        np.sqrt(np.where(gap, disc, 0.0), out=disc)
-        short_to = disc - s                                                     # where gap
-        short_from = np.where(gap, p / short_to, np.inf)
-        first = np.minimum(too_long, short_from)
-        block = np.min(first, axis=1)
-        end = np.min(too_long, axis=1)
+        length_sq = np.sum(d[rows] * d[rows], axis=-1)                         # (n, m), all L^2
+        q = limits.stroke_max[rows, None] ** 2 - length_sq[:, :1]
+        p = length_sq[:, :1] - limits.stroke_min[rows, None] ** 2
+        s_max = np.max(s, axis=1)                                              # (n, K)
+        s_min = np.min(s, axis=1)
+        end = q / (s_max + np.sqrt(s_max * s_max + q))                         # too long, first strut
+        with np.errstate(invalid="ignore"):
+            opens = s_min < -np.sqrt(p)                                        # some strut has a gap
+            short_from = np.where(opens, p / (np.sqrt(s_min * s_min - p) - s_min), np.inf)
+        block = np.minimum(end, short_from)
         if gamma is not None:
-            length = np.sqrt(length_sq)
-            # the cone never binds before L sin(gamma), the distance from a neutral strut's tip to its cone:
-            # only on rays that reach that far, or (for the measure) that reach it beyond a gap
-            floor = (1.0 - 1e-12) * np.min(length[:, :, 0], axis=-1, keepdims=True) * np.sin(gamma)
-            need = block >= floor
-            if measure:
-                need |= np.any(gap, axis=1) & (end >= floor)
-            k, ray = np.nonzero(need)
-            if k.size:
-                cone = np.min(_cone_exit(s[k, :, ray], length[k, :, 0], np.tan(gamma)), axis=-1)
-                block[k, ray] = np.minimum(block[k, ray], cone)
-                end[k, ray] = np.minimum(end[k, ray], cone)
+            # the cone crossing falls as s rises to -L sin(gamma) and rises after it: the struts' first is
+            # that of the nearest s on one side or the other
+            length = np.sqrt(length_sq[:, :1])
+            turn = (-length * np.sin(gamma))[:, :, None]
+            below = np.max(np.where(s <= turn, s, -np.inf), axis=1)
+            above = np.min(np.where(s >= turn, s, np.inf), axis=1)
+            with np.errstate(invalid="ignore"):
+                cone = np.minimum(np.where(below > -np.inf, _cone_exit(below, length, np.tan(gamma)), np.inf),
+                                  np.where(above < np.inf, _cone_exit(above, length, np.tan(gamma)), np.inf))
+            block = np.minimum(block, cone)
+            end = np.minimum(end, cone)
         reach[rows] = block
         if measure:
             result = block**3 / 3.0
-            short_to[~gap] = np.inf
-            again = np.nonzero(np.any(short_to < end[:, None, :], axis=1))
+            # feasible again beyond r* only where a gap closes before the ray's end: the earliest close
+            # is that of the largest s below -sqrt(p)
+            with np.errstate(invalid="ignore"):
+                s_gap = np.max(np.where(s < -np.sqrt(p)[:, :, None], s, -np.inf), axis=1)
+                again = np.nonzero(opens & (np.sqrt(s_gap * s_gap - p) - s_gap < end))
             if again[0].size:
-                result[again] = _gapped_measure(end[again], np.moveaxis(short_from, 1, 2)[again],
-                                                np.moveaxis(short_to, 1, 2)[again])
+                s_again = s[again[0], :, again[1]]                             # (M, m)
+                p_again = p[again[0]]
+                with np.errstate(invalid="ignore"):
+                    gap = s_again < -np.sqrt(p_again)
+                    root = np.sqrt(np.where(gap, s_again * s_again - p_again, 0.0))
+                    gap_from = np.where(gap, p_again / (root - s_again), np.inf)
+                    gap_to = np.where(gap, root - s_again, np.inf)
+                result[again] = _gapped_measure(end[again], gap_from, gap_to)
             out[rows] = result
     return reach, out
 
