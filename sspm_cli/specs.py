@@ -21,6 +21,12 @@ global conditioning index, singularity margin and strut clearance over *workspac
 pose, Gauss-Jacobi radial nodes on the rays of a sphere rule (the volume quadrature), the boundary
 point of each ray, and points along all twelve single-axis excursions up to their limits.
 Everything is batched over designs; one design is a batch of one.
+
+How the batch is evaluated (the numbers are those of evaluating every sample in full): a large batch
+goes through in blocks of :data:`BLOCK` designs; at the samples, ``sigma_min`` and ``sigma_max`` come
+from the eigenvalues of ``J_h^T J_h`` (the SVD where that is ill-conditioned), the strut distances from
+a one-candidate closed form for the pairs that can be closest; both only pick the candidates of each
+minimum, whose value, pose and tie-break come from the SVD and the five-candidate segment distance.
 """
 
 from __future__ import annotations

@@ -20,7 +20,8 @@ joint, :func:`sspm_cli.kinematics.joint_deflections`) is at most ``joint_angle``
   checked with the exact measure of each ray's whole feasible set (:meth:`RayLimits.measure`).
 - **Excursions**: the reach along ``+-x, +-y, +-z`` (closed form as above) and the largest rotation
   angle about ``+-x, +-y, +-z`` through the COG (``c = 0``), found by scanning the full inverse
-  kinematics (:mod:`sspm_cli.kinematics`) and refining the first exit by repeated subdivision.
+  kinematics (:mod:`sspm_cli.kinematics`) and refining the first exit by repeated subdivision; the
+  rotations about ``-x`` and ``-z`` are the mirror images in the xz-plane of those about ``+x``, ``+z``.
 
 Everything is batched over designs (arrays with the design axis ``N``); one design is a batch of one.
 A design whose neutral strut length is outside its stroke has an empty workspace.
