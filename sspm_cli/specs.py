@@ -345,7 +345,7 @@ def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, stru
         neutral = segment_distance(b[:, i[others]], a[:, i[others]], b[:, j[others]], a[:, j[others]])[0]
         shift = np.sqrt(sum((upper[k] - a[..., k]) ** 2 for k in range(3)))              # (Q, N, 2p)
         with np.errstate(invalid="ignore"):
-            possible = ~(neutral - shift[..., i[others]] - shift[..., j[others]] > bound[:, None])
+            possible = neutral - shift[..., i[others]] - shift[..., j[others]] <= bound[:, None]
         q, k, m = np.nonzero(possible)
         if q.size:
             pairs = others[m]
