@@ -5,8 +5,10 @@ Run: python benchmarks/bench_specs.py [BATCH ...]   (default batches 256 1024)
 Prints, side by side in one run, the median time per design of the full spec evaluation (workspace
 volume with its error estimate, excursions, samples, indices, strut clearance) by the reference
 (tests/reference_specs.py, the implementation before issue 11) and by sspm_cli.specs: one design (each
-bundled config) and random batches; then the speed-up and the largest relative difference of any value
-or pose between the two.
+bundled config) and random batches; then the speed-up and the largest relative difference of anything
+the two report (values, poses, causes, workspace, excursions, samples).  ``volume_error`` and
+``unreached_volume`` are differences of two volumes, so theirs is the volumes' round-off (~1e-16)
+divided by their size relative to the volume.
 """
 
 from __future__ import annotations
