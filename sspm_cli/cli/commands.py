@@ -502,7 +502,7 @@ def optimize(
     yaml_path = optimised_config_path(folder, Path(find_config(config)))
     text, final = optimised_config(run, raw, source, yaml_path)
     report = optimize_report(run, evaluate_config(cfg), final)
-    details = write_optimize_files(folder, run, report, final, yaml_path, text)
+    details = write_optimize_files(folder, run, report, yaml_path, text)
     say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
         f"{report['verdict']}; {run.seconds:.1f} s")
     say(f"wrote {len(details)} files into {folder}")

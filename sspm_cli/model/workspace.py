@@ -3,7 +3,7 @@
 A pose is *within the limits* when every strut length ``|c + R a_i - b_i|`` (eq. A1) lies in the
 stroke ``[stroke_min, stroke_max]`` and every joint deflection (the angle of the strut from its
 neutral direction at the lower joint, and from the platform-fixed neutral direction at the upper
-joint, :func:`sspm_cli.kinematics.joint_deflections`) is at most ``joint_angle``.
+joint, :func:`sspm_cli.model.kinematics.joint_deflections`) is at most ``joint_angle``.
 
 - **Translational workspace**: positions ``c`` at the neutral orientation (``R = I``) within the
   limits.  Along a ray ``c = r u`` from the neutral point the constraints are exact quadrics, so the
@@ -20,7 +20,8 @@ joint, :func:`sspm_cli.kinematics.joint_deflections`) is at most ``joint_angle``
   checked with the exact measure of each ray's whole feasible set (:meth:`RayLimits.measure`).
 - **Excursions**: the reach along ``+-x, +-y, +-z`` (closed form as above) and the largest rotation
   angle about ``+-x, +-y, +-z`` through the COG (``c = 0``), found by scanning the full inverse
-  kinematics (:mod:`sspm_cli.kinematics`) and refining the first exit by repeated subdivision.
+  kinematics (:mod:`sspm_cli.model.kinematics`) and refining the first exit by repeated subdivision; the
+  rotations about ``-x`` and ``-z`` are the mirror images in the xz-plane of those about ``+x``, ``+z``.
 
 Everything is batched over designs (arrays with the design axis ``N``); one design is a batch of one.
 A design whose neutral strut length is outside its stroke has an empty workspace.
@@ -29,13 +30,14 @@ A design whose neutral strut length is outside its stroke has an empty workspace
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.special import roots_jacobi, roots_legendre
 
 from .design import Design
 from .geometry import joint_points
-from .kinematics import joint_deflections, rotation_matrix, strut_lengths
+from .kinematics import joint_deflections, neutral_frames, rotation_matrix, strut_lengths
 
 #: Single-axis motions of a data sheet, in pose-coordinate order.
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -85,7 +87,7 @@ def limit_slack(design: Design, limits: MotionLimits, c, R):
     Order :data:`LIMIT_KINDS`: ``(stroke_max - l) / (stroke_max - stroke_min)``,
     ``(l - stroke_min) / (stroke_max - stroke_min)``, ``(joint_angle - deflection) / joint_angle`` for
     the lower and upper joint (``+inf`` without a joint limit).  A pose is within the limits when
-    every slack is ``>= 0``.  Lengths and deflections come from :mod:`sspm_cli.kinematics` (eq. A1).
+    every slack is ``>= 0``.  Lengths and deflections come from :mod:`sspm_cli.model.kinematics` (eq. A1).
     """
     length = strut_lengths(design, c, R)
     lo = limits.stroke_min[:, None]
@@ -120,25 +122,52 @@ def first_exit(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 1
     exit is refined ``rounds`` times by ``split``-fold subdivision of its bracket, so the result is
     within ``upper / (scan * split**rounds)`` of the exit (an exit and re-entry between two scan points
     is not seen).  Returns ``(t, exited)``: ``t`` P (``upper`` where the path never leaves) and
-    ``exited`` P.
+    ``exited`` P.  (:func:`first_exits` with ``feasible`` evaluated on every path.)
     """
     upper = np.asarray(upper, dtype=float)
+
+    def on_paths(t, paths):
+        full = np.zeros((t.shape[0], upper.size))
+        full[:, paths] = t
+        return feasible(full.reshape((-1,) + upper.shape)).reshape(t.shape[0], -1)[:, paths]
+
+    return first_exits(on_paths, upper, scan, rounds, split)
+
+
+def first_exits(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 16, block: int = 8):
+    """:func:`first_exit` evaluating only the paths that need it: ``feasible(t, paths)`` maps parameters
+    ``t`` (K, M) of the paths ``paths`` (M,) (flat indices into ``upper``) to booleans (K, M).
+
+    The scan goes ``block`` points at a time and drops each path at its first infeasible point (the
+    same first exit as scanning every point); only paths that exit are refined.
+    """
+    upper = np.asarray(upper, dtype=float)
+    flat = upper.ravel()
     steps = np.arange(1, scan + 1) / scan
-    t = upper * steps.reshape((-1,) + (1,) * upper.ndim)
-    inside = feasible(t)
-    exited = ~np.all(inside, axis=0)
-    first_out = np.argmin(inside, axis=0)  # the first False (0 where all are True: masked below)
-    width = upper / scan
-    low = np.where(exited, first_out * width, upper)
-    fractions = (np.arange(1, split) / split).reshape((-1,) + (1,) * upper.ndim)
+    first_out = np.full(flat.size, scan)
+    pending = np.arange(flat.size)
+    for start in range(0, scan, block):
+        if not pending.size:
+            break
+        inside = feasible(flat[pending] * steps[start:start + block, None], pending)
+        out = ~np.all(inside, axis=0)
+        first_out[pending[out]] = start + np.argmin(inside[:, out], axis=0)
+        pending = pending[~out]
+    exited = first_out < scan
+    width = flat / scan
+    low = np.where(exited, first_out * width, flat)
+    paths = np.nonzero(exited)[0]
+    fractions = (np.arange(1, split) / split)[:, None]
+    bracket, width = low[paths], width[paths]
     for _ in range(rounds):
         width = width / split
-        trial = low + fractions * width * split
-        inside = feasible(np.where(exited, trial, 0.0))
+        trial = bracket + fractions * width * split
+        inside = feasible(trial, paths)
         # the bracket's left end moves to the last trial point before the first infeasible one
         steps_inside = np.argmin(np.concatenate([inside, np.zeros_like(inside[:1])], axis=0), axis=0)
-        low = np.where(exited, low + steps_inside * width, upper)
-    return low, exited
+        bracket = bracket + steps_inside * width
+    low[paths] = bracket
+    return low.reshape(upper.shape), exited.reshape(upper.shape)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -242,12 +271,13 @@ def design_ray_limits(design: Design, limits: MotionLimits, u) -> RayLimits:
 # ---------------------------------------------------------------------------------------------
 # the unit sphere of directions
 
+@lru_cache(maxsize=32)
 def sphere_rule(polar: int, p: int | None = None):
     """A product rule on the unit sphere: directions (K, 3) and weights (K,) that sum to ``4 pi``.
 
     ``polar`` Gauss-Legendre nodes in ``cos(polar angle)`` times midpoint azimuths, about ``2 polar``
     of them round the circle.  With ``p`` the rule is for functions with a symmetric machine's
-    symmetry: the C_p rotations about z and the mirror y -> -y leave the workspace unchanged (MODEL.md;
+    symmetry: the C_p rotations about z and the mirror y -> -y leave the workspace unchanged (docs/model.md, "The alpha + beta theorem";
     the limits are the same for every strut), so only the wedge ``[0, pi/p]`` is sampled, with
     ``m = ceil(polar / p)`` azimuths weighted ``2p`` times: exactly the full midpoint rule with
     ``2 p m`` azimuths.  Without ``p``: ``2 polar`` azimuths round the full circle (K = 2 polar^2).
@@ -262,14 +292,21 @@ def sphere_rule(polar: int, p: int | None = None):
     rho = np.sqrt(1.0 - z * z)
     directions = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=-1).reshape(-1, 3)
     weights = np.repeat(wz * (copies * sector / azimuths), azimuths)
-    return directions, weights
+    return _read_only(directions), _read_only(weights)
 
 
+def _read_only(array):
+    """``array`` made read-only: the rules are cached and shared by every caller."""
+    array.flags.writeable = False
+    return array
+
+
+@lru_cache(maxsize=32)
 def radial_rule(nodes: int):
     """Nodes ``t`` (n,) in ``(0, 1)`` and weights with ``sum w f(t) ~ integral_0^1 f(t) t^2 dt``
     (Gauss-Jacobi with weight ``t^2``, exact for polynomials of degree < 2n)."""
     x, w = roots_jacobi(nodes, 0.0, 2.0)  # weight (1 + x)^2 on [-1, 1]
-    return 0.5 * (x + 1.0), w / 8.0
+    return _read_only(0.5 * (x + 1.0)), _read_only(w / 8.0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -302,17 +339,94 @@ class TranslationWorkspace:
     directions: int
 
 
-def _volumes(design: Design, limits: MotionLimits, polar: int):
+#: Designs per block of the volume's ray arrays (blocks that stay in cache).
+RAY_BLOCK = 8
+
+
+def _cone_exit(s, length, tan_gamma):
+    """The cone crossing of :func:`ray_limits` for ``s = d . u`` and strut lengths ``length``."""
+    u_par = s / length
+    slope = np.sqrt(np.maximum(1.0 - u_par * u_par, 0.0)) - tan_gamma * u_par
+    with np.errstate(divide="ignore"):
+        return np.where(slope > 0, length * tan_gamma / np.where(slope > 0, slope, 1.0), np.inf)
+
+
+def ray_reach(design: Design, limits: MotionLimits, u, measure: bool = True):
+    """``r*(u)`` (N, K) of :func:`design_ray_limits` and (with ``measure``) :meth:`RayLimits.measure`,
+    computed block by block from the extreme struts of each ray.
+
+    The closed forms of :func:`ray_limits` depend on a strut only through ``s = d . u`` (every strut has
+    the length ``L`` and the stroke): the too-long crossing ``q / (s + sqrt(s^2 + q))`` decreases with
+    ``s``, so the struts' first is the one of the largest ``s``; the too-short gap
+    ``(p / (-s + root), -s + root)``, ``root = sqrt(s^2 - p)``, opens earliest for the smallest ``s``
+    and closes earliest for the largest ``s`` that has one; the joint cone's crossing falls with ``s`` up
+    to ``s = -L sin(joint_angle)`` (where it is ``L sin(joint_angle)``, the distance from a neutral
+    strut's tip to its cone) and rises after it, so the first is one of the two struts nearest that ``s``.
+    Rays whose gap closes before their end (the reach and the measure differ) take every strut's gap.
+    """
+    d = neutral_strut_vectors(design)
+    u = np.asarray(u, dtype=float)
+    reach = np.zeros((design.size, len(u)))
+    out = np.zeros_like(reach) if measure else None
+    valid = np.nonzero(neutral_within(design, limits))[0]
+    gamma = limits.joint_angle
+    for start in range(0, valid.size, RAY_BLOCK):
+        rows = valid[start:start + RAY_BLOCK]
+        s = np.matmul(d[rows], u.T)                                            # (n, m, K)
+        length_sq = np.sum(d[rows] * d[rows], axis=-1)                         # (n, m), all L^2
+        q = limits.stroke_max[rows, None] ** 2 - length_sq[:, :1]
+        p = length_sq[:, :1] - limits.stroke_min[rows, None] ** 2
+        s_max = np.max(s, axis=1)                                              # (n, K)
+        s_min = np.min(s, axis=1)
+        end = q / (s_max + np.sqrt(s_max * s_max + q))                         # too long, first strut
+        with np.errstate(invalid="ignore"):
+            opens = s_min < -np.sqrt(p)                                        # some strut has a gap
+            short_from = np.where(opens, p / (np.sqrt(s_min * s_min - p) - s_min), np.inf)
+        block = np.minimum(end, short_from)
+        if gamma is not None:
+            # the cone crossing falls as s rises to -L sin(gamma) and rises after it: the struts' first is
+            # that of the nearest s on one side or the other
+            length = np.sqrt(length_sq[:, :1])
+            turn = (-length * np.sin(gamma))[:, :, None]
+            below = np.max(np.where(s <= turn, s, -np.inf), axis=1)
+            above = np.min(np.where(s >= turn, s, np.inf), axis=1)
+            with np.errstate(invalid="ignore"):
+                cone = np.minimum(np.where(below > -np.inf, _cone_exit(below, length, np.tan(gamma)), np.inf),
+                                  np.where(above < np.inf, _cone_exit(above, length, np.tan(gamma)), np.inf))
+            block = np.minimum(block, cone)
+            end = np.minimum(end, cone)
+        reach[rows] = block
+        if measure:
+            result = block**3 / 3.0
+            # feasible again beyond r* only where a gap closes before the ray's end: the earliest close
+            # is that of the largest s below -sqrt(p)
+            with np.errstate(invalid="ignore"):
+                s_gap = np.max(np.where(s < -np.sqrt(p)[:, :, None], s, -np.inf), axis=1)
+                again = np.nonzero(opens & (np.sqrt(s_gap * s_gap - p) - s_gap < end))
+            if again[0].size:
+                s_again = s[again[0], :, again[1]]                             # (M, m)
+                p_again = p[again[0]]
+                with np.errstate(invalid="ignore"):
+                    gap = s_again < -np.sqrt(p_again)
+                    root = np.sqrt(np.where(gap, s_again * s_again - p_again, 0.0))
+                    gap_from = np.where(gap, p_again / (root - s_again), np.inf)
+                    gap_to = np.where(gap, root - s_again, np.inf)
+                result[again] = _gapped_measure(end[again], gap_from, gap_to)
+            out[rows] = result  # type: ignore[index]  # out is an array whenever measure is set
+    return reach, out
+
+
+def _volumes(design: Design, limits: MotionLimits, polar: int, measure: bool = True):
     u, w = sphere_rule(polar, design.p)
-    rays = design_ray_limits(design, limits, u)
-    return u, w, rays.reach, rays.measure()
+    reach, whole = ray_reach(design, limits, u, measure)
+    return u, w, reach, whole
 
 
 def translation_workspace(design: Design, limits: MotionLimits, polar: int = VOLUME_POLAR) -> TranslationWorkspace:
     """Volume of the constant-orientation translational workspace: the exact radial integral on each
     ray of the sphere rule of :func:`sphere_rule` (see the module docstring)."""
     u, w, reach, measure = _volumes(design, limits, polar)
-    _, w_coarse, reach_coarse, _ = _volumes(design, limits, max(polar // 2, 2))
+    _, w_coarse, reach_coarse, _ = _volumes(design, limits, max(polar // 2, 2), measure=False)
     radial = reach**3 / 3.0
     volume = radial @ w
     beyond = measure - radial  # >= 0: feasible pieces of a ray after its first exit
@@ -361,22 +475,61 @@ class Excursions:
         return fractions[:, None, None, None] * self.reach[None, :, :, None] * EXCURSION_DIRECTIONS
 
 
+#: The rotation axes searched: +x, +y, -y, +z.  A rotation by ``-theta`` about x or z is the mirror image
+#: in the xz-plane of ``+theta`` (the mirror maps the rotation vector (rx, ry, rz) to (-rx, ry, -rz) and
+#: the machine to itself), so those two excursions are copied; ``-ry`` is its own mirror image.
+ROTATION_AXES = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+#: Rows of :data:`ROTATION_AXES` for +rx, +ry, +rz, -rx, -ry, -rz.
+ROTATION_ORDER = np.array([0, 1, 3, 0, 2, 3])
+
+
+def rotation_feasibility(design: Design, limits: MotionLimits, axes):
+    """``feasible(angle, paths)`` for :func:`first_exits`: whether rotating each design by ``angle`` about
+    an axis through the COG (``c = 0``) keeps every strut and joint within the limits.
+
+    Paths are flat indices into (axes, N).  The strut lengths ``|R a - b|`` (eq. A1) against the
+    stroke, and the joint deflections by their cosines: the lower ``n . n0 >= cos(joint_angle)``
+    and the upper ``n . (R n0) >= cos(joint_angle)`` with ``(R a - b) . (R n0) = a . n0 - b . (R n0)``
+    (the conditions of :func:`within_limits`, as cosines of angles below pi/2).
+    """
+    a, b = joint_points(design)
+    n0, _ = neutral_frames(design)
+    a_n0 = np.sum(a * n0, axis=-1)
+    N = design.size
+    cos_gamma = None if limits.joint_angle is None else np.cos(limits.joint_angle)
+
+    def feasible(angle, paths):
+        axis, k = np.divmod(paths, N)
+        R = rotation_matrix(angle[..., None] * axes[axis])[..., None, :, :]          # (K, M, 1, 3, 3)
+        ak, bk = a[k], b[k]
+        strut = [R[..., i, 0] * ak[..., 0] + R[..., i, 1] * ak[..., 1] + R[..., i, 2] * ak[..., 2] - bk[..., i]
+                 for i in range(3)]
+        length = np.sqrt(strut[0] * strut[0] + strut[1] * strut[1] + strut[2] * strut[2])   # (K, M, 2p)
+        ok = (length <= limits.stroke_max[k, None]) & (length >= limits.stroke_min[k, None])
+        if cos_gamma is not None:
+            nk = n0[k]
+            reach = cos_gamma * length
+            ok &= strut[0] * nk[..., 0] + strut[1] * nk[..., 1] + strut[2] * nk[..., 2] >= reach
+            turned = [R[..., i, 0] * nk[..., 0] + R[..., i, 1] * nk[..., 1] + R[..., i, 2] * nk[..., 2]
+                      for i in range(3)]
+            ok &= a_n0[k] - (bk[..., 0] * turned[0] + bk[..., 1] * turned[1] + bk[..., 2] * turned[2]) >= reach
+        return np.all(ok, axis=-1)
+
+    return feasible
+
+
 def excursions(design: Design, limits: MotionLimits, scan: int = 96, rounds: int = 5, split: int = 12) -> Excursions:
     """Single-axis excursions: translations by the closed form of :func:`ray_limits`; rotations about the
-    COG by :func:`first_exit` on the full inverse kinematics (resolution ``pi / (scan * split**rounds)``,
+    COG by :func:`first_exits` on the full inverse kinematics (resolution ``pi / (scan * split**rounds)``,
     1.3e-7 rad by default; the scan step pi / 96 = 0.033 rad only misses a limit that is crossed and
-    re-crossed within one step)."""
+    re-crossed within one step), the negative x and z rotations as mirror images of the positive ones."""
     translations = np.concatenate([np.eye(3), -np.eye(3)])
     reach_t = design_ray_limits(design, limits, translations).reach               # (N, 6): +x +y +z -x -y -z
-    axes = np.concatenate([np.eye(3), -np.eye(3)])                                 # (6, 3) rotation axes
-
-    def feasible(angle):  # angle (K, 6, N)
-        c, R = np.zeros(3), rotation_matrix(angle[..., None] * axes[:, None, :])
-        return within_limits(design, limits, c, R)
-
-    upper = np.full((6, design.size), MAX_ROTATION)
-    angle, exited = first_exit(feasible, upper, scan, rounds, split)
     ok = neutral_within(design, limits)
+    upper = np.full((len(ROTATION_AXES), design.size), MAX_ROTATION)
+    upper[:, ~ok] = 0.0                                                            # nothing to search
+    angle, exited = first_exits(rotation_feasibility(design, limits, ROTATION_AXES), upper, scan, rounds, split)
+    angle, exited = angle[ROTATION_ORDER], exited[ROTATION_ORDER] | ~ok
     reach_r = np.where(ok[:, None], angle.T, 0.0)                                  # (N, 6): +rx +ry +rz -rx ...
     reach = np.concatenate([reach_t[:, :3], reach_r[:, :3], reach_t[:, 3:], reach_r[:, 3:]], axis=-1)
     unlimited = np.concatenate([np.zeros((design.size, 3), bool), ~exited.T[:, :3] & ok[:, None],
