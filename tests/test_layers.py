@@ -22,13 +22,8 @@ FORBIDDEN = {
     "cli": set(),
 }
 
-#: Imports that break a rule today, each with the change that removes it. The optimiser is being
-#: rewritten on another branch ("data flows down once"); its imports are fixed there.
-KNOWN = {
-    ("studies/optimize.py", "reports"),      # config_limits from reports.specs: belongs in config.resolve
-    ("render/optimize_files.py", "model"),   # joint_points: the writer re-runs geometry
-    ("render/optimize_files.py", "studies"),
-}
+#: Imports that break a rule today, each with the change that removes it (none left).
+KNOWN: set[tuple[str, str]] = set()
 
 
 def imported(path: Path) -> set[str]:

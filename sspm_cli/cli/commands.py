@@ -548,7 +548,7 @@ def optimize(
     text, final = optimised_config(run, raw, config_file.source, optimised_config_path(folder))
     report = optimize_report(run, evaluate_config(cfg), final)
     with folder:
-        details = write_optimize_files(folder, run, report, final, text)
+        details = write_optimize_files(folder, run, report, text)
     say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
         f"{report['verdict']}; {run.seconds:.1f} s")
     say_run(folder, f"wrote {len(details)} files into {folder.folder}")

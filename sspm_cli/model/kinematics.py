@@ -4,13 +4,13 @@ Everything here is built from the geometry alone (joint points and rotations), n
 Jacobians or joint-rate rows of :mod:`sspm_cli.matrices` and :mod:`sspm_cli.joints`, so that
 differentiating it (e.g. by finite differences) is an independent check of those.
 
-Conventions (MODEL.md): z up, origin at the payload COG at the neutral pose; a pose is a
+Conventions (docs/model.md, "Frame and parameters"): z up, origin at the payload COG at the neutral pose; a pose is a
 translation ``c`` (3,) of the COG and a rotation ``R`` (3, 3) of the platform about the COG, so the
 upper joints move to ``c + R a_i`` (paper eq. A1, ``l_i = c + T a_i - b_i`` with ``T = R``).
 A twist ``[c_dot, w]`` is reproduced by the path ``c = t c_dot``, ``R = rotation_matrix(t w)``:
 ``w`` is the platform's angular velocity in the base frame.
 
-Shapes.  A :class:`~sspm_cli.design.Design` is a batch of ``N`` machines with ``2p`` struts each.
+Shapes.  A :class:`~sspm_cli.model.design.Design` is a batch of ``N`` machines with ``2p`` struts each.
 Poses carry a *pose shape* ``S`` that broadcasts against the design axis ``(N,)``: ``c`` is
 ``S + (3,)`` and ``R`` is ``S + (3, 3)``.  Results are ``broadcast(S, (N,)) + (2p,) + ...``.
 Examples: ``c`` (3,) and ``R`` (3, 3) is one pose for every design -> (N, 2p); ``c`` (N, 3) is one

@@ -9,9 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..config.schema import Config
-from ..config.resolve import design_from_config
 from ..studies.maps import MASK_DESCRIPTIONS, PARAMETERS
-from ..model.geometry import joint_points
 from .map_files import SYMBOLS
 from ..studies.optimize import OptimizeRun
 from .output import RunFolder, write_summary, write_text
@@ -84,7 +82,7 @@ def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[st
         Marker(start["alpha"], start["beta"], d["theta_at_start_deg"], "start α, β"),
         Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"],
                f"step (d): best {quantity}" if d["tie_break"]["applied"] else "step (d): the line's only point"),
-        f"θ depends on α + β only: the optimum is a line; " + (f"red: its best split by {quantity}"
+        "θ depends on α + β only: the optimum is a line; " + (f"red: its best split by {quantity}"
                                                                if d["tie_break"]["applied"] else
                                                                "it meets the bounds in one point"),
         line=((line["from"]["alpha"], line["from"]["beta"]), (line["to"]["alpha"], line["to"]["beta"])),
@@ -92,26 +90,25 @@ def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[st
     return [str(out.final("map-n-h.png")), str(out.final("map-alpha-beta.png"))]
 
 
-def _drawn(config: Config, label: str, theta_deg: float) -> dict:
-    design = design_from_config(config)
-    a, b = joint_points(design)
-    g = {key: float(getattr(design, key)[0]) for key in ("r_a", "r_b", "h", "H", "L", "alpha", "beta")}
+def _drawn(drawing: dict, label: str, theta_deg: float) -> dict:
+    g = drawing
     subtitle = (f"θ = {theta_deg:.4g}°; n = {g['r_a'] / g['r_b']:.4g}, r_a = {g['r_a']:.4g} m, α = {g['alpha']:.4g}, "
                 f"β = {g['beta']:.4g} rad, L = {g['L']:.4g} m")
-    return {"label": label, "subtitle": subtitle, "a": a[0], "b": b[0]} | g
+    return {"label": label, "subtitle": subtitle} | g
 
 
-def write_mechanism_figure(out: RunFolder, start: Config, final: Config, report: dict) -> str:
+def write_mechanism_figure(out: RunFolder, run: OptimizeRun, report: dict) -> str:
     from .mechanism_plot import mechanism_figure
 
     path = out.file("mechanism.png")
-    mechanism_figure(path, [_drawn(start, "before", report["theta_start_deg"]),
-                            _drawn(final, "after", report["theta_final_deg"])],
-                     f"{figure_text(start.display_name)}: the mechanism before and after sspm optimize (neutral pose)")
+    mechanism_figure(path, [_drawn(run.drawings["before"], "before", report["theta_start_deg"]),
+                            _drawn(run.drawings["after"], "after", report["theta_final_deg"])],
+                     f"{figure_text(run.config.display_name)}: the mechanism before and after sspm optimize "
+                     f"(neutral pose)")
     return str(out.final("mechanism.png"))
 
 
-def write_optimize_files(out: RunFolder, run: OptimizeRun, report: dict, final: Config,
+def write_optimize_files(out: RunFolder, run: OptimizeRun, report: dict,
                          yaml_text: str) -> list[dict]:
     """Write every file, last ``optimize.json`` (the report, listing them all); returns one
     ``{"path", "kind"}`` entry per file."""
@@ -120,7 +117,7 @@ def write_optimize_files(out: RunFolder, run: OptimizeRun, report: dict, final: 
     n_h, alpha_beta = write_map_figures(out, run, report)
     files.append({"path": str(n_h), "kind": "step (c) map over (n, h) (PNG)"})
     files.append({"path": str(alpha_beta), "kind": "step (d) map over (alpha, beta) (PNG)"})
-    mechanism = write_mechanism_figure(out, run.config, final, report)
+    mechanism = write_mechanism_figure(out, run, report)
     files.append({"path": str(mechanism), "kind": "before/after drawing, top and side view (PNG)"})
     files.append({"path": str(out.final(OPTIMIZE_SUMMARY)), "kind": "summary (JSON)"})
     write_summary(out.file(OPTIMIZE_SUMMARY), report, files)

@@ -50,6 +50,7 @@ from ..config.schema import OPTIMIZE_TIE_BREAKS, Config
 from ..model.design import FIXED_H, Design, make_design
 from ..model.evaluate import evaluate
 from ..model.families import FAMILIES, FAMILY_TOLERANCE, family_residuals
+from ..model.geometry import joint_points
 from ..model.joints import PARTS
 from ..model.limbs import FREE_WEIGHTS
 from ..model.specs import AT_LEAST, QUANTITY, evaluate_specs, strut_distances
@@ -135,7 +136,8 @@ def resolve_settings(config: Config) -> Settings:
     bounds = {"n": tuple(o.bounds.n), "h": tuple(o.bounds.h) if o.bounds.h is not None else (-half, half),
               "alpha": (o.bounds.alpha[0], min(o.bounds.alpha[1], top)),
               "beta": (o.bounds.beta[0], min(o.bounds.beta[1], top))}
-    return Settings(h=o.h, alpha_beta=tuple(o.alpha_beta), bounds=bounds, threshold=o.threshold,
+    alpha0, beta0 = o.alpha_beta
+    return Settings(h=o.h, alpha_beta=(alpha0, beta0), bounds=bounds, threshold=o.threshold,
                     resolution=o.resolution, tie_break=o.tie_break, minimizer=o.minimizer,
                     grid_points=o.grid_points, grid_splits=o.grid_splits, full_evaluations=o.full_evaluations,
                     refine_starts=o.refine_starts, search=o.search, seed=o.seed)
@@ -292,7 +294,8 @@ class DesignSpace:
         return margins, evaluation.values[self.tie]
 
     def _in_stroke(self, design: Design) -> np.ndarray:
-        low, high = self.stroke
+        assert isinstance(self.stroke, list)  # only called for an absolute stroke [min, max]
+        low, high = float(self.stroke[0]), float(self.stroke[1])
         with np.errstate(invalid="ignore"):
             return np.minimum(design.L - low, high - design.L) / (high - low)
 
@@ -321,6 +324,7 @@ class DesignSpace:
                 ok &= margin >= -PRUNE_TOLERANCE
         if self._needs(self.spec_names):
             limits = self.limits(design)
+            assert limits is not None  # a spec needs limits only when a stroke is given
             with np.errstate(invalid="ignore"):
                 ok &= design.exists & (limits.stroke_min < design.L) & (design.L < limits.stroke_max)
         return ok
@@ -474,8 +478,9 @@ def grid_axes(settings: Settings, h_held: float) -> dict:
     ``grid_splits`` fractions f of each line (0 and 1: its ends)."""
     count = settings.grid_points
     splits = settings.grid_splits
-    return {"n": np.linspace(*settings.bounds["n"], count),
-            "h": np.linspace(*settings.bounds["h"], count) if settings.h == "free" else np.array([h_held]),
+    (n_lo, n_hi), (h_lo, h_hi) = settings.bounds["n"], settings.bounds["h"]
+    return {"n": np.linspace(n_lo, n_hi, count),
+            "h": np.linspace(h_lo, h_hi, count) if settings.h == "free" else np.array([h_held]),
             "s": np.linspace(*settings.s_bounds, count),
             "f": np.linspace(0.0, 1.0, splits) if splits > 1 else np.array([0.5])}
 
@@ -515,7 +520,8 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     say(f"step (e): grid of {designs:,} designs ({' x '.join(str(axes[k].size) for k in settings.coordinates)}"
         f" over {', '.join(settings.coordinates)}); {order.size:,} of {usable.size:,} cells pass the neutral-pose "
         f"checks; full specs in increasing theta order")
-    evaluated, checked, best, position, batch, trimmed = [], 0, None, 0, FIRST_BATCH, False
+    evaluated: list[int] = []
+    checked, best, position, batch, trimmed = 0, None, 0, FIRST_BATCH, False
     while position < order.size and len(evaluated) < settings.full_evaluations:
         # whole cells, so that every split of a theta is judged together
         take = max(1, batch // axes["f"].size)
@@ -717,7 +723,8 @@ def refinement_starts(pool: Pool, settings: Settings, candidates: np.ndarray) ->
     bound = pool.theta_deg[feasible[0]] if feasible.size else np.inf
     infeasible = candidates[~pool.feasible()[candidates] & (pool.theta_deg[candidates] < bound)]
     infeasible = infeasible[np.lexsort((pool.theta_deg[infeasible], pool.violation()[infeasible]))]
-    starts, seen = [], set()
+    starts: list[int] = []
+    seen: set[tuple] = set()
 
     def pick(indices, limit):
         for index in indices:
@@ -783,6 +790,7 @@ class OptimizeRun:
     search: dict
     at_bounds: list
     special_family: list
+    drawings: dict             # "before", "after": joint points and dimensions of the two designs
     seconds: float
 
 
@@ -790,10 +798,19 @@ def design_summary(space: DesignSpace, point: dict) -> dict:
     """Parameters, theta, delta and each part's theta of one design (a batch of one)."""
     d = space.design({name: [point[name]] for name in ORDER})
     result = evaluate(d)
+    assert result.theta_parts is not None
     params = {"n": float(d.n[0]), "r_a": float(d.r_a[0]), "r_b": float(d.r_b[0]), "alpha": float(d.alpha[0]),
               "beta": float(d.beta[0]), "h": float(d.h[0]), "H": float(d.H[0]), "L": float(d.L[0])}
     return {"params": params, "theta_deg": float(np.degrees(result.theta[0])), "delta": float(result.delta[0]),
             "theta_parts_deg": {part: float(np.degrees(result.theta_parts[0, k])) for k, part in enumerate(PARTS)}}
+
+
+def mechanism_drawing(space: DesignSpace, point: dict) -> dict:
+    """Joint points ``a``, ``b`` (2p, 3) and the dimensions of one design, for its drawing."""
+    design = space.design({name: [point[name]] for name in ORDER})
+    a, b = joint_points(design)
+    return {"a": a[0], "b": b[0]} | {key: float(getattr(design, key)[0])
+                                    for key in ("r_a", "r_b", "h", "H", "L", "alpha", "beta")}
 
 
 def specs_entry(space: DesignSpace, point: dict) -> dict:
@@ -884,6 +901,7 @@ def _step_c(config: Config, space: DesignSpace, settings: Settings, start: dict,
     steps = []
     for name, result in (("free", maps["n_h"]), ("held", maps["n"])):
         best = bests[name]
+        assert best is not None
         scanned = ", ".join(result.params)
         steps.append(_step(
             f"c:h-{name}", f"theta over ({scanned}) at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
@@ -997,7 +1015,8 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     space = DesignSpace.from_config(config, tie)
     start = start_point(config)
     h_held = start["h"]
-    maps, pool = {}, Pool()
+    maps: dict = {}
+    pool = Pool()
     steps = _steps_a_b(config, space, start)
     c_steps, variants = _step_c(config, space, settings, start, maps, say)
     steps += c_steps
@@ -1048,7 +1067,9 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     say(f"step (e): {search['guarantee']}")
     return OptimizeRun(config=config, settings=settings, start=start, steps=steps, maps=maps, final=final,
                        specs_ok=not failing, failing=failing, search=search, at_bounds=bounds_hit,
-                       special_family=families, seconds=time.perf_counter() - clock)
+                       special_family=families,
+                       drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},
+                       seconds=time.perf_counter() - clock)
 
 
 def _finite(value):
