@@ -5,7 +5,6 @@ Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 

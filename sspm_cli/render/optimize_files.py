@@ -65,7 +65,7 @@ def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[st
     alpha0, beta0 = settings.alpha_beta
     carried = steps[f"c:h-{settings.h}"]
     other = steps["c:h-free" if settings.h == "held" else "c:h-held"]
-    n_h = _map_png(
+    _map_png(
         out.file("map-n-h.png"), run, "n_h", carried["params"],
         f"step (c): θ over (n, h) at α = {alpha0:g}, β = {beta0:g} rad (Figs. 5, 6)",
         Marker(start["n"], start["h"], carried["theta_at_start_deg"], "start"),
@@ -76,7 +76,7 @@ def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[st
 
     d = steps["d"]
     line, quantity = d["line"], d["tie_break"]["quantity"].replace("_", " ")
-    alpha_beta = _map_png(
+    _map_png(
         out.file("map-alpha-beta.png"), run, "alpha_beta", carried["params"],
         "step (d): θ over (α, β) at the step (c) design (Fig. 7)",
         Marker(start["alpha"], start["beta"], d["theta_at_start_deg"], "start α, β"),

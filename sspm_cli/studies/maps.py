@@ -22,7 +22,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..config.schema import MAX_LENGTH, MAX_LENGTH_RATIO, Config
+from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
 from ..config.text import shorten
 from ..config.load import ConfigError
 from ..config.resolve import design_from_config
@@ -158,9 +158,12 @@ def check_range(config: Config, name: str, low: float, high: float) -> tuple[flo
                                 f"pairs do not overlap")
     elif name != "h" and low <= 0:
         raise MapInputError(f"{option}: {name} must be > 0")
-    bound = MAX_LENGTH_RATIO if name == "n" else MAX_LENGTH  # as in a config (README "Limits")
+    # as in a config (README "Limits"): a moment of inertia at most MAX_INERTIA_RATIO mass r_b^2
+    inertia = MAX_INERTIA_RATIO * config.payload.mass * config.geometry.r_b**2
+    bound = {"n": MAX_LENGTH_RATIO, "mass": MAX_MASS, "Ixx": inertia, "Iyy": inertia, "Izz": inertia}.get(
+        name, MAX_LENGTH if PARAMETERS[name].unit == "m" else math.inf)
     if max(abs(low), abs(high)) > bound:
-        raise MapInputError(f"{option}: {name} must lie within +-{bound:g}" + ("" if name == "n" else " m")
+        raise MapInputError(f"{option}: {name} must lie within +-{bound:g} {PARAMETERS[name].plain_unit}".rstrip()
                             + ", the bound of a config's values")
     return float(low), float(high)
 
