@@ -110,6 +110,13 @@ def test_no_command_crashes_on_valid_configs(tmp_path, config, command):
     path.write_text(yaml.safe_dump(config))
     args = [a.replace("{path}", str(path)).replace("{out}", str(tmp_path / "out")) for a in COMMAND_ARGS[command]]
     result = runner.invoke(app, args)
+    if command == "optimize" and result.exit_code == 2 and "every design of the step (c) map is masked" in result.output:
+        # a config whose strut length is too short for every n of the default step (c) range at
+        # alpha = beta = 0: refused with one error line and no file (the config itself is valid)
+        out = tmp_path / "out"
+        errors = [line for line in result.output.splitlines() if line.startswith("error:")]
+        assert len(errors) == 1 and "Traceback" not in result.output and not (out.exists() and any(out.iterdir()))
+        return
     assert result.exit_code == 0, (result.exit_code, result.output[-2000:], repr(result.exception))
     report = json.loads(result.stdout)
     files = report["files"]
