@@ -39,6 +39,7 @@ batched; no rendering library here.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -48,7 +49,7 @@ import numpy as np
 from ..config.load import ConfigError
 from ..config.schema import OPTIMIZE_TIE_BREAKS, Config
 from ..model.design import FIXED_H, Design, make_design
-from ..model.evaluate import evaluate
+from ..model.evaluate import Evaluation, evaluate
 from ..model.families import FAMILIES, FAMILY_TOLERANCE, family_residuals
 from ..model.geometry import joint_points
 from ..model.joints import PARTS
@@ -322,7 +323,7 @@ class DesignSpace:
             return margin >= -PRUNE_TOLERANCE
 
 
-def usable_theta_deg(design: Design) -> tuple[np.ndarray, object]:
+def usable_theta_deg(design: Design) -> tuple[np.ndarray, Evaluation]:
     """theta (deg) of a batch, NaN where the design is invalid or K is singular, and the evaluation."""
     result = evaluate(design, parts=False)
     lam = result.eigenvalues
@@ -608,12 +609,80 @@ def evolution_search(space: DesignSpace, settings: Settings, h_held: float, pool
 # ---------------------------------------------------------------------------------------------
 # step (e), 2: local refinement
 
+def epigraph_entries(space: DesignSpace, points: list[dict]) -> list[tuple]:
+    """For each point (n, h, alpha, beta), in one batch: ``(G (2,), margins (k,), point, theta_deg,
+    margins by name (1,), tie value)``, ``tan(theta) = |G_1| + |G_2|`` (eq. 17 split into its two
+    coupled blocks, each a smooth function), NaN where the design is invalid, a margin that cannot be
+    computed counting as :data:`NAN_MARGIN`."""
+    design = space.design({name: [point[name] for point in points] for name in ORDER})
+    theta, result = usable_theta_deg(design)
+    coupling, total = result.D.coupling, result.D.diagonal.sum(axis=-1)
+    G = np.stack([coupling[:, 0] + coupling[:, 1], coupling[:, 2] + coupling[:, 3]], axis=-1) / total[:, None]
+    G = np.where(np.isfinite(theta)[:, None], G, np.nan)
+    margins, tie_value = space.margins(design)
+    m = np.stack([margins[name] for name in space.spec_names], axis=-1) if space.spec_names \
+        else np.zeros((len(points), 0))
+    m = np.where(np.isnan(m), NAN_MARGIN, m)
+    return [(G[k], m[k], point, float(theta[k]), {name: margins[name][k:k + 1] for name in space.spec_names},
+             float(tie_value[k])) for k, point in enumerate(points)]
+
+
+class _Rounds:
+    """The refinements from several starts in lockstep, one batch per round.
+
+    Each start's minimiser runs in its own thread and, for a point it has not seen, waits in its
+    callback until every start still running has asked for one (or finished); the round's points
+    are then evaluated together (a batch of k designs costs little more than one).  A round holds
+    the next new point of every running start, so its make-up, and every number, does not depend on
+    thread timing.
+    """
+
+    def __init__(self, space: DesignSpace, running: int):
+        self.space, self.running = space, running
+        self.condition = threading.Condition()
+        self.pending: dict = {}
+        self.done: dict = {}
+        self.error: BaseException | None = None
+
+    def ask(self, start: int, point: dict) -> tuple:
+        with self.condition:
+            self.pending[start] = point
+            self._maybe_evaluate()
+            while start not in self.done and self.error is None:
+                self.condition.wait()
+            if self.error is not None:
+                raise RuntimeError("another refinement failed") from self.error
+            return self.done.pop(start)
+
+    def finish(self) -> None:
+        with self.condition:
+            self.running -= 1
+            self._maybe_evaluate()
+
+    def _maybe_evaluate(self) -> None:
+        if not self.pending or len(self.pending) < self.running:
+            return
+        starts = sorted(self.pending)
+        try:
+            entries = epigraph_entries(self.space, [self.pending[k] for k in starts])
+        except BaseException as error:  # wake every waiting start: the run cannot go on
+            self.error = error
+            self.condition.notify_all()
+            raise
+        self.pending.clear()
+        self.done.update(zip(starts, entries))
+        self.condition.notify_all()
+
+
 class _Problem:
     """theta's epigraph and every spec margin over the search coordinates in normalised form
-    ``u in [0, 1]^d`` (n, [h], s, f), one design per call; every point is kept for the pool."""
+    ``u in [0, 1]^d`` (n, [h], s, f); every point is kept for the pool.  With ``rounds``, new points
+    are evaluated in the lockstep batches of :class:`_Rounds` as start ``start``."""
 
-    def __init__(self, space: DesignSpace, settings: Settings, h_held: float):
+    def __init__(self, space: DesignSpace, settings: Settings, h_held: float, rounds: _Rounds | None = None,
+                 start: int = 0):
         self.space, self.settings, self.h_held = space, settings, h_held
+        self.rounds, self.start = rounds, start
         self.coordinates = settings.coordinates
         bounds = dict(settings.bounds, s=settings.s_bounds, f=(0.0, 1.0))
         self.low = np.array([bounds[name][0] for name in self.coordinates])
@@ -631,21 +700,13 @@ class _Problem:
         return np.clip((np.array([x[name] for name in self.coordinates]) - self.low) / self.span, 0.0, 1.0)
 
     def values(self, u):
-        """(G (2,), margins (k,)) at ``u``: ``tan(theta) = |G_1| + |G_2|`` (eq. 17 split into its two
-        coupled blocks, each a smooth function), NaN where the design is invalid."""
+        """(G (2,), margins (k,)) at ``u`` (:func:`epigraph_entries`)."""
         key = tuple(np.asarray(u, dtype=float))
         if key not in self.cache:
             point = self.point(u)
-            design = self.space.design({name: [point[name]] for name in ORDER})
-            theta, result = usable_theta_deg(design)
-            coupling, total = result.D.coupling[0], result.D.diagonal[0].sum()
-            G = np.array([coupling[0] + coupling[1], coupling[2] + coupling[3]]) / total
-            G = np.where(np.isfinite(theta[0]), G, np.nan)
-            margins, tie_value = self.space.margins(design)
-            m = np.array([float(margins[name][0]) for name in self.space.spec_names])
             # every point is kept: COBYQA asks for the constraints at the same point many times
-            self.cache[key] = (G, np.where(np.isnan(m), NAN_MARGIN, m), point, float(theta[0]), margins,
-                               float(tie_value[0]))
+            self.cache[key] = (self.rounds.ask(self.start, point) if self.rounds is not None
+                               else epigraph_entries(self.space, [point])[0])
         return self.cache[key][:2]
 
     def into(self, pool: Pool, origin: str) -> np.ndarray:
@@ -735,17 +796,45 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
     clock = time.perf_counter()
     rho = 0.5 / max(settings.grid_points - 1, 1)
     records, evaluations = [], 0
-    for k, index in enumerate(starts, 1):
+    # SciPy runs one COBYQA at a time (a global lock), so only COBYLA's starts can share batches
+    lockstep = settings.minimizer == "COBYLA" and len(starts) > 1
+    say(f"step (e): {len(starts)} refinement{'s' if len(starts) != 1 else ''} with {settings.minimizer}"
+        + (", in lockstep," if lockstep else "") + " from theta = "
+        + ", ".join(f"{pool.theta_deg[index]:.4g}" for index in starts) + " deg")
+    rounds = _Rounds(space, len(starts)) if lockstep else None
+    problems = [_Problem(space, settings, h_held, rounds, k) for k in range(len(starts))]
+    found: list = [None] * len(starts)
+    failures: list = []
+
+    def run(k: int) -> None:
+        try:
+            found[k] = constrained_minimum(problems[k], pool.point(starts[k]), settings.minimizer, rho)
+        except BaseException as error:
+            failures.append(error)
+        finally:
+            if rounds is not None:
+                rounds.finish()
+
+    if lockstep:
+        threads = [threading.Thread(target=run, args=(k,), daemon=True) for k in range(len(starts))]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            while thread.is_alive():  # a timed join keeps Ctrl-C working in the main thread
+                thread.join(0.1)
+    else:
+        for k in range(len(starts)):
+            run(k)
+    if failures:
+        raise failures[0]
+    for k, (index, problem) in enumerate(zip(starts, problems), 1):
         begin = pool.point(index)
-        say(f"step (e): refinement {k}/{len(starts)} with {settings.minimizer} from theta = "
-            f"{pool.theta_deg[index]:.4g} deg (violation {pool.violation()[index]:.3g})")
-        problem = _Problem(space, settings, h_held)
-        found = constrained_minimum(problem, begin, settings.minimizer, rho)
         visited = problem.into(pool, f"refinement {k}")
         evaluations += visited.size
-        found_index = evaluate_into(pool, space, {name: [found[name]] for name in ORDER}, f"refinement {k}")[0]
+        result = found[k - 1]
+        found_index = evaluate_into(pool, space, {name: [result[name]] for name in ORDER}, f"refinement {k}")[0]
         records.append({"start": begin, "start_theta_deg": _finite(pool.theta_deg[index]),
-                        "start_violation": float(pool.violation()[index]), "result": found,
+                        "start_violation": float(pool.violation()[index]), "result": result,
                         "result_theta_deg": _finite(pool.theta_deg[found_index]),
                         "result_violation": float(pool.violation()[found_index]),
                         "best_visited_theta_deg": _finite(pool.theta_deg[pool.best(visited)]) if visited.size
@@ -952,6 +1041,26 @@ def at_bounds(point: dict, settings: Settings) -> list[str]:
     return out
 
 
+#: Feasible designs, least theta first, checked alone before one is the answer.
+VERIFY_CANDIDATES = 8
+
+
+def _meets_alone(pool: Pool, space: DesignSpace, index: int) -> bool:
+    """Whether the design meets every spec when evaluated alone, as its optimised config will be."""
+    return all(entry["ok"] for entry in specs_entry(space, pool.point(index)).values())
+
+
+def verified_best(pool: Pool, space: DesignSpace, among: np.ndarray) -> int:
+    """:meth:`Pool.best` among ``among``, checked alone: a design evaluated in a batch can differ from
+    its evaluation alone in the last digit (sums over workspace samples), so a margin of +1e-17 in the
+    batch may be -1e-17 in the optimised config; the next feasible design is taken then."""
+    feasible = among[pool.feasible()[among]]
+    for index in feasible[np.argsort(pool.theta_deg[feasible], kind="stable")][:VERIFY_CANDIDATES]:
+        if _meets_alone(pool, space, int(index)):
+            return int(index)
+    return pool.best(among)
+
+
 def special_family(space: DesignSpace, point: dict) -> list[dict]:
     """The exact-zero families (:mod:`sspm_cli.model.families`) the design at ``point`` belongs to, with
     their residuals and what they mean."""
@@ -1021,10 +1130,12 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     inside = _inside(pool, settings, h_held)
     refinement = refine(space, settings, h_held, pool, refinement_starts(pool, settings, inside), say)
     inside = _inside(pool, settings, h_held)
-    best = pool.best(inside)
+    best = verified_best(pool, space, inside)
     refined = pool.best(np.flatnonzero([o.startswith("refinement") for o in pool.origin]))  \
         if refinement.starts else None
     final_index = _resplit(pool, space, best, settings, "final split")
+    if final_index != best and not _meets_alone(pool, space, final_index):
+        final_index = best
     final = pool.point(final_index)
     specs = specs_entry(space, final)
     failing = [name for name, entry in specs.items() if not entry["ok"]]
