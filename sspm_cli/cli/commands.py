@@ -125,8 +125,9 @@ def result_folder(out: Optional[Path], config: Optional[str], subfolder: str = "
 
 
 def say(text: str) -> None:
-    """A progress line or message on stderr (silenced by --quiet)."""
-    stderr.print(text, highlight=False)
+    """A progress line or message on stderr (silenced by --quiet), never hard-wrapped: a terminal
+    wraps it for the eye, and a log file keeps one line per message."""
+    stderr.print(text, highlight=False, soft_wrap=True)
 
 
 def say_wrote(paths) -> None:
@@ -138,8 +139,9 @@ def emit(report: dict, as_json: bool, tables) -> None:
     if as_json:
         sys.stdout.write(dumps(report) + "\n")
         return
-    for table in tables(report):
-        stdout.print(table)
+    from ..render.fit import print_tables
+
+    print_tables(stdout, tables(report))
 
 
 def exit_on_failed_specs(report: dict) -> None:
