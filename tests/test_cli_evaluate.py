@@ -15,8 +15,8 @@ CASE_A = (bundled_configs()["case_a"]).read_text()
 def test_json_report_has_the_documented_keys(tmp_path):
     result = run_sspm("evaluate", "case_a", "--json", "--set", "geometry.alpha=0",
                       "--set", "geometry.beta=0", cwd=tmp_path)
-    # alpha = beta = 0 makes neighbouring struts share a joint: the clearance spec fails (exit 3)
-    assert result.returncode == 3, result.stderr
+    # alpha = beta = 0 makes neighbouring struts share a joint: the clearance spec fails (reported, exit 0)
+    assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert "strut_clearance" in report["specs_summary"]["failed"]
     for key in ("name", "limb", "struts", "design", "payload", "weights", "theta_deg", "delta",
@@ -160,11 +160,13 @@ def test_unwritable_out_is_bad_input(tmp_path):
     assert result.returncode == 2 and "--out" in result.stderr and "Traceback" not in result.stderr
 
 
-def test_failing_specification_exits_3_after_reporting():
-    result = run_sspm("evaluate", "case_a", "--json", "--set", "specs.condition_number=2")
-    assert result.returncode == 3
-    report = json.loads(result.stdout)
-    assert report["specs"]["condition_number"]["ok"] is False
-    assert report["specs"]["condition_number"]["value"] > 2
-    assert "condition_number" in result.stderr
-    assert run_sspm("evaluate", "case_a").returncode == 0
+def test_failing_specification_is_reported_and_check_makes_it_exit_3():
+    for check, code in (([], 0), (["--check"], 3)):
+        result = run_sspm("evaluate", "case_a", "--json", "--set", "specs.condition_number=2", *check)
+        assert result.returncode == code, result.stderr
+        report = json.loads(result.stdout)
+        assert report["specs"]["condition_number"]["ok"] is False
+        assert report["specs"]["condition_number"]["value"] > 2
+        assert "fails its specifications: condition_number" in result.stderr
+    passing = run_sspm("evaluate", "case_a", "--check")
+    assert passing.returncode == 0 and "fails" not in passing.stderr

@@ -248,9 +248,9 @@ def test_damped_modes_dataclass_definitions():
 # CLI
 
 def _evaluate_json(*args):
-    """``sspm evaluate --json``; exit code 3 (the design fails a step (e) specification) still reports."""
+    """``sspm evaluate --json`` (exit code 0 also when the design fails a step (e) specification)."""
     result = run_sspm("evaluate", *args, "--json")
-    assert result.returncode in (0, 3), result.stderr
+    assert result.returncode == 0, result.stderr
     return json.loads(result.stdout)
 
 

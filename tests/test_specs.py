@@ -321,7 +321,7 @@ def test_bad_limits_exit_2_without_output():
 
 
 def test_evaluate_json_has_specs_and_a_failing_one_fails():
-    result, report = run_sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True, expect=3)
+    result, report = run_sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True)
     specs = report["specs"]
     assert set(specs) == {q.name for q in QUANTITIES}
     for name, entry in specs.items():
@@ -331,12 +331,12 @@ def test_evaluate_json_has_specs_and_a_failing_one_fails():
     z = specs["excursions.z"]
     assert z["ok"] is False and z["required"] == 1.0 and "stroke" in z["limited_by"]
     assert report["specs_summary"]["failed"] == ["excursions.z"] and report["specs_summary"]["passed"] is False
-    assert result.returncode == 3  # reported in full, then the exit code for failing specifications
+    assert "excursions.z" in result.stderr  # reported in full and named on stderr; exit 0 without --check
 
 
 def test_evaluate_table_shows_step_e():
     result = run_sspm("evaluate", "case_a", "--set", "specs.frequency_spread=2")
-    assert result.returncode == 3
+    assert result.returncode == 0
     assert "Step (e)" in result.stdout and "FAIL" in result.stdout and "frequency_spread" in result.stdout
 
 

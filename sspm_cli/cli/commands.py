@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from enum import Enum
 from pathlib import Path
@@ -79,6 +80,12 @@ def user_errors(function):
             # escaped: messages quote values like [min, max], which are not markup
             errors.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
+        except BrokenPipeError:
+            # stdout was closed early (sspm ... | head): the reader has what it wanted; end quietly with 0,
+            # and point stdout at /dev/null so that the interpreter's final flush does not fail again
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            raise typer.Exit(0) from None
         except KeyboardInterrupt:
             errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
                          "is complete (files are renamed into place only once written)", highlight=False)
@@ -141,16 +148,23 @@ def emit(report: dict, as_json: bool, tables) -> None:
         return
     from ..render.fit import print_tables
 
-    print_tables(stdout, tables(report))
+    try:
+        print_tables(stdout, tables(report))
+    except SystemExit:
+        if stdout.quiet:  # rich's answer to a closed stdout: quiet, then exit 1; ours is a quiet 0
+            raise BrokenPipeError from None
+        raise
 
 
-def exit_on_failed_specs(report: dict) -> None:
-    """Exit with :data:`EXIT_SPECS_FAILED` when the reported design fails a step (e) specification."""
+def report_failed_specs(report: dict, check: bool) -> None:
+    """Name the step (e) specifications the reported design fails on stderr; with ``check`` exit with
+    :data:`EXIT_SPECS_FAILED` then (without, the command evaluated what it was asked to: exit 0)."""
     summary = report.get("specs_summary") or {}
     if summary.get("failed"):
-        stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
-                     f"(exit code {EXIT_SPECS_FAILED})", soft_wrap=True, highlight=False)
-        raise typer.Exit(EXIT_SPECS_FAILED)
+        say(f"{'error' if check else 'note'}: the design fails its specifications: {', '.join(summary['failed'])}"
+            + (f" (exit code {EXIT_SPECS_FAILED}, --check)" if check else " (--check makes this exit code 3)"))
+        if check:
+            raise typer.Exit(EXIT_SPECS_FAILED)
 
 
 @app.command()
@@ -161,12 +175,14 @@ def evaluate(
     normalization: Normalization = typer.Option(
         Normalization.stiffness, "--normalization",
         help="Mode normalisation for D: stiffness (the paper's eq. 14, default) or mass (symmetric D)."),
+    check: bool = typer.Option(
+        False, "--check", help="Exit with code 3 when the design fails a step (e) specification (for scripts)."),
     as_json: bool = JsonOption,
     out: Optional[Path] = OutOption,
 ):
     """Everything about one design: resolved geometry, theta and delta, each joint part's theta,
-    the modes and the modal damping matrix D, and the step (e) specifications (exit code 3 when one
-    fails).
+    the modes and the modal damping matrix D, and the step (e) specifications. A failing
+    specification is reported (and named on stderr); the exit code is 0 unless --check is given.
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
@@ -182,7 +198,7 @@ def evaluate(
         if not as_json:
             stderr.print(f"wrote {path}")
     emit(report, as_json, evaluate_tables)
-    exit_on_failed_specs(report)
+    report_failed_specs(report, check)
 
 
 @app.command()
