@@ -208,18 +208,18 @@ def test_never_overwrites_the_input_config(tmp_path):
 
 
 @pytest.mark.parametrize("setting, message", [
-    ("optimize.tie_break=clearance", "optimize.tie_break: Input should be"),
-    ("optimize.h=fixed", "optimize.h: Input should be 'held' or 'free'"),
+    ("optimize.tie_break=clearance", "optimize.tie_break: must be"),
+    ("optimize.h=fixed", "optimize.h: must be 'held' or 'free'"),
     ("optimize.bounds.n=[1, 0.5]", "optimize.bounds.n: give [lo, hi] with finite lo < hi"),
     ("optimize.bounds.n=[0, 1]", "optimize.bounds.n: n = r_a / r_b must be > 0"),
     ("optimize.bounds.alpha=[1.2, 1.3]", "optimize.bounds.alpha: lo = 1.2 must be < 0.99 pi/p"),
     ("optimize.alpha_beta=[0.5, 0.5471975511965976]", "optimize.alpha_beta: alpha + beta = pi/p"),
     ("optimize.alpha_beta=[0.1]", "optimize.alpha_beta"),
-    ("optimize.grid_points=2", "optimize.grid_points: Input should be greater than or equal to 3"),
-    ("optimize.refine_starts=-1", "optimize.refine_starts: Input should be greater than or equal to 0"),
-    ("optimize.resolution=5", "optimize.resolution: Input should be greater than or equal to 11"),
-    ("optimize.minimizer=SLSQP", "optimize.minimizer: Input should be 'COBYLA' or 'COBYQA'"),
-    ("optimize.threshold=95", "optimize.threshold: Input should be less than 90"),
+    ("optimize.grid_points=2", "optimize.grid_points: must be greater than or equal to 3"),
+    ("optimize.refine_starts=-1", "optimize.refine_starts: must be greater than or equal to 0"),
+    ("optimize.resolution=5", "optimize.resolution: must be greater than or equal to 11"),
+    ("optimize.minimizer=SLSQP", "optimize.minimizer: must be 'COBYLA' or 'COBYQA'"),
+    ("optimize.threshold=95", "optimize.threshold: must be less than 90"),
     ("optimize.treshold=5", "optimize.treshold: unknown key; did you mean 'threshold'?"),
 ])
 def test_bad_optimize_input(tmp_path, setting, message):

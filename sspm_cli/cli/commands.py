@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import os
 import sys
 from enum import Enum
@@ -12,12 +13,46 @@ from typing import List, Optional
 import typer
 from rich.console import Console
 from rich.markup import escape
+from typer.core import TyperCommand, TyperGroup
 
 from .. import __version__
 from ..config.load import ConfigError, load_config
 from ..render.output import OutputError, dumps, prepare_folder, write_json
 
+#: The order of ``sspm --help``'s command list: the main job first, the helpers last.
+COMMAND_ORDER = ("optimize", "evaluate", "map", "tolerance", "simulate", "export", "init", "configs", "schema")
+
+
+class _PlainHelp:
+    """--help as Unix tools write it: a flag shows no metavar (typer would print ``<bool>``) and a
+    required argument is bare in the usage line (``NAME``, not ``{NAME}``)."""
+
+    def get_params(self, ctx):
+        params = super().get_params(ctx)
+        for param in params:
+            if getattr(param, "is_flag", False) and param.metavar is None:
+                param.metavar = ""
+        return params
+
+    def collect_usage_pieces(self, ctx):
+        return [piece[1:-1] if piece.startswith("{") and piece.endswith("}") else piece
+                for piece in super().collect_usage_pieces(ctx)]
+
+
+class SspmCommand(_PlainHelp, TyperCommand):
+    """An sspm subcommand (flags shown without a metavar)."""
+
+
+class SspmGroup(_PlainHelp, TyperGroup):
+    """The sspm command group: commands listed in :data:`COMMAND_ORDER`."""
+
+    def list_commands(self, ctx):
+        names = super().list_commands(ctx)
+        return sorted(names, key=lambda name: COMMAND_ORDER.index(name) if name in COMMAND_ORDER else len(COMMAND_ORDER))
+
+
 app = typer.Typer(
+    cls=SspmGroup,
     help="Design optimiser for symmetric spatial parallel mechanisms (Stewart-Gough platforms) with "
          "passive-joint damping: mass, stiffness and damping matrices, the damping coupling angle theta, "
          "and geometries that make the damping nearly proportional.",
@@ -34,6 +69,9 @@ stdout = Console()
 stderr = Console(stderr=True)        # progress and messages; silenced by --quiet
 errors = Console(stderr=True)        # bad-input errors: never silenced
 
+QUIET_HELP = "No progress or messages on stderr (errors still show). Accepted anywhere on the command line."
+NO_COLOR_HELP = ("No colour in tables and messages (also off when stdout is not a terminal, or NO_COLOR is set). "
+                 "Accepted anywhere on the command line.")
 GLOBAL_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--no-color": "no_color"}
 
 
@@ -58,22 +96,35 @@ def _configure_consoles(quiet: bool, no_color: bool) -> None:
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
                                  help="Print the version and exit."),
-    quiet: bool = typer.Option(False, "--quiet", "-q",
-                               help="No progress or messages on stderr (errors still show). "
-                                    "Accepted anywhere on the command line."),
-    no_color: bool = typer.Option(False, "--no-color",
-                                  help="No colour in tables and messages (also off when stdout is not a "
-                                       "terminal, or NO_COLOR is set). Accepted anywhere on the command line."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    no_color: bool = typer.Option(False, "--no-color", help=NO_COLOR_HELP),
 ):
     """sspm: symmetric spatial parallel mechanism design."""
     _configure_consoles(quiet, no_color)
 
 
+#: --quiet and --no-color, shown (and accepted) by every subcommand as well as before it
+GLOBAL_PARAMETERS = [
+    inspect.Parameter("global_quiet", inspect.Parameter.KEYWORD_ONLY, annotation=bool,
+                      default=typer.Option(False, "--quiet", "-q", help=QUIET_HELP)),
+    inspect.Parameter("global_no_color", inspect.Parameter.KEYWORD_ONLY, annotation=bool,
+                      default=typer.Option(False, "--no-color", help=NO_COLOR_HELP)),
+]
+
+
+def command(name: Optional[str] = None, *, short_help: str):
+    """``@app.command`` for an sspm subcommand: one line in the command list, flags without metavar."""
+    return app.command(name, cls=SspmCommand, short_help=short_help)
+
+
 def user_errors(function):
-    """Turn a bad-input exception into one line on stderr and exit code 2 (no traceback)."""
+    """Turn a bad-input exception into one line on stderr and exit code 2 (no traceback); also give the
+    command the global --quiet and --no-color options."""
 
     @functools.wraps(function)
-    def wrapper(*args, **kwargs):
+    def wrapper(*args, global_quiet: bool = False, global_no_color: bool = False, **kwargs):
+        if global_quiet or global_no_color:
+            _configure_consoles(global_quiet, global_no_color)
         try:
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
@@ -91,24 +142,41 @@ def user_errors(function):
                          "is complete (files are renamed into place only once written)", highlight=False)
             raise typer.Exit(EXIT_INTERRUPTED) from None
 
+    signature = inspect.signature(function)
+    wrapper.__signature__ = signature.replace(parameters=[*signature.parameters.values(), *GLOBAL_PARAMETERS])
     return wrapper
 
 
+def complete_config(incomplete: str) -> list[str]:
+    """Shell completion of a config: the bundled names, then YAML files, that start with ``incomplete``."""
+    from ..config.load import bundled_configs
+
+    folder, _, stem = incomplete.rpartition("/")
+    try:
+        files = sorted(str(Path(folder) / path.name) if folder else path.name
+                       for path in Path(folder or ".").iterdir()
+                       if path.name.startswith(stem) and (path.is_dir() or path.suffix in (".yaml", ".yml")))
+    except OSError:
+        files = []
+    return [name for name in bundled_configs() if name.startswith(incomplete)] + files
+
+
 ConfigArgument = typer.Argument(
-    None, metavar="[CONFIG]",
+    None, metavar="CONFIG", autocompletion=complete_config, show_default=False,
     help="A config file, or the bare name of a bundled one (case_a, case_b, simona). Default: case_a.")
 SetOption = typer.Option(
     [], "--set", metavar="KEY.PATH=VALUE",
     help="Override a config key, e.g. --set geometry.h=-0.2 (repeatable; VALUE is YAML).")
 JsonOption = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
-OutOption = typer.Option(None, "--out", help="Folder to write result files into.")
+OutOption = typer.Option(None, "--out", metavar="DIR", help="Folder to write result files into.")
 ConfigOption = typer.Option(
-    None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a.")
+    None, "--config", metavar="CONFIG", autocompletion=complete_config,
+    help="The design (same as the CONFIG argument; give one of them). Default: case_a.")
 
 
 def out_option(default: str):
     """``--out`` of a command that writes into ``sspm-out/<config name>/<default>`` unless told."""
-    return typer.Option(None, "--out", help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
+    return typer.Option(None, "--out", metavar="DIR", help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
 
 
 def chosen_config(argument: Optional[str], option: Optional[str]) -> Optional[str]:
@@ -167,14 +235,15 @@ def report_failed_specs(report: dict, check: bool) -> None:
             raise typer.Exit(EXIT_SPECS_FAILED)
 
 
-@app.command()
+@command(short_help='Everything about one design: theta, modes, D, damped modes, the step (e) specifications.')
 @user_errors
 def evaluate(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     normalization: Normalization = typer.Option(
         Normalization.stiffness, "--normalization",
-        help="Mode normalisation for D: stiffness (the paper's eq. 14, default) or mass (symmetric D)."),
+        help="Mode normalisation for D: stiffness (the paper's eq. 14) or mass (symmetric D)."),
     check: bool = typer.Option(
         False, "--check", help="Exit with code 3 when the design fails a step (e) specification (for scripts)."),
     as_json: bool = JsonOption,
@@ -189,6 +258,7 @@ def evaluate(
     from ..reports.evaluate import evaluate_config
     from ..render.tables import evaluate_tables
 
+    config = chosen_config(config_argument, config_option)
     cfg = load_config(config, set_)
     report = evaluate_config(cfg, normalization.value)
     if out is not None:
@@ -201,11 +271,14 @@ def evaluate(
     report_failed_specs(report, check)
 
 
-@app.command()
+@command(short_help='Write a commented starter config.')
 @user_errors
 def init(
-    name: str = typer.Argument(..., help="Name of the new design; the file is NAME.yaml unless NAME ends in .yaml."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder to write the file into (default: here)."),
+    name: str = typer.Argument(..., metavar="NAME", show_default=False,
+                               help="Name of the new design; the file is NAME.yaml unless NAME ends in .yaml "
+                                    "(a NAME with folders, rigs/second, writes into them)."),
+    out: Optional[Path] = typer.Option(None, "--out", metavar="DIR",
+                                       help="Folder to write the file into (default: here)."),
 ):
     """Write a commented starter config (the paper's Case A with every key explained).
 
@@ -214,16 +287,20 @@ def init(
     from ..config.load import starter_config_text
     from ..render.output import write_text
 
+    base = "" if name.endswith(("/", os.sep)) else Path(name).name
+    stem = base.removesuffix(".yaml") if base.endswith(".yaml") else base.removesuffix(".yml")
+    if not stem.strip() or stem in (".", ".."):
+        raise ConfigError(f"NAME {name!r}: give the new design a file name, e.g. sspm init my_rig")
     filename = name if name.endswith((".yaml", ".yml")) else f"{name}.yaml"
-    folder = prepare_folder(out) if out is not None else Path(".")
-    path = folder / Path(filename).name
+    path = (out if out is not None else Path(".")) / filename
+    prepare_folder(path.parent)
     if path.exists():
         raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
     write_text(path, starter_config_text(Path(filename).stem))
     stderr.print(f"wrote {path}")
 
 
-@app.command()
+@command(short_help='List the bundled configs.')
 @user_errors
 def configs(as_json: bool = JsonOption):
     """List the bundled configs (usable by bare name from any folder).
@@ -236,7 +313,8 @@ def configs(as_json: bool = JsonOption):
     emit({"configs": bundled_config_summaries()}, as_json, lambda report: [configs_table(report)])
 
 
-@app.command()
+@command(short_help='Print the JSON Schema of a config.')
+@user_errors
 def schema():
     """Print the JSON Schema of a config, for editors' YAML support.
 
@@ -252,7 +330,7 @@ class WeightDistribution(str, Enum):
     loguniform = "loguniform"
 
 
-@app.command()
+@command(short_help='How robust the decoupling is to unknown joint damping and build tolerances (Fig. 9).')
 @user_errors
 def tolerance(
     config_argument: Optional[str] = ConfigArgument,
@@ -264,7 +342,7 @@ def tolerance(
     seed: int = typer.Option(0, "--seed", metavar="S", help="Random seed; the same seed gives the same samples."),
     weights: WeightDistribution = typer.Option(
         WeightDistribution.uniform, "--weights",
-        help="How each free joint weight is drawn: uniform (default) or loguniform on --weight-range."),
+        help="How each free joint weight is drawn: uniform or loguniform on --weight-range."),
     weight_range: Optional[str] = typer.Option(
         None, "--weight-range", metavar="LO:HI",
         help="Range of the random weights. Default 0:1 (uniform), 0.01:1 (loguniform, needs LO > 0). theta does "
@@ -316,15 +394,16 @@ def tolerance(
     emit(report, as_json, tolerance_tables)
 
 
-@app.command()
+@command(short_help='The free response in modal coordinates: what theta does to cross-talk.')
 @user_errors
 def simulate(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     mode: str = typer.Option(
         "2", "--mode", metavar="K",
         help="The excited mode: 1..6 in the paper's order (1 yaw, 2 y-rx 1, 3 y-rx 2, 4 heave, 5 x-ry 1, "
-             "6 x-ry 2) or its label. Default: 2."),
+             "6 x-ry 2) or its label."),
     duration: Optional[float] = typer.Option(
         None, "--duration", metavar="T", help="Simulated time in s. Default: 20 periods of the excited mode."),
     compare: Optional[str] = typer.Option(
@@ -345,6 +424,7 @@ def simulate(
     from ..render.simulate_files import write_simulate_files
     from ..render.tables import simulate_table
 
+    config = chosen_config(config_argument, config_option)
     column = parse_mode(mode)
     configs = [load_config(config, set_)]
     if compare is not None:
@@ -362,12 +442,13 @@ class ExportFormat(str, Enum):
     npz = "npz"
 
 
-@app.command()
+@command(short_help='The matrices a modal-space controller needs.')
 @user_errors
 def export(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
-    format_: ExportFormat = typer.Option(ExportFormat.json, "--format", help="json (default), csv or npz."),
+    format_: ExportFormat = typer.Option(ExportFormat.json, "--format", help="The file format: json, csv or npz."),
     as_json: bool = JsonOption,
     out: Optional[Path] = out_option("export/"),
 ):
@@ -380,6 +461,7 @@ def export(
     from ..studies.controller import config_controller_matrices, export_report, write_controller_files
     from ..render.tables import export_table
 
+    config = chosen_config(config_argument, config_option)
     header, matrices = config_controller_matrices(load_config(config, set_))
     paths = write_controller_files(result_folder(out, config, "export"), format_.value, header, matrices)
     report = export_report(header, format_.value, matrices, paths)
@@ -393,7 +475,7 @@ _MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if
                                 for p in MAP_PARAMETERS.values())
 
 
-@app.command("map")
+@command("map", short_help='theta over two design parameters (Figs. 3-7): refined optimum, acceptable region.')
 @user_errors
 def map_(
     config_argument: Optional[str] = ConfigArgument,
@@ -406,7 +488,7 @@ def map_(
     range_: List[str] = typer.Option(
         [], "--range", metavar="P=LO:HI", help="Override a parameter's range, e.g. --range h=-0.5:0.5 (repeatable)."),
     resolution: str = typer.Option(
-        "201", "--resolution", metavar="N|N1xN2", help="Grid points per axis: N for both, or N1xN2. Default: 201."),
+        "201", "--resolution", metavar="N|N1xN2", help="Grid points per axis: N for both, or N1xN2."),
     threshold: float = typer.Option(
         10.0, "--threshold", metavar="DEG", help="The acceptable coupling angle: theta <= DEG (the paper's 10 deg)."),
     parts: bool = typer.Option(
@@ -466,10 +548,11 @@ def map_(
     emit(report, as_json, map_tables)
 
 
-@app.command()
+@command(short_help="The paper's design procedure (a)-(e): from a given machine and payload to a better one.")
 @user_errors
 def optimize(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     as_json: bool = JsonOption,
     out: Optional[Path] = out_option(""),
@@ -490,6 +573,7 @@ def optimize(
     from ..reports.evaluate import evaluate_config
     from ..render.tables import optimize_tables
 
+    config = chosen_config(config_argument, config_option)
     cfg = load_config(config, set_)
     raw, source = read_config_data(config)
     raw = apply_overrides(raw, set_, source)  # the data the optimised config is a copy of

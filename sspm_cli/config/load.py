@@ -174,17 +174,29 @@ def _describe(error: dict, source: str) -> str:
         return f"{source}: {inner.key}: {inner.message}"
     message = error["msg"]
     got = error.get("input")
-    shown = "" if isinstance(got, dict) else f", got {got!r}"
+    shown = "" if isinstance(got, dict) else " (it is empty)" if got is None else f", got {got!r}"
     if kind == "value_error":
         message, shown = message.removeprefix("Value error, "), ""
+    elif kind in ("model_type", "model_attributes_type", "dict_type"):
+        message = f"must be a mapping of keys ({', '.join(_allowed_keys(Config, loc + ('',)))})"
+    # pydantic's phrasing ("Input should be ...", "List should have ... after validation") in the
+    # words of the other messages
+    message = (message.replace("Input should be", "must be").replace("List should have", "must have")
+               .replace(" after validation", ""))
     return f"{source}: {key}: {message}{shown}"
+
+
+def _kind_of(value: Any) -> str:
+    """What a YAML value is, for a message: "a list", "a string", ..."""
+    names = {list: "a list", str: "a string", int: "a number", float: "a number", bool: "true or false"}
+    return names.get(type(value), type(value).__name__)
 
 
 def validate_config(raw: Any, source: str) -> Config:
     """Validate raw YAML data; the first problem becomes a one-line :class:`ConfigError`."""
     if not isinstance(raw, dict):
-        raise ConfigError(f"{source}: a config is a YAML mapping of keys (name, limb, struts, geometry, "
-                          f"payload, damping, legs, tolerance), got {type(raw).__name__}")
+        problem = "the file is empty" if raw is None else f"it holds {_kind_of(raw)}"
+        raise ConfigError(f"{source}: {problem}; a config is a YAML mapping of keys ({', '.join(Config.model_fields)})")
     try:
         return Config.model_validate(raw)
     except ValidationError as exc:
