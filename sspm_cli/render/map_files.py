@@ -72,8 +72,22 @@ def _markers(report: dict, result: MapResult, best_label="refined optimum"):
     point = report["config_point"]
     config = Marker(point[p1], point[p2], report["theta_at_config_deg"], "config")
     best = report["best"]
+    edges = [] if best is None else best.get("at_edge", [])
+    if edges:
+        best_label += f" (at the edge of {' and '.join(SYMBOLS.get(name, name) for name in edges)})"
     optimum = None if best is None else Marker(best[p1], best[p2], best["theta_deg"], best_label)
     return config, optimum
+
+
+def edge_note(report: dict) -> str | None:
+    """The figure's title line for an optimum on the edge of the map (None when it is inside)."""
+    edges = (report["best"] or {}).get("at_edge") or []
+    if not edges:
+        return None
+    if edges == ["alpha_plus_beta"]:
+        return "the optimal line lies where the α, β ranges end: widen them to look beyond"
+    names = " and ".join(SYMBOLS.get(name, name) for name in edges)
+    return f"the refined optimum lies on the edge of the {names} range: the best inside the map, not a minimum"
 
 
 def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, surface: bool) -> list[dict]:
@@ -105,7 +119,8 @@ def write_map_files(folder: Path, result: MapResult, report: dict, parts: bool, 
         line_label = f"α + β = {ends['alpha_plus_beta']:.6g} rad"
     notes = [text for text, applies in (
         ("θ depends on α + β only (constant along α + β = const): the optimum is a line", report["optimum_is_line"]),
-        ("Ixx = Iyy: θ = 0 along whole curves (the valleys); the red point is one of many", report["zero_curves"]))
+        ("Ixx = Iyy: θ = 0 along whole curves (the valleys); the red point is one of many", report["zero_curves"]),
+        (edge_note(report), edge_note(report) is not None))
         if applies]
     note = "\n".join(notes) or None
     plots_map.map_figure(figure("map", "map.png"), x, y, result.theta_deg, mask, title=title,

@@ -105,9 +105,9 @@ def _mark(ax, marker: Marker, style: str, x_range, y_range, fontsize=9, away_fro
     already labelled marker near this one) the label goes to the other vertical side so the two
     labels do not overlap."""
     if style == "config":
-        ax.plot(marker.x, marker.y, "o", ms=10, mfc="white", mec="black", mew=1.6, zorder=6)
-    else:
-        ax.plot(marker.x, marker.y, "*", ms=17, mfc="#e41a1c", mec="white", mew=1.2, zorder=7)
+        ax.plot(marker.x, marker.y, "o", ms=10, mfc="white", mec="black", mew=1.6, zorder=6, clip_on=False)
+    else:  # not clipped: a marker on the edge of the map shows whole
+        ax.plot(marker.x, marker.y, "*", ms=17, mfc="#e41a1c", mec="white", mew=1.2, zorder=7, clip_on=False)
     right = marker.x > (x_range[0] + x_range[1]) / 2
     top = marker.y > (y_range[0] + y_range[1]) / 2
     if away_from is not None and _close(marker, away_from, x_range, y_range):
@@ -210,8 +210,8 @@ def parts_figure(path, x, y, panels: list[dict], *, xlabel: str, ylabel: str, ti
     bar = figure.colorbar(image, ax=axes, shrink=0.9, pad=0.01)
     _label_bar(bar, norm, threshold_deg)
     figure.suptitle(title, fontsize=12)
-    handles = _legend_handles(threshold_deg, int(mask.sum()), mask_label, None,
-                              panels[0].get("config"), panels[-1].get("optimum"))
+    drawn = [marker if _inside(marker, x, y) else None for marker in (panels[0].get("config"), panels[-1].get("optimum"))]
+    handles = _legend_handles(threshold_deg, int(mask.sum()), mask_label, None, *drawn)
     figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=9, frameon=False)
     _save(figure, path)
 

@@ -285,6 +285,18 @@ def _map_theta(value) -> str:
     return f"{value:.6g} deg" if value >= 1e-4 or value == 0 else f"{value:.3e} deg"
 
 
+def _edge_warning(best: dict) -> str:
+    """What an optimum on the edge of its map means (empty when it is inside)."""
+    edges = best.get("at_edge") or []
+    if not edges:
+        return ""
+    if edges == ["alpha_plus_beta"]:
+        return "; ON THE EDGE: alpha + beta = s* is where the ranges end; widen --range alpha or beta to look beyond"
+    names = " and ".join(edges)
+    return (f"; ON THE EDGE of the {names} range: the best inside the map, not a minimum; widen "
+            + ", ".join(f"--range {name}" for name in edges) + " to look beyond")
+
+
 def map_summary_table(report: dict) -> Table:
     """The parameters and grid, the white point, the best grid point, the refined optimum and the
     acceptable region of a coupling map."""
@@ -311,7 +323,7 @@ def map_summary_table(report: dict) -> Table:
                   f"theta = {_map_theta(grid['theta_deg'])}")
     best = report["best"]
     table.add_row("refined optimum (red)", "-" if best is None else f"{_map_point(report, best)}: "
-                  f"theta = {_map_theta(best['theta_deg'])}")
+                  f"theta = {_map_theta(best['theta_deg'])}" + _edge_warning(best))
     line = report["alpha_plus_beta_line"]
     if line:
         table.add_row("optimal line", f"alpha + beta = {line['alpha_plus_beta']:.8g} rad, from (alpha, beta) = "

@@ -133,22 +133,38 @@ def check_params(config: Config, params) -> tuple[str, ...]:
     return params
 
 
+#: How far a default range reaches past the config's own value when it has to be widened to hold it,
+#: as a fraction of the value's distance from the range's middle.
+CONTAIN_MARGIN = 0.1
+
+
 def default_range(config: Config, name: str) -> tuple[float, float]:
-    """The default range of a parameter for this config (the paper's, where it has one)."""
+    """The default range of a parameter for this config (the paper's, where it has one), widened
+    where needed so that it always holds the config's own value (the white point is on its map)."""
     point = config_point(config)
     angle_top = min(0.5, 0.99 * math.pi / config.p)
     if name == "n":
-        return 0.2, 1.0
-    if name == "r_a":
-        return 0.2 * point["r_b"], 1.0 * point["r_b"]
-    if name == "h":
-        half = abs(point["H"]) / 2
+        low, high = 0.2, 1.0
+    elif name == "r_a":
+        low, high = 0.2 * point["r_b"], 1.0 * point["r_b"]
+    elif name == "h":
+        half = max(abs(point["H"]) / 2, (1 + CONTAIN_MARGIN) * abs(point["h"]))  # symmetric about h = 0
         return -half, half
-    if name in ("alpha", "beta"):
-        return 0.0, angle_top
-    if name in ("r_b", "H", "L"):
-        return 0.5 * point[name], 1.5 * point[name]
-    return 0.5 * point[name], 2.0 * point[name]
+    elif name in ("alpha", "beta"):
+        low, high = 0.0, angle_top
+    elif name in ("r_b", "H", "L"):
+        low, high = 0.5 * point[name], 1.5 * point[name]
+    else:
+        low, high = 0.5 * point[name], 2.0 * point[name]
+    value = point[name]
+    middle = (low + high) / 2
+    if value > high:
+        high = value + CONTAIN_MARGIN * (value - middle)
+        if name in ("alpha", "beta"):  # stay below pi/p, where the joint pairs would overlap
+            high = min(high, max(value, 0.99 * math.pi / config.p))
+    elif value < low:
+        low = max(value - CONTAIN_MARGIN * (middle - value), value / 2)  # n, r_a stay > 0
+    return low, high
 
 
 def check_range(config: Config, name: str, low: float, high: float) -> tuple[float, float]:
@@ -669,6 +685,32 @@ def acceptable_region(result: MapResult, threshold_deg: float) -> dict:
             "acceptable_points": count, "acceptable_extent": extent}
 
 
+#: An optimum within this fraction of a range's span of its end is on the edge (the refinement
+#: resolves the optimum to 1e-6 of each range).
+EDGE_TOLERANCE = 1e-6
+
+
+def optimum_at_edge(result: MapResult, best: dict) -> list[str]:
+    """The parameters whose range ends where the refined optimum lies: widening that range may move
+    the optimum, so it is the best inside the map, not a minimum.  The lower end 0 of alpha and
+    beta is the geometry's own limit and does not count.  On an (alpha, beta) map the optimum is
+    the line alpha + beta = s*: ``alpha_plus_beta`` when s* is at an end of what the box reaches."""
+    if set(result.params) == {"alpha", "beta"}:
+        (a_low, a_high), (b_low, b_high) = result.ranges
+        low, high = a_low + b_low, a_high + b_high
+        s = best["alpha_plus_beta"]
+        near = EDGE_TOLERANCE * (high - low)
+        return ["alpha_plus_beta"] if (s >= high - near or (low > 0 and s <= low + near)) else []
+    edges = []
+    for name, (low, high) in zip(result.params, result.ranges):
+        near = EDGE_TOLERANCE * (high - low)
+        value = best[name]
+        hard_low = name in ("alpha", "beta") and low == 0
+        if value >= high - near or (value <= low + near and not hard_low):
+            edges.append(name)
+    return edges
+
+
 def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> dict:
     """The plain-data summary of a map (the ``sspm map --json`` object, ``files`` added by the caller)."""
     config = result.config
@@ -698,7 +740,8 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
         "grid_best": None if best is None else best["grid"],
         "best": None if best is None else ({name: best[name] for name in result.params}
                                            | {"theta_deg": best["theta_deg"]}
-                                           | ({"alpha_plus_beta": best["alpha_plus_beta"]} if line else {})),
+                                           | ({"alpha_plus_beta": best["alpha_plus_beta"]} if line else {})
+                                           | {"at_edge": optimum_at_edge(result, best)}),
         "optimum_is_line": line,
         "alpha_plus_beta_line": best.get("line") if (line and best) else None,
         "zero_curves": equal_inertia,
