@@ -199,6 +199,22 @@ def result_folder(out: Optional[Path], config: Optional[str], subfolder: str = "
     return prepare_folder(out if out is not None else Path("sspm-out") / config_stem(config) / subfolder)
 
 
+def prefetch(*modules: str) -> None:
+    """Import ``modules`` in a background thread: a command that needs them only after its numpy work
+    (SciPy's optimiser, matplotlib) overlaps their import with that work on a second core."""
+    import importlib
+    import threading
+
+    def load():
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001  the command's own import reports any problem
+                return
+
+    threading.Thread(target=load, name="sspm-prefetch", daemon=True).start()
+
+
 def say(text: str) -> None:
     """A progress line or message on stderr (silenced by --quiet), never hard-wrapped: a terminal
     wraps it for the eye, and a log file keeps one line per message."""
@@ -526,6 +542,7 @@ def map_(
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
     folder = result_folder(out, config, f"map-{names[0]}-{names[1]}")
 
+    prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
     total = shape[0] * shape[1]
     announce = total > 1_000_000 and not stderr.quiet
     if announce and not stderr.is_terminal:  # no live bar into a file or pipe: one line instead

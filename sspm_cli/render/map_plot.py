@@ -46,7 +46,9 @@ class Marker:
 
 def _save(figure, path) -> None:
     with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=DPI, format="png")
+        # zlib level 1 instead of PIL's 6: the same pixels in a somewhat larger file, written in a
+        # fraction of the time (the encoder is most of a big map's file writing)
+        figure.savefig(temporary, dpi=DPI, format="png", pil_kwargs={"compress_level": 1})
     plt.close(figure)
 
 
@@ -85,16 +87,22 @@ def _heat(ax, x, y, theta, norm, threshold_deg, mask):
     """One heatmap panel: theta (len(x), len(y)) as colour, masked cells grey and hatched, and the
     threshold contour drawn white over black so it reads on any colour."""
     cmap = plt.get_cmap(CMAP).with_extremes(bad=MASK_COLOR)
-    image = ax.imshow(np.ma.masked_invalid(theta.T), origin="lower", extent=_extent(x, y), aspect="auto",
-                      interpolation="nearest", cmap=cmap, norm=norm)
+    # colour each cell once, here (a lookup of the square-root scale), and hand the picture over as
+    # RGBA: the same pixels as imshow of the data with ``norm`` and nearest interpolation, without
+    # its masked-array pipeline (a million-point map draws in a fraction of the time)
+    finite = np.isfinite(theta)
+    rgba = cmap(norm(np.where(finite, theta, 0.0)).filled(0.0), bytes=True)
+    rgba[~finite] = np.array(colors.to_rgba(MASK_COLOR, 1.0)) * 255
+    ax.imshow(rgba.transpose(1, 0, 2), origin="lower", extent=_extent(x, y), aspect="auto", interpolation="nearest")
+    image = matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap)
     X, Y = np.meshgrid(x, y, indexing="ij")
     if mask.any():
         ax.contourf(X, Y, mask.astype(float), levels=[0.5, 1.5], colors="none", hatches=["////"])
-    finite = np.isfinite(theta)
     if finite.any() and np.nanmin(theta) < threshold_deg < np.nanmax(theta):
         filled = np.where(finite, theta, np.nanmax(theta) + 1.0)  # no contour along the mask's edge
-        ax.contour(X, Y, filled, levels=[threshold_deg], colors="black", linewidths=3.0)
-        ax.contour(X, Y, filled, levels=[threshold_deg], colors="white", linewidths=1.4)
+        # one contour, white on a black stroke (the legend's line), so it reads on any colour
+        contour = ax.contour(X, Y, filled, levels=[threshold_deg], colors="white", linewidths=1.4)
+        contour.set_path_effects([patheffects.withStroke(linewidth=3.0, foreground="black")])
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(y[0], y[-1])
     return image
