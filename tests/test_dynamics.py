@@ -6,6 +6,7 @@ import dataclasses
 import json
 
 import numpy as np
+import scipy.linalg
 import pytest
 from scipy.integrate import solve_ivp
 
@@ -195,6 +196,37 @@ def test_mpc_formula_against_pappa_and_known_answers(rng):
 # ---------------------------------------------------------------------------------------------
 # free response
 
+def test_eigen_expansion_response_equals_the_matrix_exponential(rng):
+    """One eigendecomposition per design against scipy's expm(A t) at a few times, for lightly
+    damped designs and one with heavy damping (overdamped modes), and the critical fallback."""
+    e = evaluate(random_designs(rng, 3))
+    M, B, K = dense_matrices(e, K_LEG)
+    B = B.copy()
+    B[2] *= 2e4  # overdamped modes: real eigenvalues
+    x0, v0 = rng.normal(size=(3, 6)) * 1e-3, rng.normal(size=(3, 6)) * 1e-2
+    times = np.array([0.0, 0.013, 0.25, 1.7, 9.0])
+    x, v = free_response(M, B, K, x0, v0, times)
+    for i in range(3):
+        A = state_matrix(M[i], B[i], K[i])
+        for j, t in enumerate(times):
+            z = scipy.linalg.expm(A * t) @ np.concatenate([x0[i], v0[i]])
+            scale = np.abs(np.concatenate([x0[i], v0[i]])).max()
+            assert np.max(np.abs(x[i, j] - z[:6])) < 1e-9 * scale
+            assert np.max(np.abs(v[i, j] - z[6:])) < 1e-9 * scale * np.sqrt(K_LEG)
+
+
+def test_a_defective_state_matrix_falls_back_to_the_matrix_exponential():
+    # one critically damped oscillator per axis: A has a double eigenvalue with one eigenvector
+    M = np.eye(6)[None]
+    K = 4.0 * np.eye(6)[None]
+    B = 4.0 * np.eye(6)[None]  # b^2 = 4 m k: critical
+    x0, v0 = np.ones((1, 6)), np.zeros((1, 6))
+    times = np.linspace(0.0, 3.0, 7)
+    x, _ = free_response(M, B, K, x0, v0, times)
+    exact = (1 + 2 * times) * np.exp(-2 * times)  # x(t) = (1 + w t) exp(-w t), w = 2
+    assert np.allclose(x[0, :, 0], exact, rtol=1e-10, atol=1e-14)
+
+
 def test_matrix_exponential_response_solves_the_ode(rng):
     e = evaluate(random_designs(rng, 2))
     M, B, K = dense_matrices(e, K_LEG)
@@ -308,3 +340,35 @@ def test_simulate_cli_default_folder(tmp_path):
 ])
 def test_simulate_cli_bad_input(tmp_path, args, message):
     assert_bad_input(run_sspm("simulate", *args, "--out", str(tmp_path / "out")), message, tmp_path / "out")
+
+
+def test_simulate_compare_of_the_same_name_is_labelled_and_the_hint_names_compare_set():
+    import io
+
+    from rich.console import Console
+
+    from sspm_cli.config.load import ConfigError, load_config
+    from sspm_cli.render.fit import print_tables
+    from sspm_cli.render.tables import simulate_table
+    from sspm_cli.studies.simulate import simulate_configs
+
+    configs = [load_config("case_a", []), load_config("case_a", ["geometry.alpha=0"])]
+    report = simulate_configs(configs, 1, None)[0]
+    buffer = io.StringIO()
+    print_tables(Console(file=buffer, width=120, color_system=None), [simulate_table(report)])
+    assert "Case A (compare)" in buffer.getvalue()
+    with pytest.raises(ConfigError, match="pass --compare-set legs.stiffness="):
+        simulate_configs([configs[0], load_config("case_b", [])], 1, None)
+    with pytest.raises(ConfigError, match="pass --set legs.stiffness="):
+        simulate_configs([load_config("case_b", [])], 1, None)
+
+
+def test_simulate_allows_several_decay_times():
+    from sspm_cli.config.load import load_config
+    from sspm_cli.studies.simulate import simulate_configs
+
+    # 80 s: beyond the old 40001-sample cap, the decay time of a 2.5e-4 damping ratio at 7.9 Hz
+    report, times, responses = simulate_configs([load_config("case_a", [])], 1, 80.0)
+    assert report["duration_s"] == pytest.approx(80.0) and report["samples"] > 40001
+    q = responses[0].q[0, :, 1]
+    assert abs(q[-200:]).max() < abs(q[:200]).max()  # it decays

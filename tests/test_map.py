@@ -225,7 +225,7 @@ def test_cli_writes_valid_files_and_json(tmp_path):
                 "masked", "files"):
         assert key in report
     assert report["params"] == ["n", "h"] and report["resolution"] == [41, 31]
-    assert set(report["best"]) == {"n", "h", "theta_deg"}
+    assert set(report["best"]) == {"n", "h", "theta_deg", "at_edge"}
     config = load_config("case_a", CASE_A_FLAT)
     assert abs(report["theta_at_config_deg"] - direct_theta_deg(config)) < 1e-9
     assert abs(report["theta_at_config_deg"] - 26.38) < 0.01  # MODEL.md's Case A at alpha = beta = 0

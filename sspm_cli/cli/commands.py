@@ -431,7 +431,7 @@ def simulate(
     out: Optional[Path] = out_option("simulate/"),
 ):
     """Free response of M x'' + B x' + K x = 0 from a unit displacement in one modal coordinate
-    (exact matrix exponential): all six modal coordinates against time and the cross-talk ratio.
+    (exact, from one eigendecomposition of the state matrix): all six modal coordinates against time and the cross-talk ratio.
     Needs legs.stiffness. Writes simulate.png, response.csv and simulate.json.
 
     Example: sspm simulate case_a --mode 2 --compare case_a --compare-set geometry.alpha=0

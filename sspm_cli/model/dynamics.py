@@ -273,20 +273,58 @@ def damped_modes(evaluation: Evaluation, leg_stiffness: float) -> DampedModeAnal
 # ---------------------------------------------------------------------------------------------
 # free response
 
+#: Above this condition number of the eigenvector matrix, :func:`free_response` uses the matrix
+#: exponential (the eigen-expansion's round-off grows with it: 1e8 leaves about 1e-8 relative).
+EIGENVECTOR_CONDITION_LIMIT = 1e8
+
+
 def free_response(M, B, K, x0, v0, times):
     """Pose and velocity of ``M x'' + B x' + K x = 0`` from ``(x0, v0)`` at ``times`` (T,).
 
-    The exact solution ``[x; x'](t) = expm(A t) [x0; v0]`` (:func:`state_matrix`), the matrix
-    exponential evaluated at every time of the grid (no accumulation along the grid).  Stacks:
-    ``M, B, K`` (N, n, n), ``x0, v0`` (N, n); returns ``x``, ``v`` (N, T, n).
+    The exact solution ``[x; x'](t) = expm(A t) [x0; v0]`` (:func:`state_matrix`), from one
+    eigendecomposition ``A = V diag(s) V^-1`` per design: ``z(t) = V (exp(s t) * c)`` with
+    ``V c = z0``, evaluated at every time of the grid (no accumulation along the grid, and no matrix
+    exponential per time).  A design whose eigenvectors are nearly dependent (close to critical
+    damping, where the decomposition loses accuracy: condition of ``V`` above
+    :data:`EIGENVECTOR_CONDITION_LIMIT`) takes the matrix exponential at every time instead.
+    Stacks: ``M, B, K`` (N, n, n), ``x0, v0`` (N, n); returns ``x``, ``v`` (N, T, n).
     """
     A = state_matrix(M, B, K)
     times = np.asarray(times, dtype=float)
     z0 = np.concatenate([np.asarray(x0, dtype=float), np.asarray(v0, dtype=float)], axis=-1)
-    propagators = scipy.linalg.expm(A[:, None, :, :] * times[None, :, None, None])  # (N, T, 2n, 2n)
-    z = np.einsum("ntij,nj->nti", propagators, z0)
     n = M.shape[-1]
+    z = np.zeros(z0.shape[:1] + times.shape + z0.shape[1:])
+    # each group of coordinates that M, B, K never couple (the symmetry blocks) on its own: exact
+    # zeros between the blocks, and smaller eigenproblems
+    for group in _coupled_groups(np.abs(M) + np.abs(B) + np.abs(K)):
+        index = np.concatenate([group, group + n])
+        block, start = A[:, index[:, None], index[None, :]], z0[:, index]
+        s, V = np.linalg.eig(block)
+        c = np.linalg.solve(V, start[..., None].astype(complex))[..., 0]
+        z[:, :, index] = np.einsum("nij,ntj->nti", V, np.exp(s[:, None, :] * times[None, :, None])
+                                   * c[:, None, :]).real
+        for k in np.flatnonzero(np.linalg.cond(V) > EIGENVECTOR_CONDITION_LIMIT):
+            propagators = scipy.linalg.expm(block[k, None, :, :] * times[:, None, None])  # (T, m, m)
+            z[k][:, index] = np.einsum("tij,j->ti", propagators, start[k])
     return z[..., :n], z[..., n:]
+
+
+def _coupled_groups(magnitude) -> list[np.ndarray]:
+    """The coordinates of a batch of (n, n) matrices split into groups that no entry couples
+    (connected components of the non-zero pattern, over the whole batch)."""
+    linked = np.any(magnitude != 0, axis=0)
+    unseen, groups = set(range(linked.shape[0])), []
+    while unseen:
+        group, frontier = set(), [min(unseen)]
+        while frontier:
+            i = frontier.pop()
+            if i in group:
+                continue
+            group.add(i)
+            frontier.extend(int(j) for j in np.flatnonzero(linked[i] | linked[:, i]) if j not in group)
+        unseen -= group
+        groups.append(np.array(sorted(group)))
+    return groups
 
 
 @dataclass(frozen=True)

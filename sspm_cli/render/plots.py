@@ -109,52 +109,43 @@ def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str)
 # sspm simulate
 
 def modal_response_figure(path, times, responses: list[dict], excited: int, mode_labels, title: str) -> None:
-    """All six modal coordinates against time, one column per design, one row per mode.
+    """The modal coordinates against time, one column per design, one row per mode that moves.
 
     Each entry of ``responses``: ``label`` (the column heading), ``q`` (T, 6) the modal coordinates
-    divided by the excited one's initial value, ``cross_talk``.  Every row shares its vertical scale
-    across the columns, so a design with less cross-talk shows visibly smaller curves; a coordinate
-    that stays exactly zero (another symmetry block) gets a low row that says so.
+    divided by the excited one's initial value (dimensionless), ``cross_talk``.  Every row shares its
+    vertical scale across the columns, so a design with less cross-talk shows visibly smaller curves;
+    the coordinates that stay exactly zero in every design (other symmetry blocks) get no panel, and
+    the title names them.
     """
-    rows, columns = len(mode_labels), len(responses)
-    peaks = np.array([[float(np.abs(r["q"][:, row]).max()) for r in responses] for row in range(rows)])
-    moving = peaks.max(axis=1) > 0
-    heights = np.where(moving, 1.0, 0.32)
-    figure, axes = plt.subplots(rows, columns, figsize=(6.4 * columns + 1.0, 1.0 + 1.75 * heights.sum()),
-                                sharex=True, squeeze=False, gridspec_kw={"height_ratios": heights})
-    for row in range(rows):
-        limit = 1.12 * peaks[row].max() if moving[row] else 1.0
+    peaks = np.array([[float(np.abs(r["q"][:, row]).max()) for r in responses] for row in range(len(mode_labels))])
+    shown = [row for row in range(len(mode_labels)) if peaks[row].max() > 0]
+    still = [mode_labels[row] for row in range(len(mode_labels)) if row not in shown]
+    rows, columns = len(shown), len(responses)
+    figure, axes = plt.subplots(rows, columns, figsize=(6.4 * columns + 1.0, 1.3 + 1.75 * rows),
+                                sharex=True, squeeze=False)
+    for place, row in enumerate(shown):
+        limit = 1.12 * peaks[row].max()
         for column, response in enumerate(responses):
-            axis = axes[row, column]
-            q = response["q"][:, row]
-            if moving[row]:
-                axis.plot(times, q, color=COLORS[0] if row == excited else COLORS[1],
-                          linewidth=1.1 if row == excited else 0.9)
-                axis.set_ylim(-limit, limit)
-                axis.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
-                axis.yaxis.get_offset_text().set_fontsize(8)
-                axis.set_title(f"peak {peaks[row, column]:.3g}", loc="right", fontsize=8, pad=2)
-            else:
-                axis.axhline(0.0, color="#999999", linewidth=0.8)
-                axis.set_ylim(-1.0, 1.0)
-                axis.set_yticks([0.0])
-                axis.text(0.5, 0.5, "exactly 0: another symmetry block, not coupled to the excited mode",
-                          transform=axis.transAxes, ha="center", va="center", fontsize=8, color="#555555",
-                          bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
+            axis = axes[place, column]
+            axis.plot(times, response["q"][:, row], color=COLORS[0] if row == excited else COLORS[1],
+                      linewidth=1.1 if row == excited else 0.9)
+            axis.set_ylim(-limit, limit)
+            axis.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
+            axis.yaxis.get_offset_text().set_fontsize(8)
+            axis.set_title(f"peak {peaks[row, column]:.3g}", loc="right", fontsize=8, pad=2)
             axis.tick_params(labelsize=8)
             axis.grid(True, color="#e3e3e3", linewidth=0.6)
             axis.set_axisbelow(True)
             if column == 0:
-                name = mode_labels[row] + ("\n(excited)" if row == excited else "")
-                if moving[row]:
-                    axis.set_ylabel(f"$q$ {name}", fontsize=9)
-                else:  # a low row: a horizontal label fits where a vertical one would not
-                    axis.set_ylabel(f"$q$ {name}", fontsize=9, rotation=0, ha="right", va="center")
-            if row == 0:
+                excited_note = " (excited)" if row == excited else ""
+                axis.set_ylabel(f"$q$ {mode_labels[row]}{excited_note}\n/ $q_0$ (1)", fontsize=9)
+            if place == 0:
                 axis.set_title(f"{response['label']}\ncross-talk {response['cross_talk']:.3g}", fontsize=10,
                                pad=8)
     for column in range(columns):
         axes[-1, column].set_xlabel("time (s)")
-    figure.suptitle(title, fontsize=11, x=0.01, ha="left")
-    figure.tight_layout(rect=(0.0, 0.0, 1.0, 0.985))  # room for the suptitle
+    note = (f"\n$q$ {', '.join(still)}: exactly 0 in every design (other symmetry blocks, not coupled to the "
+            f"excited mode); $q_0$ = the excited coordinate's initial value" if still else "")
+    figure.suptitle(title + note, fontsize=11, x=0.01, ha="left")
+    figure.tight_layout(rect=(0.0, 0.0, 1.0, 0.97 if still else 0.985))  # room for the suptitle
     _save(figure, path)

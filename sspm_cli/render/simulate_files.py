@@ -26,7 +26,7 @@ def write_response_figure(path: Path, report: dict, times, responses: list[Modal
     from .plots import modal_response_figure
 
     title = (f"Free response from q[{report['excited_mode']}](0) = 1\n(stiffness-normalised modal coordinates, "
-             f"exact matrix exponential)")
+             f"exact solution from the state matrix's eigendecomposition)")
     modal_response_figure(path, times, [
         {"label": f"{name}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}
         for name, d, r in zip(design_labels(report), report["designs"], responses)], mode, MODE_LABELS, title)

@@ -200,8 +200,10 @@ def simulate_table(report: dict) -> Table:
     table = Table(title=f"Free response from mode {report['mode']} ({report['excited_mode']}), "
                         f"{report['duration_s']:.4g} s, {report['samples']} samples", title_justify="left")
     table.add_column("")
-    for design in report["designs"]:
-        table.add_column(design["name"], justify="right")
+    from .simulate_files import design_labels
+
+    for label in design_labels(report):  # a compared design of the same name: "(compare)"
+        table.add_column(label, justify="right")
     designs = report["designs"]
     table.add_row("theta", *(f"{d['theta_deg']:.4f} deg" for d in designs))
     table.add_row("cross-talk ratio", *(f"{d['cross_talk']:.4g}" for d in designs))

@@ -18,7 +18,9 @@ from ..model.evaluate import Evaluation, evaluate
 
 #: The simulated time grid: samples per period of the fastest mode, and bounds on the sample count.
 SAMPLES_PER_FASTEST_PERIOD = 60
-MIN_SAMPLES, MAX_SAMPLES = 2001, 40001
+#: The cap allows several decay times 1 / (zeta omega) of lightly damped modes (a damping ratio of
+#: 2.5e-4 at 7.9 Hz decays by e in 80 s: 290,000 samples with a 60 Hz mode beside it).
+MIN_SAMPLES, MAX_SAMPLES = 2001, 1_000_001
 #: Default duration, in periods of the excited mode (the slowest design's when comparing).
 DEFAULT_PERIODS = 20
 
@@ -80,12 +82,13 @@ def response_report(name: str, evaluation: Evaluation, leg_stiffness: float, res
     }
 
 
-def require_leg_stiffness(config: Config, command: str) -> float:
-    """The config's ``legs.stiffness``, or a :class:`ConfigError` saying how to give it."""
+def require_leg_stiffness(config: Config, command: str, option: str = "--set") -> float:
+    """The config's ``legs.stiffness``, or a :class:`ConfigError` saying how to give it (with
+    ``option``, the override option of that config: ``--compare-set`` for simulate's second design)."""
     if config.legs.stiffness is None:
         raise ConfigError(f"{config.display_name}: legs.stiffness is not set; sspm {command} needs the axial leg "
                           f"stiffness k in N/m: add 'legs: {{stiffness: 2.0e6}}' to the config or pass "
-                          f"--set legs.stiffness=2e6")
+                          f"{option} legs.stiffness=2e6")
     return float(config.legs.stiffness)
 
 
@@ -123,7 +126,8 @@ def simulate_configs(configs: list[Config], mode: int, duration: float | None):
 
     Returns the report (``designs``: one :func:`response_report` each), the times and the responses.
     """
-    stiffness = [require_leg_stiffness(config, "simulate") for config in configs]
+    stiffness = [require_leg_stiffness(config, "simulate", "--compare-set" if k else "--set")
+                 for k, config in enumerate(configs)]
     evaluations = [evaluate(design_from_config(config)) for config in configs]
     for config, evaluation in zip(configs, evaluations):
         if not evaluation.valid[0]:
