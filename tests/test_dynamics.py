@@ -372,3 +372,17 @@ def test_simulate_allows_several_decay_times():
     assert report["duration_s"] == pytest.approx(80.0) and report["samples"] > 40001
     q = responses[0].q[0, :, 1]
     assert abs(q[-200:]).max() < abs(q[:200]).max()  # it decays
+
+
+def test_near_singular_designs_get_a_warning_and_the_bundled_ones_do_not():
+    from sspm_cli.config.load import load_config
+    from sspm_cli.reports.evaluate import NEAR_SINGULAR_SPREAD, evaluate_config, near_singular_warning
+
+    near = evaluate_config(load_config("case_a", ["geometry.r_a=1.2", "geometry.alpha=0", "geometry.beta=1.0471"]))
+    text = near_singular_warning(near)
+    lambdas = np.array([m["lambda"] for m in near["modes"]])
+    assert np.sqrt(lambdas.max() / lambdas.min()) > NEAR_SINGULAR_SPREAD  # the criterion, from the modes
+    assert text is not None and "close to a singular design" in text and "overdamped" in text
+    assert any(row["damping_ratio"] > 1 for row in near["damped_modes"])
+    for name in ("case_a", "case_b", "simona"):
+        assert near_singular_warning(evaluate_config(load_config(name, ["legs.stiffness=2e6"]))) is None

@@ -271,12 +271,15 @@ def evaluate(
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
-    from ..reports.evaluate import evaluate_config
+    from ..reports.evaluate import evaluate_config, near_singular_warning
     from ..render.tables import evaluate_tables
 
     config = chosen_config(config_argument, config_option)
     cfg = load_config(config, set_)
     report = evaluate_config(cfg, normalization.value)
+    warning = near_singular_warning(report)
+    if warning:
+        say(warning)
     if out is not None:
         folder = prepare_folder(out)
         path = write_json(folder / "evaluate.json", report)

@@ -87,3 +87,28 @@ def bundled_config_summaries() -> list[dict]:
                      "struts": config.struts, "constraint": config.geometry.constraint,
                      "theta_deg": float(np.degrees(theta)), "path": str(path)})
     return rows
+
+
+#: A design is near-singular when its stiffest and softest modes are this far apart in frequency
+#: (sqrt(lambda_max / lambda_min) of K u = lambda M u) ...
+NEAR_SINGULAR_SPREAD = 100.0
+
+
+def near_singular_warning(report: dict) -> str | None:
+    """A warning for a design close to a singular stiffness (the README's criterion): the frequency
+    spread ``sqrt(lambda_max / lambda_min)`` above :data:`NEAR_SINGULAR_SPREAD`, or, with a leg
+    stiffness, a mode whose exact damping ratio exceeds 1 (overdamped: the joint damping, not the
+    struts, holds it).  None for a healthy design."""
+    lambdas = [mode["lambda"] for mode in report["modes"]]
+    spread = (max(lambdas) / min(lambdas)) ** 0.5 if min(lambdas) > 0 else float("inf")
+    overdamped = [row["label"] for row in report.get("damped_modes") or [] if row["damping_ratio"] > 1]
+    reasons = []
+    if spread > NEAR_SINGULAR_SPREAD:
+        softest = report["modes"][lambdas.index(min(lambdas))]["label"]
+        reasons.append(f"its {softest} mode is {spread:.3g} times softer in frequency than its stiffest")
+    if overdamped:
+        reasons.append(f"mode {', '.join(overdamped)} is overdamped (damping ratio > 1)")
+    if not reasons:
+        return None
+    return (f"warning: {report['name']} is close to a singular design: {'; '.join(reasons)}; theta and the "
+            f"modes of such a design mean little (the struts barely hold it)")
