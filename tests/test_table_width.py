@@ -128,3 +128,16 @@ def test_a_table_that_fits_is_printed_as_built():
     buffer = io.StringIO()
     Console(file=buffer, width=80, color_system=None).print(table)
     assert render([table], 80) == buffer.getvalue()
+
+
+def test_a_share_short_of_100_percent_never_prints_as_100():
+    from sspm_cli.render.tables import _share
+
+    assert _share(0.99998) == "99.998" and _share(1.0) == "100" and _share(0.5) == "50"
+    assert _share(2e-7) != "0" and _share(0.0) == "0" and float(_share(0.123456)) == 12.35
+
+
+def test_a_round_off_zero_reads_as_zero_on_a_figure():
+    from sspm_cli.render.map_plot import _degrees
+
+    assert _degrees(2.2e-15) == "≈ 0°" and _degrees(0.0) == "0°" and _degrees(0.1508) == "0.1508°"

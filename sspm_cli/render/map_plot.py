@@ -57,6 +57,8 @@ def _degrees(value: float) -> str:
         return "masked"
     if value == 0:
         return "0°"
+    if abs(value) < 1e-9:  # round-off of an exact zero (theta vanishes there): digits would mislead
+        return "≈ 0°"
     return f"{value:.4g}°" if abs(value) >= 1e-3 else f"{value:.2e}°"
 
 

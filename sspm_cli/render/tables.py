@@ -97,7 +97,17 @@ def _tolerance_designs(report: dict) -> list[dict]:
 
 
 def _percent(value) -> str:
-    return "-" if value is None else f"{100 * value:.4g} %"
+    return "-" if value is None else f"{_share(value)} %"
+
+
+def _share(fraction: float) -> str:
+    """A fraction in percent to 4 significant digits, with more where rounding would print 0 or 100
+    for a share that is not exactly that (0.99998 is 99.998 %, not 100 %)."""
+    for digits in range(4, 12):
+        text = f"{100 * fraction:.{digits}g}"
+        if (float(text) != 100 or fraction == 1) and (float(text) != 0 or fraction == 0):
+            return text
+    return text
 
 
 def tolerance_setup_table(report: dict) -> Table:
@@ -335,8 +345,8 @@ def map_summary_table(report: dict) -> Table:
     threshold = report["threshold_deg"]
     valid = report["acceptable_fraction_of_valid"]
     table.add_row(f"acceptable (theta <= {threshold:g} deg)",
-                  f"{100 * report['acceptable_fraction']:.4g} % of the map's points"
-                  + ("" if valid is None or not masked else f" ({100 * valid:.4g} % of the valid ones)"))
+                  f"{_share(report['acceptable_fraction'])} % of the map's points"
+                  + ("" if valid is None or not masked else f" ({_share(valid)} % of the valid ones)"))
     for name, extent in report["acceptable_extent"].items():
         table.add_row(f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]")
     if report["note"]:
@@ -386,7 +396,7 @@ def _optimize_step_table(title: str, rows) -> Table:
 
 def _acceptable_rows(step: dict) -> list:
     threshold = step["threshold_deg"]
-    rows = [(f"acceptable (theta <= {threshold:g} deg)", f"{100 * step['acceptable_fraction']:.4g} % of the map")]
+    rows = [(f"acceptable (theta <= {threshold:g} deg)", f"{_share(step['acceptable_fraction'])} % of the map")]
     for name, extent in step["acceptable_extent"].items():
         rows.append((f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]"))
     return rows
