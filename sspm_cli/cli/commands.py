@@ -6,6 +6,7 @@ import functools
 import inspect
 import os
 import sys
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import List, Optional
@@ -16,7 +17,7 @@ from rich.markup import escape
 from typer.core import TyperCommand, TyperGroup
 
 from .. import __version__
-from ..config.load import ConfigError, load_config
+from ..config.load import ConfigError, OverrideError, load_config
 from ..render.output import OutputError, dumps, prepare_folder, write_json
 
 #: The order of ``sspm --help``'s command list: the main job first, the helpers last.
@@ -65,14 +66,32 @@ EXIT_BAD_INPUT = 2
 EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
 EXIT_INTERRUPTED = 130  # Ctrl-C, as shells report SIGINT
 
-stdout = Console()
-stderr = Console(stderr=True)        # progress and messages; silenced by --quiet
-errors = Console(stderr=True)        # bad-input errors: never silenced
-
 QUIET_HELP = "No progress or messages on stderr (errors still show). Accepted anywhere on the command line."
 NO_COLOR_HELP = ("No colour in tables and messages (also off when stdout is not a terminal, or NO_COLOR is set). "
                  "Accepted anywhere on the command line.")
 GLOBAL_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--no-color": "no_color"}
+
+
+@dataclass(frozen=True)
+class Consoles:
+    """The consoles of one ``sspm`` call, built afresh by each call so that ``--quiet`` and
+    ``--no-color`` never outlive it (rich consoles write to whatever ``sys.stdout`` and ``sys.stderr``
+    are when they print)."""
+
+    stdout: Console
+    stderr: Console  # progress and messages; silenced by --quiet
+    errors: Console  # bad-input errors: never silenced
+
+    @classmethod
+    def build(cls, quiet: bool = False, no_color: bool = False) -> "Consoles":
+        colour = {"no_color": True} if no_color else {}
+        return cls(Console(**colour), Console(stderr=True, quiet=quiet, **colour), Console(stderr=True, **colour))
+
+
+#: The consoles of the call in progress (main builds them; the root callback adds its flags).
+consoles = Consoles.build()
+#: The global flags main took off the command line for the call in progress.
+_main_flags = {name: False for name in GLOBAL_FLAGS.values()}
 
 
 class Normalization(str, Enum):
@@ -87,9 +106,8 @@ def _version(value: bool):
 
 
 def _configure_consoles(quiet: bool, no_color: bool) -> None:
-    stderr.quiet = stderr.quiet or quiet
-    for console in (stdout, stderr, errors):
-        console.no_color = console.no_color or no_color
+    global consoles
+    consoles = Consoles.build(quiet=quiet or _main_flags["quiet"], no_color=no_color or _main_flags["no_color"])
 
 
 @app.callback()
@@ -128,8 +146,9 @@ def user_errors(function):
         try:
             return function(*args, **kwargs)
         except (ConfigError, OutputError) as exc:
+            message = f"--set {exc}" if isinstance(exc, OverrideError) else str(exc)
             # escaped: messages quote values like [min, max], which are not markup
-            errors.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True, markup=True)
+            consoles.errors.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except BrokenPipeError:
             # stdout was closed early (sspm ... | head): the reader has what it wanted; end quietly with 0,
@@ -138,7 +157,7 @@ def user_errors(function):
             os.dup2(devnull, sys.stdout.fileno())
             raise typer.Exit(0) from None
         except KeyboardInterrupt:
-            errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
+            consoles.errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
                          "is complete (files are renamed into place only once written)", highlight=False)
             raise typer.Exit(EXIT_INTERRUPTED) from None
 
@@ -218,7 +237,7 @@ def prefetch(*modules: str) -> None:
 def say(text: str) -> None:
     """A progress line or message on stderr (silenced by --quiet), never hard-wrapped: a terminal
     wraps it for the eye, and a log file keeps one line per message."""
-    stderr.print(text, highlight=False, soft_wrap=True)
+    consoles.stderr.print(text, highlight=False, soft_wrap=True)
 
 
 def say_wrote(paths) -> None:
@@ -233,9 +252,9 @@ def emit(report: dict, as_json: bool, tables) -> None:
     from ..render.fit import print_tables
 
     try:
-        print_tables(stdout, tables(report))
+        print_tables(consoles.stdout, tables(report))
     except SystemExit:
-        if stdout.quiet:  # rich's answer to a closed stdout: quiet, then exit 1; ours is a quiet 0
+        if consoles.stdout.quiet:  # rich's answer to a closed stdout: quiet, then exit 1; ours is a quiet 0
             raise BrokenPipeError from None
         raise
 
@@ -285,7 +304,7 @@ def evaluate(
         path = write_json(folder / "evaluate.json", report)
         report["files"] = [str(path)]
         if not as_json:
-            stderr.print(f"wrote {path}")
+            consoles.stderr.print(f"wrote {path}")
     emit(report, as_json, evaluate_tables)
     report_failed_specs(report, check)
 
@@ -316,7 +335,7 @@ def init(
     if path.exists():
         raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
     write_text(path, starter_config_text(Path(filename).stem))
-    stderr.print(f"wrote {path}")
+    consoles.stderr.print(f"wrote {path}")
 
 
 @command(short_help='List the bundled configs.')
@@ -477,7 +496,8 @@ def export(
 
     Example: sspm export case_a --format csv --out controller/
     """
-    from ..studies.controller import config_controller_matrices, export_report, write_controller_files
+    from ..render.controller_files import write_controller_files
+    from ..studies.controller import config_controller_matrices, export_report
     from ..render.tables import export_table
 
     config = chosen_config(config_argument, config_option)
@@ -547,14 +567,14 @@ def map_(
 
     prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
     total = shape[0] * shape[1]
-    announce = total > 1_000_000 and not stderr.quiet
-    if announce and not stderr.is_terminal:  # no live bar into a file or pipe: one line instead
+    announce = total > 1_000_000 and not consoles.stderr.quiet
+    if announce and not consoles.stderr.is_terminal:  # no live bar into a file or pipe: one line instead
         say(f"map: evaluating {total:,} designs ...")
-    if announce and stderr.is_terminal:
+    if announce and consoles.stderr.is_terminal:
         from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
         with Progress(TextColumn("map"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} designs"),
-                      TimeRemainingColumn(), console=stderr, transient=True) as bar:
+                      TimeRemainingColumn(), console=consoles.stderr, transient=True) as bar:
             task = bar.add_task("map", total=total)
             result = coupling_map(cfg, names, ranges, shape, parts=parts,
                                   progress=lambda done, _: bar.update(task, completed=done))
@@ -596,7 +616,7 @@ def optimize(
     config = chosen_config(config_argument, config_option)
     cfg = load_config(config, set_)
     raw, source = read_config_data(config)
-    raw = apply_overrides(raw, set_, source)  # the data the optimised config is a copy of
+    raw = apply_overrides(raw, set_)  # the data the optimised config is a copy of
     folder = result_folder(out, config)
     say(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2")
     run = run_optimize(cfg, progress=say)
@@ -613,9 +633,15 @@ def optimize(
         raise typer.Exit(EXIT_SPECS_FAILED)
 
 
-def main() -> None:
+def main(argv: Optional[List[str]] = None) -> int:
+    """Run ``sspm`` on ``argv`` (default: the process's own arguments) and return its exit code.
+
+    Each call builds its own consoles, so calls in one process (the tests) do not share
+    ``--quiet`` or ``--no-color``.
+    """
+    global _main_flags
+    argv = sys.argv[1:] if argv is None else list(argv)
     # --quiet and --no-color are global: accept them after the command name too
-    argv = sys.argv[1:]
     flags = {name: False for name in GLOBAL_FLAGS.values()}
     kept = []
     for position, arg in enumerate(argv):
@@ -626,9 +652,12 @@ def main() -> None:
             flags[GLOBAL_FLAGS[arg]] = True
         else:
             kept.append(arg)
-    _configure_consoles(**flags)
-    app(args=kept, prog_name="sspm")
-
-
-if __name__ == "__main__":
-    main()
+    _main_flags = flags
+    _configure_consoles(False, False)
+    try:
+        app(args=kept, prog_name="sspm")  # standalone: always ends in SystemExit
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+    finally:
+        _main_flags = {name: False for name in GLOBAL_FLAGS.values()}
+    return 0

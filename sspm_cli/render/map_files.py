@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..studies.maps import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
-from ..model.joints import PART_NAMES, PARTS
+from ..labels import PART_NAMES, PARTS
 from .output import atomic_path, write_summary, write_text
 
 #: Grids up to this many points are also written as CSV (one row per point); NPZ is always written.
@@ -59,7 +59,7 @@ SYMBOLS = {"alpha": "α", "beta": "β"}
 def _subtitle(result: MapResult) -> str:
     config = result.config
     point = config_point(config)
-    held = "H" if config.geometry.constraint == "fixed_H" else "L"
+    held = config.held
     fixed = [f"{SYMBOLS.get(name, name)} = {point[name]:.4g}" + (f" {PARAMETERS[name].plain_unit}" if PARAMETERS[name].unit else "")
              for name in ("n", "alpha", "beta", "h", held) if name not in result.params]
     return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(fixed)
