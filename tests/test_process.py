@@ -25,10 +25,12 @@ def test_bad_input_exits_2_with_one_line_and_no_traceback(sspm_process, tmp_path
     assert "--resolution" in result.stderr and not (tmp_path / "sspm-out").exists()
 
 
-def test_failing_specs_exit_3(sspm_process, tmp_path):
-    result = sspm_process("evaluate", "--set", "specs={condition_number: 1.01}", "--json", cwd=tmp_path)
-    assert result.returncode == 3
-    assert json.loads(result.stdout)["specs_summary"]["failed"] == ["condition_number"]
+def test_failing_specs_exit_3_with_check(sspm_process, tmp_path):
+    for check, code in (([], 0), (["--check"], 3)):
+        result = sspm_process("evaluate", "--set", "specs={condition_number: 1.01}", "--json", *check, cwd=tmp_path)
+        assert result.returncode == code
+        assert json.loads(result.stdout)["specs_summary"]["failed"] == ["condition_number"]
+        assert "fails its specifications: condition_number" in result.stderr
 
 
 def test_global_flags_after_the_command(sspm_process, tmp_path):
