@@ -45,10 +45,11 @@ def _compact(table: Table) -> Table:
     return compact
 
 
-def _stacked(table: Table, per_part: int) -> list[Table]:
-    """The compact table split into parts of ``per_part`` columns after the first (the row names)."""
+def _stacked(table: Table, per_part: int) -> list[Table | Text]:
+    """The compact table split into parts of ``per_part`` columns after the first (the row names),
+    and its caption below them."""
     columns = table.columns
-    parts = []
+    parts: list[Table | Text] = []
     for start in range(1, len(columns), per_part):
         part = _compact(table)
         part.columns = []
@@ -84,7 +85,7 @@ class FitWidth:
 
     def __rich_console__(self, console: Console, options: ConsoleOptions) -> RenderResult:
         data_columns = len(self.table.columns) - 1
-        layouts = [[self.table], [_compact(self.table)]] + [
+        layouts: list[list[Table | Text]] = [[self.table], [_compact(self.table)]] + [
             _stacked(self.table, per_part) for per_part in range(data_columns - 1, 0, -1) if data_columns > 2]
         words = _words(console, self.table)
         for layout in layouts:
