@@ -85,7 +85,9 @@ class FitWidth:
 
     def __rich_console__(self, console: Console, options: ConsoleOptions) -> RenderResult:
         data_columns = len(self.table.columns) - 1
-        layouts: list[list[Table | Text]] = [[self.table], [_compact(self.table)]] + [
+        whole: list[Table | Text] = [self.table]
+        compact: list[Table | Text] = [_compact(self.table)]
+        layouts = [whole, compact] + [
             _stacked(self.table, per_part) for per_part in range(data_columns - 1, 0, -1) if data_columns > 2]
         words = _words(console, self.table)
         for layout in layouts:
