@@ -94,7 +94,17 @@ def _tolerance_designs(report: dict) -> list[dict]:
 
 
 def _percent(value) -> str:
-    return "-" if value is None else f"{100 * value:.4g} %"
+    return "-" if value is None else f"{_share(value)} %"
+
+
+def _share(fraction: float) -> str:
+    """A fraction in percent to 4 significant digits, with more where rounding would print 0 or 100
+    for a share that is not exactly that (0.99998 is 99.998 %, not 100 %)."""
+    for digits in range(4, 12):
+        text = f"{100 * fraction:.{digits}g}"
+        if (float(text) != 100 or fraction == 1) and (float(text) != 0 or fraction == 0):
+            return text
+    return text
 
 
 def tolerance_setup_table(report: dict) -> Table:
@@ -197,8 +207,10 @@ def simulate_table(report: dict) -> Table:
     table = Table(title=f"Free response from mode {report['mode']} ({report['excited_mode']}), "
                         f"{report['duration_s']:.4g} s, {report['samples']} samples", title_justify="left")
     table.add_column("")
-    for design in report["designs"]:
-        table.add_column(design["name"], justify="right")
+    from .simulate_files import design_labels
+
+    for label in design_labels(report):  # a compared design of the same name: "(compare)"
+        table.add_column(label, justify="right")
     designs = report["designs"]
     table.add_row("theta", *(f"{d['theta_deg']:.4f} deg" for d in designs))
     table.add_row("cross-talk ratio", *(f"{d['cross_talk']:.4g}" for d in designs))
@@ -282,6 +294,18 @@ def _map_theta(value) -> str:
     return f"{value:.6g} deg" if value >= 1e-4 or value == 0 else f"{value:.3e} deg"
 
 
+def _edge_warning(best: dict) -> str:
+    """What an optimum on the edge of its map means (empty when it is inside)."""
+    edges = best.get("at_edge") or []
+    if not edges:
+        return ""
+    if edges == ["alpha_plus_beta"]:
+        return "; ON THE EDGE: alpha + beta = s* is where the ranges end; widen --range alpha or beta to look beyond"
+    names = " and ".join(edges)
+    return (f"; ON THE EDGE of the {names} range: the best inside the map, not a minimum; widen "
+            + ", ".join(f"--range {name}" for name in edges) + " to look beyond")
+
+
 def map_summary_table(report: dict) -> Table:
     """The parameters and grid, the white point, the best grid point, the refined optimum and the
     acceptable region of a coupling map."""
@@ -308,7 +332,7 @@ def map_summary_table(report: dict) -> Table:
                   f"theta = {_map_theta(grid['theta_deg'])}")
     best = report["best"]
     table.add_row("refined optimum (red)", "-" if best is None else f"{_map_point(report, best)}: "
-                  f"theta = {_map_theta(best['theta_deg'])}")
+                  f"theta = {_map_theta(best['theta_deg'])}" + _edge_warning(best))
     line = report["alpha_plus_beta_line"]
     if line:
         table.add_row("optimal line", f"alpha + beta = {line['alpha_plus_beta']:.8g} rad, from (alpha, beta) = "
@@ -318,8 +342,8 @@ def map_summary_table(report: dict) -> Table:
     threshold = report["threshold_deg"]
     valid = report["acceptable_fraction_of_valid"]
     table.add_row(f"acceptable (theta <= {threshold:g} deg)",
-                  f"{100 * report['acceptable_fraction']:.4g} % of the map's points"
-                  + ("" if valid is None or not masked else f" ({100 * valid:.4g} % of the valid ones)"))
+                  f"{_share(report['acceptable_fraction'])} % of the map's points"
+                  + ("" if valid is None or not masked else f" ({_share(valid)} % of the valid ones)"))
     for name, extent in report["acceptable_extent"].items():
         table.add_row(f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]")
     if report["note"]:
@@ -369,7 +393,7 @@ def _optimize_step_table(title: str, rows) -> Table:
 
 def _acceptable_rows(step: dict) -> list:
     threshold = step["threshold_deg"]
-    rows = [(f"acceptable (theta <= {threshold:g} deg)", f"{100 * step['acceptable_fraction']:.4g} % of the map")]
+    rows = [(f"acceptable (theta <= {threshold:g} deg)", f"{_share(step['acceptable_fraction'])} % of the map")]
     for name, extent in step["acceptable_extent"].items():
         rows.append((f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]"))
     return rows
