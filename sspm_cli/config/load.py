@@ -89,8 +89,17 @@ _ALTERNATIVES = {("geometry", "r_a"): [("geometry", "n")], ("geometry", "n"): [(
                  ("geometry", "H"): [("geometry", "L")], ("geometry", "L"): [("geometry", "H")]}
 
 
+def _list_index(items: list, part: str, key: str, name: str) -> int:
+    """``part`` as an index into the list ``items`` (0-based: ``payload.inertia.0`` is Ixx)."""
+    if not (part.isdigit() and int(part) < len(items)):
+        raise ConfigError(f"--set {key}: {name} is a list of {len(items)}; give an index 0 to {len(items) - 1}, "
+                          f"got {part!r}")
+    return int(part)
+
+
 def apply_overrides(raw: dict, overrides: list[str], source: str) -> dict:
-    """Apply ``key.path=value`` overrides (values parsed as YAML).
+    """Apply ``key.path=value`` overrides (values parsed as YAML); a list entry is ``key.path.INDEX``
+    (0-based, e.g. ``payload.inertia.0`` for Ixx, ``damping.weights.4`` for w5).
 
     Setting one of ``r_a``/``n`` removes the other; setting ``H`` (``L``) removes ``L`` (``H``) and,
     unless ``geometry.constraint`` is also set, makes the constraint ``fixed_H`` (``fixed_L``).
@@ -106,15 +115,21 @@ def apply_overrides(raw: dict, overrides: list[str], source: str) -> dict:
             raise ConfigError(f"--set {item}: empty key; for example --set geometry.h=-0.2")
         value = parse_yaml(text, f"--set {key}")
         node = raw
-        for part in path[:-1]:
-            child = node.get(part) if isinstance(node, dict) else None
-            if child is None:
-                child = {}
-                node[part] = child
-            if not isinstance(child, dict):
+        for depth, part in enumerate(path[:-1]):
+            if isinstance(node, list):
+                child = node[_list_index(node, part, key, path[depth - 1])]
+            else:
+                child = node.get(part)
+                if child is None:
+                    child = {}
+                    node[part] = child
+            if not isinstance(child, (dict, list)):
                 raise ConfigError(f"--set {key}: {part} is not a section")
             node = child
-        node[path[-1]] = value
+        if isinstance(node, list):
+            node[_list_index(node, path[-1], key, path[-2])] = value
+        else:
+            node[path[-1]] = value
         for other in _ALTERNATIVES.get(path, []):
             raw.get(other[0], {}).pop(other[1], None)
         keys_set.append(path)

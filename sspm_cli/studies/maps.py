@@ -250,13 +250,19 @@ def _evaluate(config: Config, params, columns, parts: bool = False):
     """The model's :class:`~sspm_cli.model.evaluate.Evaluation` of the designs and each one's mask reason."""
     design = design_from_config(config, **design_values(params, [np.asarray(c, dtype=float) for c in columns]))
     result = evaluate(design, parts=parts)
+    return result, mask_codes(design, result, inertia=bool({"Ixx", "Iyy", "Izz"} & set(params)))
+
+
+def mask_codes(design, result, inertia: bool = True) -> np.ndarray:
+    """(N,) int8 mask code of each design of an evaluation: 0 valid, k: ``MASK_REASONS[k - 1]``, the first
+    reason that applies.  ``inertia``: also mask inertias that violate the triangle inequality."""
     lam = result.eigenvalues
     with np.errstate(invalid="ignore"):
         low, high = lam[:, 0], lam[:, 0]
         for k in range(1, lam.shape[1]):  # column by column: a small-axis reduction is slow on big batches
             low, high = np.minimum(low, lam[:, k]), np.maximum(high, lam[:, k])
         ok = result.valid & (low > SINGULAR_RCOND * high)
-        if {"Ixx", "Iyy", "Izz"} & set(params):
+        if inertia:
             ixx, iyy, izz = design.Ixx, design.Iyy, design.Izz
             ok &= (ixx + iyy >= izz) & (iyy + izz >= ixx) & (izz + ixx >= iyy)
     reason = np.zeros(design.size, dtype=np.int8)
@@ -272,7 +278,7 @@ def _evaluate(config: Config, params, columns, parts: bool = False):
         for code, flag in reversed(list(enumerate(flags, 1))):
             codes[flag] = code
         reason[bad] = codes
-    return result, reason
+    return reason
 
 
 # ---------------------------------------------------------------------------------------------
