@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import sys
 from enum import Enum
 from pathlib import Path
@@ -489,6 +490,141 @@ def optimize(
     emit(report, as_json, optimize_tables)
     if not run.specs_ok:
         raise typer.Exit(EXIT_SPECS_FAILED)
+
+
+def _sweep_count(text: str, option: str) -> int:
+    """A whole number from ``1000``, ``1_000`` or ``1e3``."""
+    try:
+        value = float(text.replace("_", ""))
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value == int(value)):
+        raise ConfigError(f"{option} {text}: expected a whole number, for example 1000 or 1e4")
+    return int(value)
+
+
+def _sweep_key(text: str, sobol: bool):
+    """``--param KEY=LO:HI:N`` (a grid) or ``KEY=LO:HI`` (with --samples) -> a SweepKey."""
+    from ..studies.sweep import SweepKey
+
+    key, sep, span = text.partition("=")
+    parts = span.split(":")
+    example = "--param geometry.n=0.3:1" if sobol else "--param geometry.n=0.3:1:31"
+    form = "KEY=LO:HI (with --samples)" if sobol else "KEY=LO:HI:N"
+    try:
+        if not sep or not key.strip() or len(parts) != (2 if sobol else 3):
+            raise ValueError
+        low, high = float(parts[0]), float(parts[1])
+        count = None if sobol else _sweep_count(parts[2], f"--param {key.strip()}=...:")
+    except ValueError:
+        raise ConfigError(f"--param {text}: expected {form}, for example {example}") from None
+    return SweepKey(key.strip(), low, high, count)
+
+
+@app.command()
+@user_errors
+def sweep(
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
+    set_: List[str] = SetOption,
+    param: List[str] = typer.Option(
+        [], "--param", metavar="KEY=LO:HI[:N]",
+        help="A numeric config key and its range (repeatable): KEY=LO:HI:N for a grid of N points, KEY=LO:HI "
+             "with --samples. Any numeric key: geometry.n, geometry.h, geometry.alpha, payload.mass, "
+             "payload.inertia.0 (Ixx), damping.weights.1 (w2: list entries count from 0), struts, limits.stroke, ..."),
+    samples: Optional[str] = typer.Option(
+        None, "--samples", metavar="N", help="A scrambled Sobol design of N points instead of a grid (a power of 2 "
+                                             "keeps Sobol's balance)."),
+    seed: int = typer.Option(0, "--seed", metavar="S", help="Seed of the Sobol design."),
+    specs: bool = typer.Option(False, "--specs", help="Also every step (e) quantity and its margin; feasible then "
+                                                      "means meeting every spec of the config."),
+    pareto: Optional[str] = typer.Option(
+        None, "--pareto", metavar="OBJ,OBJ[,...]",
+        help="Objectives of the Pareto front among the feasible designs, e.g. theta,workspace_volume. theta and "
+             "delta are minimised, a spec's quantity maximised (at least) or minimised (at most); OBJ:min or "
+             "OBJ:max to choose (swept keys, manipulability)."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", metavar="ADDRESS",
+        help="Run on an existing Dask cluster (e.g. tcp://host:8786 of `dask scheduler`); default: a local "
+             "cluster on this machine."),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", metavar="N", help="Workers of the local cluster (default: the machine's cores); 0: in "
+                                             "this process, without a cluster."),
+    chunk_size: Optional[str] = typer.Option(
+        None, "--chunk-size", metavar="N",
+        help="Designs per chunk (default 4096, with --specs 64; memory per worker grows with it: about 4 MB a "
+             "design with --specs)."),
+    yes: bool = typer.Option(False, "--yes", help="Run a sweep of more than 1_000_000 designs."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = out_option("sweep/"),
+):
+    """Sweep many config keys at once: every design a full config (validated; invalid ones are rows with
+    feasible = false and the reason), evaluated in chunks on Dask (a local cluster, or --scheduler).
+    Writes a Parquet dataset (one row per design), the Pareto designs as CSV and PNG, and sweep.json.
+    Re-running the same command into the same --out resumes: finished chunks are kept and skipped.
+
+    Example: sspm sweep case_a --param geometry.n=0.3:1:31 --param geometry.h=-0.6:0.2:21 --specs --pareto theta,workspace_volume
+    """
+    from ..studies.sweep import CONFIRM_DESIGNS, SweepError, objective, plan_sweep
+    from ..studies.sweep_dask import dask_client, require_sweep_extra
+    from ..render.sweep_files import SweepFolder, sweep_into
+    from ..render.tables import sweep_tables
+
+    require_sweep_extra()
+    config = chosen_config(config_argument, config_option)
+    if not param:
+        raise ConfigError("--param: give at least one key to sweep, for example --param geometry.n=0.3:1:31")
+    count = None if samples is None else _sweep_count(samples, "--samples")
+    keys = [_sweep_key(text, count is not None) for text in param]
+    cfg = load_config(config, set_)
+    size = None if chunk_size is None else _sweep_count(chunk_size, "--chunk-size")
+    plan = plan_sweep(cfg, keys, samples=count, seed=seed, chunk_size=size, specs=specs)
+    objectives = []
+    for text in (pareto.split(",") if pareto else []):
+        name, _, sense = text.strip().partition(":")
+        objectives.append(objective(plan, name, sense or None))
+    if pareto is not None and len(objectives) < 2:
+        raise SweepError(f"--pareto {pareto}: give two or more objectives separated by commas, e.g. theta,delta")
+    if plan.designs > CONFIRM_DESIGNS and not yes:
+        raise SweepError(f"{plan.designs:,} designs is more than {CONFIRM_DESIGNS:,}".replace(",", "_")
+                         + f" ({plan.chunks:,} chunks): add --yes to run it")
+    if workers is not None and (workers < 0 or (workers == 0 and scheduler is not None)):
+        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process "
+                          f"(not with --scheduler)")
+    store = SweepFolder.open(result_folder(out, config, "sweep"), plan)
+    folder = store.folder
+    # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
+    local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
+
+    def execute(client, progress):
+        return sweep_into(folder, plan, objectives, client=client, progress=progress, name=cfg.display_name)
+
+    def with_progress(client):
+        if stderr.quiet or not stderr.is_terminal:
+            return execute(client, None)
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        with Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("chunks"),
+                      TimeRemainingColumn(), console=stderr, transient=True) as bar:
+            task = bar.add_task("sweep", total=None)
+            return execute(client, lambda done, total: bar.update(task, completed=done, total=total))
+
+    say(f"sweep {cfg.display_name}: {plan.designs:,} designs in {plan.chunks:,} chunks into {folder}")
+    try:
+        if local:
+            report, _ = with_progress(None)
+        else:
+            with dask_client(scheduler, workers) as client:
+                report, _ = with_progress(client)
+    except KeyboardInterrupt:
+        done = plan.chunks - len(SweepFolder(folder, plan).pending())
+        errors.print(f"interrupted: {done:,} of {plan.chunks:,} chunks are stored in {folder}; run the same "
+                     f"command again to resume", highlight=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    say(f"{report['chunks_run']:,} chunks run, {report['chunks_skipped']:,} already done; "
+        f"{report['feasible']:,} of {report['designs']:,} designs feasible; wrote {len(report['files'])} files into "
+        f"{folder}")
+    emit(report, as_json, sweep_tables)
 
 
 def main() -> None:

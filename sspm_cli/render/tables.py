@@ -508,3 +508,67 @@ def optimize_before_after_table(report: dict) -> Table:
 
 def optimize_tables(report: dict) -> list[Table]:
     return optimize_step_tables(report) + [optimize_before_after_table(report), map_files_table(report)]
+
+
+# ---------------------------------------------------------------------------------------------
+# sspm sweep
+
+def _sweep_value(value) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, (int, float)):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def sweep_summary_table(report: dict) -> Table:
+    """What was swept, what ran, and how many designs are valid and feasible."""
+    settings = report["settings"]
+    table = Table(title=f"{report['name']}: sweep of {report['designs']:,} designs ({settings['sampling']}"
+                        f"{', with specs' if settings['specs'] else ''})", title_justify="left")
+    table.add_column("")
+    table.add_column("value")
+    for key in settings["keys"]:
+        count = f", {key['count']} points" if key["count"] else ""
+        table.add_row(escape(key["key"]), f"[{key['low']:.6g}, {key['high']:.6g}]{count}")
+    if settings["samples"] is not None:
+        table.add_row("Sobol points", f"{settings['samples']:,} (seed {settings['seed']})")
+    table.add_row("chunks", f"{report['chunks']:,} of {settings['chunk_size']:,} designs: {report['chunks_run']:,} run, "
+                            f"{report['chunks_skipped']:,} already done")
+    table.add_row("ran on", f"{escape(report['executor'])}, {report['seconds']:.3g} s")
+    if report["complete"]:
+        table.add_row("valid designs", f"{report['valid']:,}")
+        table.add_row("feasible designs", f"{report['feasible']:,}")
+        for reason, count in list(report["not_feasible_by_reason"].items())[:5]:
+            table.add_row(f"  not feasible: {escape(reason)}", f"{count:,}")
+        best = report["best_theta"]
+        if best is not None:
+            keys = ", ".join(f"{k['key']} = {best[k['key']]:.6g}" for k in settings["keys"])
+            table.add_row("lowest theta (feasible)", f"{best['theta_deg']:.6g} deg at {escape(keys)}")
+    row = report["config_design"]
+    table.add_row("the config's design", f"theta = {_sweep_value(row['theta_deg'])} deg, feasible {row['feasible']}")
+    return table
+
+
+def sweep_pareto_table(report: dict, limit: int = 20) -> Table:
+    """The first ``limit`` Pareto designs: the swept keys and the objectives."""
+    objectives = report["settings"]["pareto"]
+    keys = [k["key"] for k in report["settings"]["keys"]]
+    shown = report["pareto"][:limit]
+    table = Table(title=f"Pareto front of {', '.join(o['name'] for o in objectives)}: {len(report['pareto'])} designs"
+                        + (f" (first {limit} shown)" if len(report["pareto"]) > limit else ""), title_justify="left")
+    columns = ["design"] + keys + [o["column"] for o in objectives if o["column"] not in keys]
+    for name in columns:
+        table.add_column(escape(name))
+    for row in shown:
+        table.add_row(*(_sweep_value(row[name]) for name in columns))
+    return table
+
+
+def sweep_tables(report: dict) -> list[Table]:
+    tables = [sweep_summary_table(report)]
+    if report["complete"] and report["settings"]["pareto"]:
+        tables.append(sweep_pareto_table(report))
+    if report.get("file_details"):
+        tables.append(map_files_table(report))
+    return tables

@@ -319,10 +319,10 @@ def _design_arrays(configs: list[Config]) -> dict:
 def column_names(plan: SweepPlan) -> list[str]:
     """The columns of a sweep's rows, in order: ``design`` (its index), each key, ``valid`` (a config and
     a machine), ``feasible`` (valid and, with specs, meeting every spec given), ``reason`` (why not, ""
-    when feasible), ``theta_deg``, ``delta`` and with specs each quantity and its ``_margin``."""
+    when feasible), ``theta_deg``, ``delta`` and with specs each quantity and its ``margin.`` (relative, >= 0 when met)."""
     names = ["design", *plan.names, "valid", "feasible", "reason", "theta_deg", "delta"]
     if plan.specs:
-        names += [q.name for q in QUANTITIES] + [f"{q.name}_margin" for q in QUANTITIES]
+        names += [q.name for q in QUANTITIES] + [f"margin.{q.name}" for q in QUANTITIES]
     return names
 
 
@@ -377,7 +377,7 @@ def evaluate_points(plan: SweepPlan, values: np.ndarray, first: int = 0) -> dict
         feasible[index] = passes
     rows |= {"valid": valid, "feasible": feasible, "reason": reason, "theta_deg": theta, "delta": delta}
     rows |= quantities
-    rows |= {f"{name}_margin": value for name, value in margins.items()}
+    rows |= {f"margin.{name}": value for name, value in margins.items()}
     return rows
 
 
@@ -456,8 +456,8 @@ def objective_matrix(rows: dict, objectives) -> np.ndarray:
 
 def non_dominated(values: np.ndarray) -> np.ndarray:
     """Indices of the rows of ``values`` (N, m), all minimised, that no other row dominates (no worse in
-    every objective and better in one); of identical rows the first is kept.  Rows with a NaN are never
-    on the front.  Sorted lexicographically by the objectives."""
+    every objective and better in one; identical rows do not dominate each other, so ties are all kept).
+    Rows with a NaN are never on the front.  Sorted lexicographically by the objectives."""
     values = np.asarray(values, dtype=float)
     candidates = np.flatnonzero(np.all(np.isfinite(values), axis=1))
     order = candidates[np.lexsort(values[candidates].T[::-1])]  # by the first objective, then the next ...
@@ -465,8 +465,8 @@ def non_dominated(values: np.ndarray) -> np.ndarray:
     front = np.empty((0, values.shape[1]))
     for i in order:  # a row is dominated only by rows before it in lexicographic order
         v = values[i]
-        if front.shape[0] and np.any(np.all(front <= v, axis=1)):
-            continue  # dominated, or equal to a kept row
+        if front.shape[0] and np.any(np.all(front <= v, axis=1) & np.any(front < v, axis=1)):
+            continue
         kept.append(i)
         front = np.vstack([front, v])
     return np.array(kept, dtype=np.int64)

@@ -1,0 +1,254 @@
+"""The files of ``sspm sweep``: the manifest, the Parquet dataset of every design, the Pareto CSV and
+PNG and ``sweep.json``.
+
+Layout of the output folder::
+
+    sweep-manifest.json            the sweep's settings (a resumed run must match them)
+    sweep.parquet/chunk-000000.parquet, ...   one file per chunk: pandas.read_parquet("sweep.parquet")
+    pareto.csv, pareto.png, sweep.json
+
+Every file is written through :func:`sspm_cli.render.output.atomic_path`: a chunk file exists only
+complete (its temporary name starts with a dot, which Parquet readers skip), so a chunk file present
+is a chunk done.  Reading the dataset back goes chunk by chunk: memory stays bounded by the chunk size.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..studies.sweep import SweepPlan, column_names, non_dominated, objective_matrix
+from .output import OutputError, atomic_path, prepare_folder, write_json, write_summary, write_text
+
+MANIFEST = "sweep-manifest.json"
+DATASET = "sweep.parquet"
+#: At most this many designs of each kind are drawn in the Pareto figure (evenly by design index).
+PLOT_POINTS = 20_000
+
+
+def chunk_name(chunk: int) -> str:
+    return f"chunk-{chunk:06d}.parquet"
+
+
+class SweepFolder:
+    """An output folder holding (part of) one sweep."""
+
+    def __init__(self, folder: Path, plan: SweepPlan):
+        self.folder = Path(folder)
+        self.plan = plan
+        self.dataset = self.folder / DATASET
+
+    @classmethod
+    def open(cls, folder, plan: SweepPlan) -> "SweepFolder":
+        """The folder for ``plan``: created with its manifest, or an existing one of the same sweep.  A
+        folder holding a different sweep is refused (:class:`OutputError`)."""
+        folder = prepare_folder(folder)
+        manifest = plan.manifest()
+        path = folder / MANIFEST
+        if path.exists():
+            try:
+                found = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                raise OutputError(f"{path}: unreadable; remove the folder or choose another") from None
+            ours = json.loads(json.dumps(manifest))
+            if found != ours:
+                differ = [key for key in sorted(set(found) | set(ours)) if found.get(key) != ours.get(key)]
+                raise OutputError(f"{folder}: holds a different sweep (its {MANIFEST} differs in "
+                                  f"{', '.join(differ)}); choose another output folder, or delete this one")
+        else:
+            write_json(path, manifest)
+        prepare_folder(folder / DATASET)
+        return cls(folder, plan)
+
+    def chunk_path(self, chunk: int) -> Path:
+        return self.dataset / chunk_name(chunk)
+
+    def finished(self) -> list[int]:
+        return [c for c in range(self.plan.chunks) if self.chunk_path(c).exists()]
+
+    def pending(self) -> list[int]:
+        return [c for c in range(self.plan.chunks) if not self.chunk_path(c).exists()]
+
+    def write_chunk(self, chunk: int, rows: dict) -> Path:
+        """Store a chunk's rows as one Parquet file, atomically."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.table({name: rows[name] for name in column_names(self.plan)})
+        path = self.chunk_path(chunk)
+        with atomic_path(path) as temporary:
+            pq.write_table(table, temporary)
+        return path
+
+    def tables(self, columns=None):
+        """Each chunk's table in order (only ``columns``, when given)."""
+        import pyarrow.parquet as pq
+
+        for chunk in range(self.plan.chunks):
+            yield pq.read_table(self.chunk_path(chunk), columns=columns)
+
+
+# ---------------------------------------------------------------------------------------------
+# the summary over the dataset
+
+def _rows(table) -> dict:
+    return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
+
+
+def _stride(plan: SweepPlan) -> int:
+    return max(1, math.ceil(plan.designs / PLOT_POINTS))
+
+
+def summarise(folder: SweepFolder, objectives) -> dict:
+    """One pass over the dataset: counts, the reasons designs are not feasible, the lowest-theta
+    feasible design, the Pareto front of ``objectives`` among the feasible designs (all its columns)
+    and a thinned sample of objective values for the figure."""
+    import pyarrow as pa
+
+    plan = folder.plan
+    stride = _stride(plan)
+    valid = feasible = 0
+    reasons: dict[str, int] = {}
+    best = None
+    front = None
+    sample = {"feasible": [], "infeasible": []}
+    for table in folder.tables():
+        rows = _rows(table)
+        valid += int(np.count_nonzero(rows["valid"]))
+        ok = rows["feasible"]
+        feasible += int(np.count_nonzero(ok))
+        for text in rows["reason"][~ok]:
+            reasons[text] = reasons.get(text, 0) + 1
+        theta = np.where(ok, rows["theta_deg"], np.nan)
+        if np.any(np.isfinite(theta)):
+            i = int(np.nanargmin(theta))
+            if best is None or theta[i] < best["theta_deg"]:
+                best = {name: rows[name][i] for name in rows}
+        if objectives:
+            values = objective_matrix(rows, objectives)
+            kept = np.flatnonzero(ok)[non_dominated(values[ok])]
+            candidates = table.take(pa.array(kept))
+            front = candidates if front is None else pa.concat_tables([front, candidates])
+            front = front.take(pa.array(non_dominated(objective_matrix(_rows(front), objectives))))
+            thin = rows["design"] % stride == 0
+            sample["feasible"].append(values[thin & ok])
+            sample["infeasible"].append(values[thin & ~ok])
+    pareto = []
+    if front is not None:
+        columns = _rows(front)
+        pareto = [{name: columns[name][i] for name in columns} for i in range(front.num_rows)]
+    return {"valid": valid, "feasible": feasible,
+            "not_feasible_by_reason": dict(sorted(reasons.items(), key=lambda item: -item[1])),
+            "best_theta": best, "pareto": pareto,
+            "sample": {kind: np.concatenate(parts) if parts else np.empty((0, len(objectives or ())))
+                       for kind, parts in sample.items()}, "sample_stride": stride}
+
+
+# ---------------------------------------------------------------------------------------------
+# the files
+
+def pareto_csv_text(plan: SweepPlan, pareto: list[dict]) -> str:
+    """The Pareto designs, one row each, every column (numbers to full precision)."""
+    names = column_names(plan)
+
+    def cell(value):
+        if isinstance(value, (bool, np.bool_)):
+            return "true" if value else "false"
+        if isinstance(value, (float, np.floating)):
+            return repr(float(value)) if math.isfinite(value) else "nan"
+        if isinstance(value, str):
+            return '"' + value.replace('"', '""') + '"' if ("," in value or '"' in value) else value
+        return str(value)
+
+    buffer = io.StringIO()
+    buffer.write(",".join(names) + "\n")
+    for row in pareto:
+        buffer.write(",".join(cell(row[name]) for name in names) + "\n")
+    return buffer.getvalue()
+
+
+def _axis_label(objective) -> str:
+    return f"{objective.name} ({'maximised' if objective.maximise else 'minimised'})"
+
+
+def pareto_figure(path: Path, plan: SweepPlan, objectives, summary: dict, config_row: dict, title: str) -> None:
+    """The first two objectives: thinned feasible and infeasible designs, the front, the config's design."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sign = np.array([-1.0 if o.maximise else 1.0 for o in objectives[:2]])
+    fig, ax = plt.subplots(figsize=(8, 6), dpi=100)
+    thinned = f" (every {summary['sample_stride']}th)" if summary["sample_stride"] > 1 else ""
+    for kind, colour, size in (("infeasible", "0.75", 4), ("feasible", "tab:blue", 6)):
+        points = summary["sample"][kind][:, :2] * sign
+        ax.scatter(points[:, 0], points[:, 1], s=size, c=colour, linewidths=0,
+                   label=f"{kind}{thinned}: {len(points):,}")
+    if summary["pareto"]:
+        front = np.array([[row[o.column] for o in objectives[:2]] for row in summary["pareto"]], dtype=float)
+        order = np.argsort(front[:, 0])
+        ax.plot(front[order, 0], front[order, 1], "-o", color="tab:red", ms=4, lw=1,
+                label=f"Pareto front ({len(front)} designs)")
+    x, y = (config_row.get(o.column, np.nan) for o in objectives[:2])
+    if np.isfinite(x) and np.isfinite(y):
+        ax.plot([x], [y], marker="*", ms=14, color="black", ls="none", label="config's design")
+    ax.set_xlabel(_axis_label(objectives[0]))
+    ax.set_ylabel(_axis_label(objectives[1]))
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as temporary:
+        fig.savefig(temporary, format="png")
+    plt.close(fig)
+
+
+def write_sweep_files(folder: SweepFolder, report: dict, objectives, summary: dict, config_row: dict) -> list[dict]:
+    """Write ``pareto.csv`` and ``pareto.png`` (with objectives) and last ``sweep.json`` (the report,
+    listing every file); returns one ``{"path", "kind"}`` entry per file."""
+    files = [{"path": str(folder.dataset), "kind": f"every design (Parquet dataset, {folder.plan.chunks} files)"}]
+    if objectives:
+        path = write_text(folder.folder / "pareto.csv", pareto_csv_text(folder.plan, summary["pareto"]))
+        files.append({"path": str(path), "kind": "Pareto designs (CSV)"})
+        if len(objectives) >= 2:
+            path = folder.folder / "pareto.png"
+            names = " vs ".join(o.name for o in objectives[:2])
+            pareto_figure(path, folder.plan, objectives, summary, config_row,
+                          f"{report['name']}: Pareto front of {names} over {report['designs']:,} designs")
+            files.append({"path": str(path), "kind": "Pareto front (PNG)"})
+    files.append({"path": str(folder.folder / "sweep.json"), "kind": "summary (JSON)"})
+    write_summary(folder.folder / "sweep.json", report, files)
+    return files
+
+
+# ---------------------------------------------------------------------------------------------
+# a whole run
+
+def sweep_into(out, plan: SweepPlan, objectives=(), client=None, progress=None, name: str = "design",
+               chunk_limit: int | None = None) -> tuple[dict, list[dict]]:
+    """Run the chunks of ``plan`` not yet in the folder ``out`` (at most ``chunk_limit`` of them) on
+    ``client`` (a Dask Client; ``None``: this process), then, when every chunk is there, summarise and
+    write the files.  Returns the report (the ``sweep.json`` object) and the file entries (empty for
+    an unfinished sweep)."""
+    from ..reports.sweep import sweep_report
+    from ..studies.sweep import config_row as base_row
+    from ..studies.sweep_dask import run_chunks
+
+    folder = SweepFolder.open(out, plan)
+    pending = folder.pending()
+    skipped = plan.chunks - len(pending)
+    if chunk_limit is not None:
+        pending = pending[:chunk_limit]
+    run = run_chunks(plan.manifest(), pending, folder.write_chunk, client=client, progress=progress)
+    complete = not folder.pending()
+    summary = summarise(folder, objectives) if complete else None
+    row = base_row(plan)
+    report = sweep_report(plan, name, run, skipped, objectives, summary, row)
+    if not complete:
+        return report, []
+    return report, write_sweep_files(folder, report, objectives, summary, row)

@@ -1,0 +1,139 @@
+"""Running a sweep's chunks: in this process, on a local Dask cluster, or on an existing one.
+
+Every chunk is :func:`sspm_cli.studies.sweep.evaluate_chunk` of the sweep's manifest (plain data) and
+the chunk number, so a worker needs sspm installed and nothing else from this process.  Results come
+back to this process, which stores each one as it arrives (the workers need no shared file system).
+At most a few chunks per worker thread are in flight, so memory stays bounded by the chunk size
+whatever the sweep's size.  Dask (``pip install 'sspm[sweep]'``) is imported only here.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Callable
+
+from .sweep import SweepError, evaluate_chunk
+
+#: Chunks in flight per worker thread: enough to hide the round trip, few enough to bound memory.
+IN_FLIGHT_PER_THREAD = 2
+INSTALL_HINT = "pip install 'sspm[sweep]'"
+
+
+class MissingExtra(SweepError):
+    """Dask or pyarrow is not installed."""
+
+
+def require_sweep_extra() -> None:
+    """Raise :class:`MissingExtra` saying how to install the ``sweep`` extra if dask, distributed or
+    pyarrow cannot be imported."""
+    missing = []
+    for module in ("dask", "distributed", "pyarrow"):
+        try:
+            __import__(module)
+        except ImportError:
+            missing.append(module)
+    if missing:
+        raise MissingExtra(f"sspm sweep needs {' and '.join(missing)} (the sweep extra): {INSTALL_HINT}")
+
+
+@dataclass
+class ChunkRun:
+    """What running the chunks took: where, how long, and each chunk's own evaluation time."""
+
+    executor: str
+    workers: int
+    chunks_run: int = 0
+    seconds: float = 0.0
+    chunk_seconds: list = field(default_factory=list)
+
+
+@contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None, processes: bool = True):
+    """A ``dask.distributed`` Client: of the scheduler at ``scheduler`` (e.g. ``tcp://host:8786``), or of
+    a LocalCluster of ``workers`` single-threaded workers (default: this machine's cores), closed after."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"scheduler {scheduler}: cannot connect ({exc}); start one with "
+                             f"`dask scheduler` and `dask worker {scheduler}`") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    count = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=count, threads_per_worker=1, processes=processes, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        yield client
+
+
+def describe_client(client) -> tuple[str, int]:
+    """A line saying what ``client`` runs on, and its worker thread count."""
+    info = client.scheduler_info()
+    threads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
+    return f"dask {info.get('address', '?')} ({len(info.get('workers', {}))} workers, {threads} threads)", threads
+
+
+def run_chunks(manifest: dict, chunks, store: Callable, client=None,
+               progress: Callable | None = None) -> ChunkRun:
+    """Evaluate ``chunks`` (chunk numbers) of the sweep ``manifest`` and call ``store(chunk, rows)`` for
+    each as it finishes (in completion order), then ``progress(done, total)``.  ``client``: a Dask
+    Client, or ``None`` to run in this process.  Ctrl-C cancels what is in flight; stored chunks stay."""
+    chunks = list(chunks)
+    started = time.perf_counter()
+    if client is None:
+        run = ChunkRun(executor="in-process", workers=1)
+        for done, chunk in enumerate(chunks, 1):
+            rows, seconds = evaluate_chunk(manifest, chunk)
+            store(chunk, rows)
+            run.chunks_run, run.chunk_seconds = done, run.chunk_seconds + [seconds]
+            if progress:
+                progress(done, len(chunks))
+        run.seconds = time.perf_counter() - started
+        return run
+
+    from distributed import as_completed
+
+    executor, threads = describe_client(client)
+    if threads == 0:
+        client.wait_for_workers(1, timeout=60)
+        executor, threads = describe_client(client)
+    run = ChunkRun(executor=executor, workers=threads)
+    window = max(1, IN_FLIGHT_PER_THREAD * threads)
+    pending = iter(chunks)
+    scattered = client.scatter(manifest, broadcast=True)  # once, not with every task
+    running = {}
+
+    def submit():
+        for chunk in pending:
+            future = client.submit(evaluate_chunk, scattered, chunk, pure=False)
+            running[future] = chunk
+            return future
+        return None
+
+    futures = as_completed([f for f in (submit() for _ in range(window)) if f is not None])
+    try:
+        for future in futures:
+            rows, seconds = future.result()
+            chunk = running.pop(future)
+            future.release()
+            store(chunk, rows)
+            run.chunks_run += 1
+            run.chunk_seconds.append(seconds)
+            if progress:
+                progress(run.chunks_run, len(chunks))
+            following = submit()
+            if following is not None:
+                futures.add(following)
+    except BaseException:
+        client.cancel(list(running))
+        raise
+    run.seconds = time.perf_counter() - started
+    return run
