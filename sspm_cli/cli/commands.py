@@ -591,7 +591,8 @@ def sweep(
     if workers is not None and (workers < 0 or (workers == 0 and scheduler is not None)):
         raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process "
                           f"(not with --scheduler)")
-    store = SweepFolder.open(result_folder(out, config, "sweep"), plan)
+    # checked, not yet created: nothing is written before the cluster is reached
+    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config_stem(config) / "sweep", plan)
     folder = store.folder
     # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
     local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
@@ -600,6 +601,7 @@ def sweep(
         return sweep_into(folder, plan, objectives, client=client, progress=progress, name=cfg.display_name)
 
     def with_progress(client):
+        say(f"sweep {cfg.display_name}: {plan.designs:,} designs in {plan.chunks:,} chunks into {folder}")
         if stderr.quiet or not stderr.is_terminal:
             return execute(client, None)
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -609,7 +611,6 @@ def sweep(
             task = bar.add_task("sweep", total=None)
             return execute(client, lambda done, total: bar.update(task, completed=done, total=total))
 
-    say(f"sweep {cfg.display_name}: {plan.designs:,} designs in {plan.chunks:,} chunks into {folder}")
     try:
         if local:
             report, _ = with_progress(None)

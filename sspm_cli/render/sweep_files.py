@@ -43,26 +43,38 @@ class SweepFolder:
         self.dataset = self.folder / DATASET
 
     @classmethod
+    def check(cls, folder, plan: SweepPlan) -> "SweepFolder":
+        """The folder for ``plan``, not created: refused (:class:`OutputError`) if it holds a different sweep."""
+        folder = Path(folder)
+        if (folder / MANIFEST).exists():
+            cls._check_manifest(folder, plan.manifest())
+        return cls(folder, plan)
+
+    @classmethod
     def open(cls, folder, plan: SweepPlan) -> "SweepFolder":
         """The folder for ``plan``: created with its manifest, or an existing one of the same sweep.  A
         folder holding a different sweep is refused (:class:`OutputError`)."""
         folder = prepare_folder(folder)
         manifest = plan.manifest()
-        path = folder / MANIFEST
-        if path.exists():
-            try:
-                found = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                raise OutputError(f"{path}: unreadable; remove the folder or choose another") from None
-            ours = json.loads(json.dumps(manifest))
-            if found != ours:
-                differ = [key for key in sorted(set(found) | set(ours)) if found.get(key) != ours.get(key)]
-                raise OutputError(f"{folder}: holds a different sweep (its {MANIFEST} differs in "
-                                  f"{', '.join(differ)}); choose another output folder, or delete this one")
+        if (folder / MANIFEST).exists():
+            cls._check_manifest(folder, manifest)
         else:
-            write_json(path, manifest)
+            write_json(folder / MANIFEST, manifest)
         prepare_folder(folder / DATASET)
         return cls(folder, plan)
+
+    @staticmethod
+    def _check_manifest(folder: Path, manifest: dict) -> None:
+        path = folder / MANIFEST
+        try:
+            found = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            raise OutputError(f"{path}: unreadable; remove the folder or choose another") from None
+        ours = json.loads(json.dumps(manifest))
+        if found != ours:
+            differ = [key for key in sorted(set(found) | set(ours)) if found.get(key) != ours.get(key)]
+            raise OutputError(f"{folder}: holds a different sweep (its {MANIFEST} differs in "
+                              f"{', '.join(differ)}); choose another output folder, or delete this one")
 
     def chunk_path(self, chunk: int) -> Path:
         return self.dataset / chunk_name(chunk)

@@ -36,6 +36,7 @@ def sweep_report(plan: SweepPlan, name: str, run, chunks_skipped: int, objective
         "workers": run.workers,
         "seconds": run.seconds,
         "model_seconds": model_seconds,
+        "model_cpu_seconds": sum(run.chunk_cpu_seconds),
         "chunk_seconds_median": statistics.median(run.chunk_seconds) if run.chunk_seconds else None,
         "columns": column_names(plan),
         "config_design": config_row,

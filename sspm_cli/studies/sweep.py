@@ -381,14 +381,15 @@ def evaluate_points(plan: SweepPlan, values: np.ndarray, first: int = 0) -> dict
     return rows
 
 
-def evaluate_chunk(manifest: dict, chunk: int) -> tuple[dict[str, np.ndarray], float]:
-    """The rows of chunk ``chunk`` of the sweep ``manifest`` (:meth:`SweepPlan.manifest`) and the seconds
-    the evaluation took.  A plain function of plain data: what a Dask worker runs."""
-    started = time.perf_counter()
+def evaluate_chunk(manifest: dict, chunk: int) -> tuple[dict[str, np.ndarray], dict]:
+    """The rows of chunk ``chunk`` of the sweep ``manifest`` (:meth:`SweepPlan.manifest`) and what the
+    evaluation took (``seconds`` of wall clock, ``cpu_seconds`` of this thread).  A plain function of
+    plain data: what a Dask worker runs."""
+    started, cpu = time.perf_counter(), time.thread_time()
     plan = SweepPlan.from_manifest(manifest)
     start, stop = plan.chunk_range(chunk)
     rows = evaluate_points(plan, plan.values(start, stop), first=start)
-    return rows, time.perf_counter() - started
+    return rows, {"seconds": time.perf_counter() - started, "cpu_seconds": time.thread_time() - cpu}
 
 
 def config_row(plan: SweepPlan) -> dict:

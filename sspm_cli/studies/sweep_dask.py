@@ -42,13 +42,20 @@ def require_sweep_extra() -> None:
 
 @dataclass
 class ChunkRun:
-    """What running the chunks took: where, how long, and each chunk's own evaluation time."""
+    """What running the chunks took: where, how long, and each chunk's own evaluation time (wall clock
+    and CPU, as :func:`~sspm_cli.studies.sweep.evaluate_chunk` measured them)."""
 
     executor: str
     workers: int
     chunks_run: int = 0
     seconds: float = 0.0
     chunk_seconds: list = field(default_factory=list)
+    chunk_cpu_seconds: list = field(default_factory=list)
+
+    def add(self, timing: dict) -> None:
+        self.chunks_run += 1
+        self.chunk_seconds.append(timing["seconds"])
+        self.chunk_cpu_seconds.append(timing["cpu_seconds"])
 
 
 @contextmanager
@@ -90,12 +97,12 @@ def run_chunks(manifest: dict, chunks, store: Callable, client=None,
     started = time.perf_counter()
     if client is None:
         run = ChunkRun(executor="in-process", workers=1)
-        for done, chunk in enumerate(chunks, 1):
-            rows, seconds = evaluate_chunk(manifest, chunk)
+        for chunk in chunks:
+            rows, timing = evaluate_chunk(manifest, chunk)
             store(chunk, rows)
-            run.chunks_run, run.chunk_seconds = done, run.chunk_seconds + [seconds]
+            run.add(timing)
             if progress:
-                progress(done, len(chunks))
+                progress(run.chunks_run, len(chunks))
         run.seconds = time.perf_counter() - started
         return run
 
@@ -121,12 +128,11 @@ def run_chunks(manifest: dict, chunks, store: Callable, client=None,
     futures = as_completed([f for f in (submit() for _ in range(window)) if f is not None])
     try:
         for future in futures:
-            rows, seconds = future.result()
+            rows, timing = future.result()
             chunk = running.pop(future)
             future.release()
             store(chunk, rows)
-            run.chunks_run += 1
-            run.chunk_seconds.append(seconds)
+            run.add(timing)
             if progress:
                 progress(run.chunks_run, len(chunks))
             following = submit()
