@@ -301,6 +301,7 @@ def test_ctrl_c_keeps_finished_chunks(tmp_path, monkeypatch):
     (["--param", "geometry.n=0.3:1:1001", "--param", "geometry.h=-1:1:1001"], ["1_002_001", "--yes"]),
     (["--param", "geometry.n=0.3:1:5", "--chunk-size", "2000", "--specs"], ["chunk size", "1,024"]),
     (["--param", "geometry.n=0.3:1:5", "--set", "geometry.betta=0"], ["geometry.betta"]),
+    (["--param", "geometry.n=0.3:1:5", "--scheduler", "tcp://127.0.0.1:1"], ["--workers", "--scheduler"]),
     ([], ["--param"]),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, args, words):

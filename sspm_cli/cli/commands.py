@@ -588,9 +588,11 @@ def sweep(
     if plan.designs > CONFIRM_DESIGNS and not yes:
         raise SweepError(f"{plan.designs:,} designs is more than {CONFIRM_DESIGNS:,}".replace(",", "_")
                          + f" ({plan.chunks:,} chunks): add --yes to run it")
-    if workers is not None and (workers < 0 or (workers == 0 and scheduler is not None)):
-        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process "
-                          f"(not with --scheduler)")
+    if workers is not None and scheduler is not None:
+        raise ConfigError(f"--workers {workers}: sizes the local cluster; with --scheduler the cluster's own "
+                          f"workers run the chunks, so leave --workers out")
+    if workers is not None and workers < 0:
+        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
     # checked, not yet created: nothing is written before the cluster is reached
     store = SweepFolder.check(out if out is not None else Path("sspm-out") / config_stem(config) / "sweep", plan)
     folder = store.folder

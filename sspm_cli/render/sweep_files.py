@@ -199,8 +199,10 @@ def pareto_figure(path: Path, plan: SweepPlan, objectives, summary: dict, config
     thinned = f" (every {summary['sample_stride']}th)" if summary["sample_stride"] > 1 else ""
     for kind, colour, size in (("infeasible", "0.75", 4), ("feasible", "tab:blue", 6)):
         points = summary["sample"][kind][:, :2] * sign
-        ax.scatter(points[:, 0], points[:, 1], s=size, c=colour, linewidths=0,
-                   label=f"{kind}{thinned}: {len(points):,}")
+        drawn = np.all(np.isfinite(points), axis=1)
+        missing = f", {np.count_nonzero(~drawn):,} without a value" if not drawn.all() else ""
+        ax.scatter(points[drawn, 0], points[drawn, 1], s=size, c=colour, linewidths=0,
+                   label=f"{kind}{thinned}: {np.count_nonzero(drawn):,}{missing}")
     if summary["pareto"]:
         front = np.array([[row[o.column] for o in objectives[:2]] for row in summary["pareto"]], dtype=float)
         order = np.argsort(front[:, 0])

@@ -6,7 +6,9 @@ the Cartesian product, the first key slowest) or a scrambled Sobol design (``sci
 Design ``i`` is the base config with those keys set to the ``i``-th point, validated like any config
 (a combination the schema refuses is a row with ``feasible = False`` and the reason, not an error), and
 evaluated by the same model code as ``sspm evaluate``: theta and delta (eq. 17, eq. 4) and, with specs,
-every step (e) quantity of :data:`sspm_cli.model.specs.QUANTITIES` with its margin.
+every step (e) quantity of :data:`sspm_cli.model.specs.QUANTITIES` with its margin.  The columns follow
+that tuple: a quantity added to step (e) (such as the coupling over the workspace) becomes a column, an
+objective and part of ``feasible`` without a change here.
 
 The sweep is cut into chunks by design index (chunk ``c`` holds designs ``[c s, (c + 1) s)``): a chunk's
 rows depend only on the sweep's settings and ``c``, never on what runs it or which chunks ran before, so
@@ -237,7 +239,7 @@ def plan_sweep(config: Config, keys, samples: int | None = None, seed: int = 0, 
         raise SweepError(f"chunk size: give a whole number from 1 to {limit:,}{' with specs' if specs else ''}, "
                          f"got {size}")
     plan = SweepPlan(config=config.model_dump(mode="json"), keys=keys, samples=int(samples) if sobol else None,
-                     seed=int(seed), chunk_size=int(size), specs=bool(specs))
+                     seed=int(seed) if sobol else 0, chunk_size=int(size), specs=bool(specs))
     if not sobol and plan.designs > MAX_GRID_DESIGNS:
         raise SweepError(f"{' x '.join(str(k.count) for k in keys)} = {plan.designs:,} designs is more than "
                          f"{MAX_GRID_DESIGNS:,}; lower the counts")
