@@ -115,12 +115,12 @@ def run_chunks(manifest: dict, chunks, store: Callable, client=None,
     run = ChunkRun(executor=executor, workers=threads)
     window = max(1, IN_FLIGHT_PER_THREAD * threads)
     pending = iter(chunks)
-    scattered = client.scatter(manifest, broadcast=True)  # once, not with every task
     running = {}
 
     def submit():
         for chunk in pending:
-            future = client.submit(evaluate_chunk, scattered, chunk, pure=False)
+            # the manifest (a few kB) travels with each task: no scattered data a lost worker could take along
+            future = client.submit(evaluate_chunk, manifest, chunk, pure=False)
             running[future] = chunk
             return future
         return None
