@@ -126,8 +126,18 @@ def override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[
     return [parse_override(item) for item in overrides]
 
 
+def _list_index(items: list, part: str, key: str, name: str) -> int:
+    """``part`` as an index into the list ``items`` (0-based: ``payload.inertia.0`` is Ixx)."""
+    if not (part.isdigit() and int(part) < len(items)):
+        raise OverrideError(key, f"{name} is a list of {len(items)}; give an index 0 to {len(items) - 1}, "
+                                 f"got {part!r}")
+    return int(part)
+
+
 def apply_overrides(raw: dict, overrides: Mapping[str, Any] | Iterable[str] | None) -> dict:
-    """A copy of raw config data with ``overrides`` set (key paths such as ``geometry.h``).
+    """A copy of raw config data with ``overrides`` set (key paths such as ``geometry.h``); a list
+    entry is ``key.path.INDEX`` (0-based, e.g. ``payload.inertia.0`` for Ixx, ``damping.weights.4``
+    for w5).
 
     Setting one of ``r_a``/``n`` removes the other; setting ``H`` (``L``) removes ``L`` (``H``) and,
     unless ``geometry.constraint`` is also set, makes the constraint ``fixed_H`` (``fixed_L``).
@@ -139,15 +149,21 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any] | Iterable[str] | No
         if not path:
             raise OverrideError(key, "empty key; for example geometry.h=-0.2")
         node = raw
-        for part in path[:-1]:
-            child = node.get(part) if isinstance(node, dict) else None
-            if child is None:
-                child = {}
-                node[part] = child
-            if not isinstance(child, dict):
+        for depth, part in enumerate(path[:-1]):
+            if isinstance(node, list):
+                child = node[_list_index(node, part, key, path[depth - 1])]
+            else:
+                child = node.get(part)
+                if child is None:
+                    child = {}
+                    node[part] = child
+            if not isinstance(child, (dict, list)):
                 raise OverrideError(key, f"{part} is not a section")
             node = child
-        node[path[-1]] = copy.deepcopy(value)
+        if isinstance(node, list):
+            node[_list_index(node, path[-1], key, path[-2])] = copy.deepcopy(value)
+        else:
+            node[path[-1]] = copy.deepcopy(value)
         for other in _ALTERNATIVES.get(path, []):
             raw.get(other[0], {}).pop(other[1], None)
         keys_set.append(path)
