@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from sspm_cli.model.design import make_design
 from sspm_cli.model.geometry import joint_points, strut_vectors
 from sspm_cli.model.joints import joint_rate_rows
-from sspm_cli.model.kinematics import (axis_rotations, joint_angles, joint_deflections, joint_rotations,
+from sspm_cli.model.kinematics import (axis_rotations, decompose_zyx, joint_angles, joint_deflections, joint_rotations,
                                        neutral_frames, rotation_matrix, strut_lengths)
 from sspm_cli.model.limbs import FREE_WEIGHTS, LIMB_TYPES, effective_weights
 from sspm_cli.model.matrices import damping_parts, stiffness_unit, strut_jacobian
@@ -133,8 +133,8 @@ def test_joint_angles_rebuild_the_pose(p, seed):
     n_pose /= np.linalg.norm(n_pose, axis=-1, keepdims=True)
     n_rebuilt = np.einsum("...ij,...j->...i", E @ Rx1 @ Ry2 @ Et, n0)
     assert_close(n_rebuilt, n_pose, 1e-13)
-    # R = R_s E Rot(z, q5) Rot(x, q3) Rot(y, q4) E^T
-    R_rebuilt = E @ Rx1 @ Ry2 @ Rz5 @ Rx3 @ Ry4 @ Et
+    # R = R_s E Rot(z, q5) Rot(y, q4) Rot(x, q3) E^T (q3 on the platform side)
+    R_rebuilt = E @ Rx1 @ Ry2 @ Rz5 @ Ry4 @ Rx3 @ Et
     assert_close(R_rebuilt, np.broadcast_to(R[..., None, :, :], R_rebuilt.shape), 1e-13)
     # lower deflection: cos = n . n0 = cos q1 cos q2
     defl = joint_deflections(design, c, R)
@@ -217,7 +217,7 @@ def relative_rotvec(design, c, R):
 def spinning_strut_rotvec(design, c, R):
     """Rotation vector (E frame) of a strut that spins with the platform (SPU): R_s Rot(e3, q5)."""
     _, Rs_E, Rrel_E, _, _ = joint_rotations(design, c, R)
-    q5 = np.arctan2(-Rrel_E[..., 0, 1], Rrel_E[..., 1, 1])
+    q5 = decompose_zyx(Rrel_E)[0]  # the spin of R_rel = Rot(z, q5) Rot(y, q4) Rot(x, q3)
     return rotvec(Rs_E @ axis_rotations(q5)[2])
 
 

@@ -33,4 +33,4 @@ def design_from_config(config: Config, **values) -> Design:
                        mass=values.get("mass", config.payload.mass), Ixx=values.get("Ixx", ixx),
                        Iyy=values.get("Iyy", iyy), Izz=values.get("Izz", izz),
                        weights=np.asarray(values.get("weights", config.effective_weights())),
-                       constraint=g.constraint, **{held: held_value})
+                       constraint=g.constraint, limb=config.limb, **{held: held_value})

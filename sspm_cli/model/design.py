@@ -45,6 +45,9 @@ class Design:
     Iyy: np.ndarray
     Izz: np.ndarray
     weights: np.ndarray  # (N, 5) effective weights w1..w5
+    #: The limb type (:data:`sspm_cli.model.limbs.LIMB_TYPES`).  The neutral-pose model needs only the
+    #: weights; at a moved pose a spherical joint is not a U joint plus a spin (:mod:`sspm_cli.model.pose`).
+    limb: str = "UCU"
 
     @property
     def size(self) -> int:
@@ -68,8 +71,8 @@ class Design:
 
     def take(self, index) -> "Design":
         """The sub-batch at ``index`` (an integer array, slice or boolean mask)."""
-        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "p"}
-        return Design(p=self.p, **{k: np.atleast_1d(v[index]) if k != "weights" else np.atleast_2d(v[index])
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("p", "limb")}
+        return Design(p=self.p, limb=self.limb, **{k: np.atleast_1d(v[index]) if k != "weights" else np.atleast_2d(v[index])
                                    for k, v in values.items()})
 
     def with_values(self, **changes) -> "Design":
@@ -92,6 +95,7 @@ def make_design(
     constraint: str,
     H=None,
     L=None,
+    limb: str = "UCU",
 ) -> Design:
     """Broadcast the parameters to one batch and resolve the held length (option a or b).
 
@@ -119,4 +123,4 @@ def make_design(
         with np.errstate(invalid="ignore"):
             H = np.sqrt(L**2 - chord_sq)  # NaN where L < chord: the geometry does not exist
     return Design(p=int(p), r_a=r_a, r_b=r_b, alpha=alpha, beta=beta, h=h, H=H, L=L,
-                  mass=mass, Ixx=Ixx, Iyy=Iyy, Izz=Izz, weights=weights)
+                  mass=mass, Ixx=Ixx, Iyy=Iyy, Izz=Izz, weights=weights, limb=limb)

@@ -26,8 +26,12 @@ with ``e1``, ``e2`` at the neutral pose because the upper plane normal is ``z``)
   ``q1 = atan2(-n.e2, n.e3)``; the lower strut body has orientation
   ``R_s = Rot(e1, q1) Rot(e2, q2)`` (no spin about the strut: the lower U blocks it, eq. A4).
 - The platform relative to the strut body, in the E frame, ``R_rel = E^T R_s^T R E``, is
-  decomposed as ``Rot(e3, q5) Rot(e1, q3) Rot(e2, q4)``: the spin ``q5`` of the cylindrical joint
-  (eq. A11), then the upper U angles ``q3``, ``q4`` (eqs. A9, A10).
+  decomposed as ``Rot(e3, q5) Rot(e2, q4) Rot(e1, q3)``: the spin ``q5`` of the cylindrical joint
+  (eq. A11), then the upper U, the mirror of the lower one: ``q4`` about its axis fixed in the strut
+  (``e2`` turned by the strut, ``r4``), then ``q3`` about its axis fixed in the platform (``R e1``,
+  ``r3``, in the platform's mounting plane).  At the neutral pose this is the paper's Appendix A
+  (eqs. A9, A10); away from it the axes stay fixed in the bodies that carry them (docs/model.md,
+  "The model at a moved pose").
 """
 
 from __future__ import annotations
@@ -163,18 +167,18 @@ def joint_rotations(design: Design, c, R):
     return n_E, Rs_E, Rrel_E, q1, q2
 
 
-def decompose_zxy(M):
-    """Angles ``(a_z, a_x, a_y)`` (...) with ``M = Rot(z, a_z) Rot(x, a_x) Rot(y, a_y)``.
+def decompose_zyx(M):
+    """Angles ``(a_z, a_y, a_x)`` (...) with ``M = Rot(z, a_z) Rot(y, a_y) Rot(x, a_x)``.
 
-    With ``Rot(x, a) Rot(y, b) = [[cb, 0, sb], [sa sb, ca, -sa cb], [-ca sb, sa, ca cb]]`` and the
-    leading ``Rot(z, .)`` leaving the last row unchanged and turning the middle column
-    ``[0, ca, sa]`` into ``[-sin(a_z) ca, cos(a_z) ca, sa]``:
-    ``a_x = asin(M[2, 1])``, ``a_y = atan2(-M[2, 0], M[2, 2])``, ``a_z = atan2(-M[0, 1], M[1, 1])``.
+    With ``Rot(y, b) Rot(x, c) = [[cb, sb sc, sb cc], [0, cc, -sc], [-sb, cb sc, cb cc]]`` and the
+    leading ``Rot(z, .)`` leaving the last row unchanged and turning the first column
+    ``[cb, 0, -sb]`` into ``[cos(a_z) cb, sin(a_z) cb, -sb]``:
+    ``a_y = asin(-M[2, 0])``, ``a_x = atan2(M[2, 1], M[2, 2])``, ``a_z = atan2(M[1, 0], M[0, 0])``.
     """
-    a_x = np.arcsin(np.clip(M[..., 2, 1], -1.0, 1.0))
-    a_y = np.arctan2(-M[..., 2, 0], M[..., 2, 2])
-    a_z = np.arctan2(-M[..., 0, 1], M[..., 1, 1])
-    return a_z, a_x, a_y
+    a_y = np.arcsin(np.clip(-M[..., 2, 0], -1.0, 1.0))
+    a_x = np.arctan2(M[..., 2, 1], M[..., 2, 2])
+    a_z = np.arctan2(M[..., 1, 0], M[..., 0, 0])
+    return a_z, a_y, a_x
 
 
 def joint_angles(design: Design, c, R):
@@ -182,12 +186,13 @@ def joint_angles(design: Design, c, R):
 
     Order ``q1, q2`` (lower U about ``e1``, ``e2``; eqs. A6, A7), ``q3, q4`` (upper U; eqs. A9, A10),
     ``q5`` (cylindrical spin about the strut; eq. A11).  ``n = Rot(e1, q1) Rot(e2, q2) n0`` with
-    ``n = unit(c + R a - b)`` (eq. A1), and ``E^T R_s^T R E = Rot(e3, q5) Rot(e1, q3) Rot(e2, q4)``
-    (see the module docstring).  All zero at the neutral pose.  Their rates at the neutral pose are
-    ``e1.w_s``, ``e2.w_s``, ``e1.(w - w_s)``, ``e2.(w - w_s)``, ``n.w`` with ``w_s = n x v_a / L``.
+    ``n = unit(c + R a - b)`` (eq. A1), and ``E^T R_s^T R E = Rot(e3, q5) Rot(e2, q4) Rot(e1, q3)``
+    (see the module docstring: ``q3`` on the platform side).  All zero at the neutral pose.  Their
+    rates at the neutral pose are ``e1.w_s``, ``e2.w_s``, ``e1.(w - w_s)``, ``e2.(w - w_s)``, ``n.w``
+    with ``w_s = n x v_a / L``.
     """
     _, _, Rrel_E, q1, q2 = joint_rotations(design, c, R)
-    q5, q3, q4 = decompose_zxy(Rrel_E)
+    q5, q4, q3 = decompose_zyx(Rrel_E)
     return np.stack([q1, q2, q3, q4, q5], axis=-1)
 
 

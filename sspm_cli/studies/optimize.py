@@ -218,7 +218,7 @@ class DesignSpace:
         held = "H" if g.constraint == FIXED_H else "L"
         fixed = {"r_b": float(g.r_b), "mass": config.payload.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz,
                  "weights": np.asarray(config.effective_weights(), dtype=float), "constraint": g.constraint,
-                 held: float(getattr(g, held))}
+                 "limb": config.limb, held: float(getattr(g, held))}
         lim = config.limits
         return cls(p=config.p, fixed=fixed, stroke=lim.stroke, joint_angle=lim.joint_angle,
                    strut_diameter=lim.strut_diameter, characteristic_length=lim.characteristic_length,
