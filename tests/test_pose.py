@@ -145,7 +145,7 @@ def test_ucu_joint_rates_at_moved_poses(p, seed):
     """Every UCU joint rate row, sign included: q3 on the platform side (r3 = R r1), q4 in the strut."""
     design = random_design(p, seed)
     pose = random_poses(design.size, seed)
-    assert relative(pose_rows(design, pose).rates.q, fd_rows(joint_angles, design, pose)) < TOL
+    assert relative(pose_rows(design, pose).q, fd_rows(joint_angles, design, pose)) < TOL
 
 
 @pytest.mark.parametrize("limb", LIMB_TYPES)

@@ -34,7 +34,9 @@ Shapes: ``pose`` (..., 6) pose vectors ``[x, y, z, rx, ry, rz]`` whose leading s
 broadcasts against the design axis ``(N,)``; results are ``broadcast(S, (N,)) + ...``.  Every row
 formula is built from cross and dot products, so it holds in any frame: :func:`pose_rows` gives the
 rows in the base frame; the coupling path (:mod:`sspm_cli.model.pose_coupling`) evaluates the same
-formulas in the platform frame, where ``M`` is diagonal.
+formulas in the platform frame, where ``M`` is diagonal.  Inside, vectors are tuples of their three
+components and rows tuples of six, each an array ``(2p,) + broadcast(S, (N,))`` (the strut axis
+first): elementwise arithmetic on whole batches, no small trailing axes.
 """
 
 from __future__ import annotations
@@ -48,165 +50,197 @@ from .geometry import joint_points
 from .kinematics import neutral_frames
 from .workspace import pose_from_vector
 
+# --- vectors as component tuples -----------------------------------------------------------------
+
+
+def _cross(u, v):
+    return u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
+
 
 def _dot(u, v):
-    return np.sum(u * v, axis=-1)
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
 
-def _rotate(R, v):
-    """``R v`` for R (..., 3, 3) and v (..., 3)."""
-    return np.sum(R * v[..., None, :], axis=-1)
+def _scaled(u, factor):
+    return tuple(x * factor for x in u)
 
 
-def _rotate_back(R, v):
-    """``R^T v``."""
-    return np.sum(R * v[..., :, None], axis=-2)
+def _row_scaled(row, factor):
+    return tuple(x * factor for x in row)
 
 
-def _outer_rows(vector, row):
-    """Rows (..., 3, 6) of ``vector (row . x)``."""
-    return vector[..., :, None] * row[..., None, :]
+def _row_difference(row, other):
+    return tuple(x - y for x, y in zip(row, other))
 
 
-def _rotation_rows(vector):
-    """Rows (..., 6) of ``vector . omega``: ``[0, vector]``."""
-    return np.concatenate([np.zeros_like(vector), vector], axis=-1)
+def _rotation_row(vector):
+    """The row of ``vector . omega``: ``[0, vector]``."""
+    zero = np.zeros_like(vector[0])
+    return (zero, zero, zero) + tuple(vector)
+
+
+def _components(array, batch_ndim: int):
+    """Components of (N, 2p, 3) design vectors as arrays (2p,) + (1,) * (batch_ndim - 1) + (N,)."""
+    moved = np.moveaxis(np.asarray(array, dtype=float), 1, 0)            # (2p, N, 3)
+    shape = moved.shape[:1] + (1,) * (batch_ndim - 1) + moved.shape[1:2]
+    return tuple(moved[..., k].reshape(shape) for k in range(3))
 
 
 @dataclass(frozen=True)
 class StrutState:
-    """The struts at a pose, every vector in one frame (base or platform): ``n`` unit strut vectors
-    (lower to upper joint), ``arm`` the upper joints relative to the COG (``R a``), ``length``, and the
-    U-joint axes ``r1`` (base-fixed) and ``r3`` (platform-fixed); vectors (..., 2p, 3)."""
+    """The struts at a pose, every vector in one frame (base or platform) and as component tuples:
+    ``n`` unit strut vectors (lower to upper joint), ``arm`` the upper joints relative to the COG
+    (``R a``), ``length``, and the U-joint axes ``r1`` (base-fixed) and ``r3`` (platform-fixed)."""
 
-    n: np.ndarray
-    arm: np.ndarray
+    n: tuple
+    arm: tuple
     length: np.ndarray
-    r1: np.ndarray
-    r3: np.ndarray
+    r1: tuple
+    r3: tuple
 
 
 def strut_state(design: Design, pose, frame: str = "base") -> StrutState:
-    """The struts of ``design`` at ``pose`` (..., 6), vectors in the ``"base"`` or ``"platform"`` frame."""
+    """The struts of ``design`` at ``pose`` (..., 6), vectors in the ``"base"`` or ``"platform"`` frame;
+    components shaped ``(2p,) + broadcast(S, (N,))``."""
+    pose = np.asarray(pose, dtype=float)
     c, R = pose_from_vector(pose)
-    c, R = c[..., None, :], R[..., None, :, :]
+    ndim = max(pose.ndim - 1, 1)
+    c = tuple(c[..., k][None] for k in range(3))
+    R = [[R[..., i, j][None] for j in range(3)] for i in range(3)]
     a, b = joint_points(design)
     _, E = neutral_frames(design)
-    r1 = E[..., 0]                                       # unit(n0 x z), fixed in the base
+    a, b, e1 = (_components(x, ndim) for x in (a, b, E[..., 0]))  # e1 = unit(n0 x z), fixed in the base
     if frame == "base":
-        arm = _rotate(R, a)
-        strut = c + arm - b
-        r1, r3 = np.broadcast_to(r1, strut.shape), _rotate(R, r1)
+        arm = tuple(R[i][0] * a[0] + R[i][1] * a[1] + R[i][2] * a[2] for i in range(3))
+        strut = tuple(c[i] + arm[i] - b[i] for i in range(3))
+        r1, r3 = e1, tuple(R[i][0] * e1[0] + R[i][1] * e1[1] + R[i][2] * e1[2] for i in range(3))
     elif frame == "platform":
-        arm = np.broadcast_to(a, np.broadcast_shapes(a.shape, c.shape))
-        strut = _rotate_back(R, c - b) + a               # R^T (c + R a - b)
-        r1, r3 = _rotate_back(R, r1), np.broadcast_to(E[..., 0], strut.shape)
+        arm = a
+        strut = tuple(R[0][i] * (c[0] - b[0]) + R[1][i] * (c[1] - b[1]) + R[2][i] * (c[2] - b[2]) + a[i]
+                      for i in range(3))                                 # R^T (c + R a - b)
+        r1, r3 = tuple(R[0][i] * e1[0] + R[1][i] * e1[1] + R[2][i] * e1[2] for i in range(3)), e1
     else:
         raise ValueError("frame must be 'base' or 'platform'")
     length = np.sqrt(_dot(strut, strut))
-    n = strut / length[..., None]
-    return StrutState(n=n, arm=np.broadcast_to(arm, n.shape), length=length, r1=np.broadcast_to(r1, n.shape),
-                      r3=np.broadcast_to(r3, n.shape))
+    shape = length.shape
+    full = lambda v: tuple(np.broadcast_to(x, shape) for x in v)  # noqa: E731
+    return StrutState(n=_scaled(strut, 1.0 / length), arm=full(arm), length=length, r1=full(r1), r3=full(r3))
 
 
 def leg_rows(state: StrutState):
-    """Leg Jacobian rows ``[n, (R a) x n]`` (..., 2p, 6): strut extension rates from the twist."""
-    return np.concatenate([state.n, np.cross(state.arm, state.n)], axis=-1)
+    """Leg Jacobian row ``[n, (R a) x n]`` (six components): strut extension rates from the twist."""
+    return tuple(state.n) + _cross(state.arm, state.n)
 
 
-def strut_rotation_rows(state: StrutState):
-    """Rows (..., 2p, 3, 6) of ``w_s = n x v_a / L = [skew(n), (n . R a) I - (R a) n^T] [v, omega] / L``
-    (eq. A4 at the pose): the strut's angular velocity normal to itself."""
-    n, arm, inv = state.n, state.arm, 1.0 / state.length[..., None, None]
-    zero = np.zeros_like(n[..., 0])
-    skew_n = np.stack([np.stack([zero, -n[..., 2], n[..., 1]], -1), np.stack([n[..., 2], zero, -n[..., 0]], -1),
-                       np.stack([-n[..., 1], n[..., 0], zero], -1)], -2)
-    moment = _dot(n, arm)[..., None, None] * np.eye(3) - arm[..., :, None] * n[..., None, :]
-    return np.concatenate([skew_n, moment], axis=-1) * inv
+def strut_rate_row(state: StrutState, u):
+    """The row of ``u . w_s``, ``w_s = n x v_a / L`` (eq. A4 at the pose, ``v_a = v + omega x R a``):
+    ``[u x n, (R a) x (u x n)] / L``."""
+    m = _scaled(_cross(u, state.n), 1.0 / state.length)
+    return m + _cross(state.arm, m)
 
 
 @dataclass(frozen=True)
 class JointRates:
-    """The passive-joint kinematics of every strut at a pose, as rows of the twist (..., 2p, [3,] 6).
+    """The passive-joint kinematics of every strut at a pose, as rows of the twist (six components).
 
-    ``q`` (..., 2p, 5, 6): the rates ``q1' .. q5'`` of the UCU joint coordinates (module docstring);
-    ``w_s`` (..., 2p, 3, 6) the strut's angular velocity normal to itself; ``lower`` (..., 2p, 3, 6) the
-    angular velocity ``q1' r1 + q2' r2`` of the lower strut body; ``spin`` (..., 2p, 6) the spin
-    ``s`` of a strut that turns with the upper U (SPU); ``n`` (..., 2p, 3) the strut directions.
+    ``q``: the rows of ``q1' .. q5'`` of the UCU joint coordinates (module docstring); ``r1``, ``r2``
+    the lower U axes and ``n`` the strut direction (vectors), ``spin`` the spin row ``s`` of a strut
+    that turns with the upper U (SPU); ``w_s`` the three rows of the strut's angular velocity normal
+    to itself.
     """
 
-    q: np.ndarray
-    w_s: np.ndarray
-    lower: np.ndarray
-    spin: np.ndarray
-    n: np.ndarray
+    q: tuple
+    r1: tuple
+    r2: tuple
+    n: tuple
+    spin: tuple
+    w_s: tuple
 
 
 def joint_rates(state: StrutState) -> JointRates:
     """The joint-rate rows of :class:`JointRates` from the struts at a pose (module docstring)."""
     n, r1, r3 = state.n, state.r1, state.r3
-    w_s = strut_rotation_rows(state)
-    r2 = np.cross(n, r1)
-    r2 = r2 / np.sqrt(_dot(r2, r2))[..., None]
+    r2 = _cross(n, r1)
+    r2 = _scaled(r2, 1.0 / np.sqrt(_dot(r2, r2)))
     r1n = _dot(r1, n)
-    q1 = np.einsum("...i,...ij->...j", r1, w_s) / (1.0 - r1n * r1n)[..., None]
-    q2 = np.einsum("...i,...ij->...j", r2, w_s)
-    lower = _outer_rows(r1, q1) + _outer_rows(r2, q2)
-    n_r3 = np.cross(n, r3)
+    q1 = _row_scaled(strut_rate_row(state, r1), 1.0 / (1.0 - r1n * r1n))
+    q2 = strut_rate_row(state, r2)
+    n_r3 = _cross(n, r3)
     sine = np.sqrt(_dot(n_r3, n_r3))
-    r4 = n_r3 / sine[..., None]
-    relative = -w_s                                        # omega - w_s
-    relative[..., 3:] += np.eye(3)
-    q4 = np.einsum("...i,...ij->...j", r4, relative)
-    q3 = np.einsum("...i,...ij->...j", np.cross(r4, n), relative) / sine[..., None]
-    spin = np.einsum("...i,...ij->...j", n, relative) - _dot(n, r3)[..., None] * q3
-    q5 = spin - r1n[..., None] * q1                        # n . (omega - omega_1) - (n . r3) q3'
-    return JointRates(q=np.stack([q1, q2, q3, q4, q5], axis=-2), w_s=w_s, lower=lower, spin=spin, n=n)
+    r4 = _scaled(n_r3, 1.0 / sine)
+    s = _cross(r4, n)
+    q4 = _row_difference(_rotation_row(r4), strut_rate_row(state, r4))      # r4 . (omega - w_s)
+    q3 = _row_scaled(_row_difference(_rotation_row(s), strut_rate_row(state, s)), 1.0 / sine)
+    spin = _row_difference(_rotation_row(n), _row_scaled(q3, _dot(n, r3)))  # n . w_s = 0
+    q5 = _row_difference(spin, _row_scaled(q1, r1n))
+    zero, one = np.zeros_like(r1n), np.ones_like(r1n)
+    axes = ((one, zero, zero), (zero, one, zero), (zero, zero, one))
+    w_s = tuple(strut_rate_row(state, e) for e in axes)
+    return JointRates(q=(q1, q2, q3, q4, q5), r1=r1, r2=r2, n=n, spin=spin, w_s=w_s)
 
 
 def dissipation_rows(rates: JointRates, limb: str):
-    """The damping of one limb type as ``(weight index, rows)`` pairs: ``B = sum w_index rows^T rows``
-    summed over struts, rows (..., 2p, k, 6) (module docstring; weight indices into w1..w5)."""
+    """The damping of one limb type as ``(weight index, rows)`` pairs: ``B = sum w_index g g^T`` over
+    the rows ``g`` and the struts (module docstring; weight indices into w1..w5)."""
     q = rates.q
     if limb == "UCU":
-        return [(j, q[..., j:j + 1, :]) for j in range(5)]
-    omega = _rotation_rows(np.broadcast_to(np.eye(3), rates.w_s.shape[:-1] + (3,)))    # (..., 3, 6): omega
-    if limb == "UPS":
-        return [(0, q[..., 0:1, :]), (1, q[..., 1:2, :]), (2, omega - rates.lower)]
-    if limb == "SPU":
-        strut = rates.w_s + _outer_rows(rates.n, rates.spin)
-        return [(0, strut), (2, q[..., 2:3, :]), (3, q[..., 3:4, :])]
-    if limb == "SPS":
-        normal = np.eye(3) - rates.n[..., :, None] * rates.n[..., None, :]
-        return [(0, rates.w_s), (2, _rotation_rows(normal) - rates.w_s), (4, _rotation_rows(rates.n)[..., None, :])]
+        return [(j, [q[j]]) for j in range(5)]
+    zero, one = np.zeros_like(q[0][0]), np.ones_like(q[0][0])
+    axes = ((one, zero, zero), (zero, one, zero), (zero, zero, one))
+    if limb == "UPS":   # the upper S joint: all of omega - omega_1, omega_1 = q1' r1 + q2' r2
+        relative = [_row_difference(_rotation_row(e), tuple(r1k * x + r2k * y for x, y in zip(q[0], q[1])))
+                    for e, r1k, r2k in zip(axes, rates.r1, rates.r2)]
+        return [(0, [q[0]]), (1, [q[1]]), (2, relative)]
+    if limb == "SPU":   # the lower S joint: the strut turns with w_s + s n
+        strut = [tuple(x + nk * y for x, y in zip(w, rates.spin)) for w, nk in zip(rates.w_s, rates.n)]
+        return [(0, strut), (2, [q[2]]), (3, [q[3]])]
+    if limb == "SPS":   # both S joints, the strut's free spin eliminated (series w5)
+        n = rates.n
+        normal = [_row_difference(_rotation_row(tuple(e[j] - n[k] * n[j] for j in range(3))), w)
+                  for k, (e, w) in enumerate(zip(axes, rates.w_s))]
+        return [(0, list(rates.w_s)), (2, normal), (4, [_rotation_row(n)])]
     raise ValueError(f"unknown limb type {limb!r}")
 
 
-def weighted_gram(rows, weights):
-    """``sum over struts and rows of w g g^T`` (..., 6, 6) for rows (..., 2p, k, 6) and weights (N,)
-    (one per design, the design axis being the last batch axis)."""
-    flat = rows.reshape(rows.shape[:-3] + (-1, 6))
-    return np.swapaxes(flat, -1, -2) @ (flat * np.asarray(weights, dtype=float)[:, None, None])
+def gram_entries(groups, weights=None):
+    """``sum over rows and struts of w g_i g_j`` for ``i <= j`` as a dict ``(i, j) -> array`` over the
+    batch: ``groups`` a list of ``(weight index, rows)`` (weights (N, 5)) or, without ``weights``, of
+    rows alone with unit weight."""
+    total = {}
+    for group in groups:
+        index, rows = group if weights is not None else (None, [group])
+        w = None if weights is None else weights[:, index]
+        for row in rows:
+            weighted = row if w is None else tuple(x * w for x in row)
+            for i in range(6):
+                for j in range(i, 6):
+                    product = weighted[i] * row[j]
+                    total[i, j] = product if (i, j) not in total else total[i, j] + product
+    return {key: np.sum(value, axis=0) for key, value in total.items()}   # the strut axis is first
 
 
-def damping_at(design: Design, rates: JointRates, scale=None):
-    """``B(pose)`` (..., 6, 6) of the design's limb type from the joint rates (module docstring);
-    with ``scale`` (N, 6) the rows are scaled first, giving ``diag(scale) B diag(scale)``."""
-    total = 0.0
-    for index, rows in dissipation_rows(rates, design.limb):
-        if scale is not None:
-            rows = rows * scale[:, None, None, :]
-        total = total + weighted_gram(rows, design.weights[:, index])
-    return total
+def dense(entries):
+    """The symmetric (..., 6, 6) matrix of :func:`gram_entries`."""
+    shape = entries[0, 0].shape
+    out = np.empty(shape + (6, 6))
+    for (i, j), value in entries.items():
+        out[..., i, j] = out[..., j, i] = value
+    return out
+
+
+def rows_array(rows):
+    """A row (six components, strut axis first) as an array (..., 2p, 6)."""
+    return np.moveaxis(np.stack(np.broadcast_arrays(*rows), axis=-1), 0, -2)
 
 
 @dataclass(frozen=True)
 class PoseRows:
     """Everything linear in the twist at a pose, in the base frame: ``J`` (..., 2p, 6) the leg
-    Jacobian, ``rates`` the joint rates, ``M``, ``K_unit = J^T J`` and ``B``, each (..., 6, 6)."""
+    Jacobian, ``q`` (..., 2p, 5, 6) the UCU joint-rate rows, and ``M``, ``K_unit = J^T J`` and ``B``
+    (the design's limb type), each (..., 6, 6)."""
 
     J: np.ndarray
-    rates: JointRates
+    q: np.ndarray
     M: np.ndarray
     K_unit: np.ndarray
     B: np.ndarray
@@ -219,8 +253,10 @@ def pose_rows(design: Design, pose) -> PoseRows:
     rates = joint_rates(state)
     _, R = pose_from_vector(pose)
     inertia = np.stack([design.Ixx, design.Iyy, design.Izz], axis=-1)
-    shape = J.shape[:-2]
+    shape = state.length.shape[1:]
     M = np.zeros(shape + (6, 6))
     M[..., :3, :3] = design.mass[:, None, None] * np.eye(3)
     M[..., 3:, 3:] = (R * inertia[:, None, :]) @ np.swapaxes(R, -1, -2)
-    return PoseRows(J=J, rates=rates, M=M, K_unit=np.swapaxes(J, -1, -2) @ J, B=damping_at(design, rates))
+    return PoseRows(J=rows_array(J), q=np.stack([rows_array(row) for row in rates.q], axis=-2), M=M,
+                    K_unit=dense(gram_entries([J])),
+                    B=dense(gram_entries(dissipation_rows(rates, design.limb), design.weights)))

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import Design
-from .pose import damping_at, joint_rates, leg_rows, pose_rows, strut_state
+from .pose import dense, dissipation_rows, gram_entries, joint_rates, leg_rows, pose_rows, strut_state
 from .workspace import MotionLimits, neutral_within, pose_from_vector
 
 #: Neighbouring eigenvalues closer than this fraction of themselves are one cluster (a degenerate
@@ -61,9 +61,10 @@ def _scale(design: Design):
 def scaled_matrices(design: Design, pose):
     """``A = S K S / k`` and ``B~ = S B S`` (..., 6, 6) in platform-aligned twist coordinates."""
     state = strut_state(design, pose, "platform")
-    scale = _scale(design)
-    H = leg_rows(state) * scale[:, None, :]
-    return np.swapaxes(H, -1, -2) @ H, damping_at(design, joint_rates(state), scale)
+    K = gram_entries([leg_rows(state)])
+    B = gram_entries(dissipation_rows(joint_rates(state), design.limb), design.weights)
+    s = _scale(design)
+    return tuple(dense({(i, j): X[i, j] * (s[:, i] * s[:, j]) for (i, j) in X}) for X in (K, B))
 
 
 def _off_diagonal(D):
@@ -182,14 +183,35 @@ def _modal(design: Design, pose, normalization: str):
     return eigenvalues, V, Dt, D, theta, delta, valid
 
 
+#: Members per block of :func:`pose_coupling`: small enough that a block's arrays stay in the cache.
+BLOCK = 4096
+
+
 def pose_coupling(design: Design, pose, normalization: str = "stiffness") -> PoseCoupling:
     """theta and delta of every design at every pose: ``pose`` (6,), (P, 6) (every pose for every
     design) or (P, N, 6); results (P, N) (:func:`as_pose_batch`).  Uses the design's limb type
-    (:mod:`sspm_cli.model.pose`)."""
-    eigenvalues, _, _, _, theta, delta, valid = _modal(design, as_pose_batch(pose), normalization)
-    nan = np.nan
-    return PoseCoupling(theta=np.where(valid, theta, nan), delta=np.where(valid, delta, nan), valid=valid,
-                        eigenvalues=np.where(valid[..., None], eigenvalues, nan))
+    (:mod:`sspm_cli.model.pose`).  Computed in blocks of about :data:`BLOCK` (pose, design) pairs."""
+    pose = as_pose_batch(pose)
+    shape = np.broadcast_shapes(pose.shape[:-1], (design.size,))
+    pose = np.broadcast_to(pose, shape + (6,)).reshape(-1, design.size, 6)
+    out = {name: np.full(pose.shape[:2] + tail, np.nan) for name, tail in
+           (("theta", ()), ("delta", ()), ("eigenvalues", (6,)))}
+    valid = np.zeros(pose.shape[:2], dtype=bool)
+    designs = max(1, min(design.size, BLOCK))
+    poses = max(1, BLOCK // designs)
+    for n0 in range(0, design.size, designs):
+        part = design if designs == design.size else design.take(slice(n0, n0 + designs))
+        columns = slice(n0, n0 + designs)
+        for p0 in range(0, pose.shape[0], poses):
+            rows = slice(p0, p0 + poses)
+            eigenvalues, _, _, _, theta, delta, ok = _modal(part, pose[rows, columns], normalization)
+            valid[rows, columns] = ok
+            out["theta"][rows, columns] = np.where(ok, theta, np.nan)
+            out["delta"][rows, columns] = np.where(ok, delta, np.nan)
+            out["eigenvalues"][rows, columns] = np.where(ok[..., None], eigenvalues, np.nan)
+    reshape = lambda x: x.reshape(shape + x.shape[2:])  # noqa: E731
+    return PoseCoupling(theta=reshape(out["theta"]), delta=reshape(out["delta"]), valid=reshape(valid),
+                        eigenvalues=reshape(out["eigenvalues"]))
 
 
 @dataclass(frozen=True)
