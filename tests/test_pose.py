@@ -272,3 +272,19 @@ def test_workspace_coupling_is_the_largest_over_the_samples():
     assert result.mean_deg[0] == pytest.approx(np.sum(weights * theta) / np.sum(weights), rel=1e-12)
     assert np.min(theta) < result.mean_deg[0] < result.max_deg[0]
     assert result.max_deg[0] > np.degrees(evaluate(design).theta[0])   # the neutral sample is one of them
+
+
+def test_coupling_over_workspace_spec():
+    """The step (e) spec is the largest theta over the specs' own samples, and fails above its bound."""
+    from sspm_cli.config.load import load_config
+    from sspm_cli.reports.specs import config_specs, specs_report
+
+    config = load_config("case_a", ["specs.coupling_over_workspace=50"])
+    e = config_specs(config)
+    result = workspace_coupling(config_design("case_a"), e.limits, e.samples)
+    assert e.values["coupling_over_workspace"][0] == result.max_deg[0]
+    entry = specs_report(config, e)["specs"]["coupling_over_workspace"]
+    assert entry["ok"] is bool(result.max_deg[0] <= 50) and entry["unit"] == "deg"
+    assert entry["mean"] == pytest.approx(result.mean_deg[0]) and entry["pose"] == list(result.argmax_pose[0])
+    no_limits = config_specs(load_config("case_a", ["limits.stroke=null", "specs={}"]))
+    assert np.isnan(no_limits.values["coupling_over_workspace"][0])

@@ -209,11 +209,15 @@ class Specs(BaseModel):
                                            description="omega_max / omega_min of the undamped modes, at most")
     accuracy: float | None = Field(None, gt=0, allow_inf_nan=False,
                                    description="max singular value of J_h^-1 at the neutral pose, at most")
+    coupling_over_workspace: float | None = Field(None, gt=0, lt=90, allow_inf_nan=False,
+                                                  description="largest coupling angle theta over the workspace "
+                                                              "samples, deg, at most")
 
     #: The limits each spec needs (its quantity is computed over the workspace).
     NEEDS: typing.ClassVar[dict[str, tuple[str, ...]]] = {
         "workspace_volume": ("stroke",), "excursions": ("stroke",), "global_conditioning": ("stroke",),
-        "singularity_margin": ("stroke",), "strut_clearance": ("stroke", "strut_diameter")}
+        "singularity_margin": ("stroke",), "strut_clearance": ("stroke", "strut_diameter"),
+        "coupling_over_workspace": ("stroke",)}
 
     def required(self) -> dict[str, float]:
         """The specs given, by their key path (``excursions.x``, ...) -> required value."""

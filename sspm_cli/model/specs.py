@@ -15,6 +15,9 @@ interference and dynamic isotropy" without defining them; sspm defines them here
 - **Frequency spread** (dynamic isotropy): ``omega_max / omega_min = sqrt(lambda_max / lambda_min)``
   of ``K u = lambda M u`` (eq. 12), independent of the leg stiffness ``k``.
 - Workspace volume and single-axis excursions: :mod:`sspm_cli.workspace`.
+- **Coupling over the workspace**: the largest coupling angle theta (deg) over the workspace samples,
+  on the model at a moved pose (:mod:`sspm_cli.model.pose_coupling`); the report adds the
+  volume-weighted mean and the pose of the largest.
 
 Condition number, manipulability, accuracy and frequency spread are taken at the neutral pose; the
 global conditioning index, singularity margin and strut clearance over *workspace samples*: the neutral
@@ -34,6 +37,7 @@ from .geometry import joint_points
 from .kinematics import pose_points
 from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
+from .pose_coupling import workspace_coupling
 from .segments import segment_distance
 from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, MotionLimits, binding_limit,
                         design_ray_limits, excursions, neutral_within, pose_from_vector, radial_rule,
@@ -66,6 +70,7 @@ QUANTITIES = (
     Quantity("strut_clearance", "strut clearance", "m", AT_LEAST, ("stroke", "strut_diameter")),
     Quantity("frequency_spread", "frequency spread", "", AT_MOST),
     Quantity("accuracy", "accuracy (neutral)", "", AT_MOST),
+    Quantity("coupling_over_workspace", "coupling over the workspace", "deg", AT_MOST, ("stroke",)),
 )
 QUANTITY = {q.name: q for q in QUANTITIES}
 
@@ -255,6 +260,8 @@ class SpecEvaluation:
         if "pair" in cause:
             i, j = cause["pair"][index]
             return f"struts {int(i)} and {int(j)}"
+        if "mean_deg" in cause:
+            return f"largest theta; mean {cause['mean_deg'][index]:.4g} deg"
         if "modes" in cause:
             high, low = cause["modes"][index]
             return f"{MODE_LABELS[int(high)]} / {MODE_LABELS[int(low)]}"
@@ -345,6 +352,10 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
             values["strut_clearance"] = _take(closest, where) - strut_diameter
             poses["strut_clearance"] = _take(samples.pose, where)
             causes["strut_clearance"] = {"pair": np.stack([i[best], j[best]], axis=-1)}
+        # theta at the same samples, on the model at a moved pose (docs/model.md)
+        coupling = workspace_coupling(design, limits, samples)
+        values["coupling_over_workspace"], poses["coupling_over_workspace"] = coupling.max_deg, coupling.argmax_pose
+        causes["coupling_over_workspace"] = {"mean_deg": coupling.mean_deg}
         for name in ("global_conditioning", "singularity_margin", "strut_clearance"):
             values[name] = np.where(ok, values[name], np.nan)
     return SpecEvaluation(values=values, poses=poses, causes=causes, required=required,

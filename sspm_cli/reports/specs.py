@@ -57,6 +57,8 @@ def specs_report(config: Config, evaluation: SpecEvaluation | None = None, index
             pose = e.poses[q.name][index] + 0.0  # + 0.0: no negative zeros in the output
             entry["pose"] = [float(x) for x in pose]
             entry["limited_by"] = e.describe(q.name, index)
+            if "mean_deg" in e.causes.get(q.name, {}):  # coupling over the workspace: its mean too
+                entry["mean"] = _number(e.causes[q.name]["mean_deg"][index])
         specs[q.name] = entry
     limits = e.limits
     workspace = {
