@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import sys
 from enum import Enum
 from pathlib import Path
@@ -151,6 +152,31 @@ def exit_on_failed_specs(report: dict) -> None:
         raise typer.Exit(EXIT_SPECS_FAILED)
 
 
+def parse_pose(text: str) -> tuple[float, ...]:
+    """``"x=0.1,rz=0.2"`` -> the six pose coordinates (x, y, z, rx, ry, rz), omitted ones 0."""
+    from ..model.workspace import AXES
+    from ..studies.pose import PoseInputError
+
+    values = dict.fromkeys(AXES, 0.0)
+    seen = set()
+    for item in text.split(","):
+        key, sep, value = (part.strip() for part in item.partition("="))
+        if not sep or key not in AXES:
+            raise PoseInputError(f"--pose {text}: expected KEY=VALUE pairs with keys {', '.join(AXES)} "
+                                 "(m, rad), for example --pose x=0.1,rz=0.2")
+        if key in seen:
+            raise PoseInputError(f"--pose {text}: {key} given twice; give each coordinate once")
+        seen.add(key)
+        try:
+            number = float(value)
+        except ValueError:
+            number = float("nan")
+        if not math.isfinite(number):
+            raise PoseInputError(f"--pose {text}: {key}={value} is not a finite number")
+        values[key] = number
+    return tuple(values.values())
+
+
 @app.command()
 @user_errors
 def evaluate(
@@ -159,12 +185,17 @@ def evaluate(
     normalization: Normalization = typer.Option(
         Normalization.stiffness, "--normalization",
         help="Mode normalisation for D: stiffness (the paper's eq. 14, default) or mass (symmetric D)."),
+    pose: Optional[str] = typer.Option(
+        None, "--pose", metavar="x=X,rz=RZ",
+        help="Evaluate at a moved pose: keys x, y, z (m, COG displacement) and rx, ry, rz (rad, rotation "
+             "vector), omitted ones 0, e.g. --pose x=0.1,rz=0.2. Outside the stroke/joint limits is an error."),
     as_json: bool = JsonOption,
     out: Optional[Path] = OutOption,
 ):
     """Everything about one design: resolved geometry, theta and delta, each joint part's theta,
     the modes and the modal damping matrix D, and the step (e) specifications (exit code 3 when one
-    fails).
+    fails). With --pose, theta, delta, the matrices and the modes at that pose (the model at a moved
+    pose: README).
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
@@ -172,7 +203,9 @@ def evaluate(
     from ..render.tables import evaluate_tables
 
     cfg = load_config(config, set_)
-    report = evaluate_config(cfg, normalization.value)
+    report = evaluate_config(cfg, normalization.value, None if pose is None else parse_pose(pose))
+    if report.get("pose_warning"):
+        say(f"warning: {report['pose_warning']}")
     if out is not None:
         folder = prepare_folder(out)
         path = write_json(folder / "evaluate.json", report)

@@ -41,8 +41,10 @@ def coupling_table(report: dict) -> Table:
     table.add_column("value", justify="right")
     table.add_row("theta (eq. 17)", f"{report['theta_deg']:.4f} deg")
     table.add_row("delta (eq. 4)", f"{report['delta']:.6f}")
-    for key, value in report["theta_parts_deg"].items():
+    for key, value in (report["theta_parts_deg"] or {}).items():
         table.add_row(f"theta, {key} alone ({PART_NAMES[key]})", f"{value:.4f} deg")
+    if report.get("pose"):
+        table.title += " at the pose " + ", ".join(f"{k} = {v:g}" for k, v in report["pose"].items() if v)
     return table
 
 
@@ -69,8 +71,9 @@ def matrix_table(title: str, matrix, rows=MODE_LABELS, columns=MODE_LABELS) -> T
 
 
 def evaluate_tables(report: dict) -> list[Table]:
+    labels = [row["label"] for row in report["modes"]]  # at a pose: mode 1..6, ascending
     return [design_table(report), coupling_table(report), mode_table(report),
-            matrix_table("Modal damping matrix D (eq. 16)", report["D"])] + (
+            matrix_table("Modal damping matrix D (eq. 16)", report["D"], labels, labels)] + (
         [damped_mode_table(report)] if report.get("damped_modes") else []) + (
         [specs_table(report)] if report.get("specs") else [])
 

@@ -18,7 +18,11 @@ from ..model.evaluate import Evaluation, damping_ratios, evaluate, natural_frequ
 
 def design_parameters(evaluation: Evaluation, index: int = 0) -> dict:
     """The resolved design of one member of a batch: r_a, r_b, n, alpha, beta, h, H, L."""
-    d = evaluation.design
+    return design_parameters_of(evaluation.design, index)
+
+
+def design_parameters_of(d, index: int = 0) -> dict:
+    """:func:`design_parameters` of a :class:`~sspm_cli.model.design.Design`."""
     return {key: float(getattr(d, key)[index]) for key in ("r_a", "r_b")} | {
         "n": float(d.n[index])} | {key: float(getattr(d, key)[index]) for key in ("alpha", "beta", "h", "H", "L")}
 
@@ -65,9 +69,16 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
     }
 
 
-def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
-    """Evaluate a config and return its report (with step (e): ``specs``, ``specs_summary``)."""
+def evaluate_config(config: Config, normalization: str = "stiffness", pose=None) -> dict:
+    """Evaluate a config and return its report (with step (e): ``specs``, ``specs_summary``); with
+    ``pose`` (six floats x, y, z, rx, ry, rz) the report at that pose
+    (:func:`sspm_cli.studies.pose.pose_report`)."""
     from .specs import config_specs, specs_report
+
+    if pose is not None:
+        from ..studies.pose import pose_report
+
+        return pose_report(config, pose, normalization)
 
     design = design_from_config(config)
     report = evaluation_report(config, evaluate(design, normalization))

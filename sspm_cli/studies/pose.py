@@ -1,0 +1,138 @@
+"""Studies at moved poses: the evaluate report at a pose, and theta at the points of a pose map.
+
+The model is :mod:`sspm_cli.model.pose` / :mod:`sspm_cli.model.pose_coupling` (docs/model.md, "The
+model at a moved pose").  A pose is a tuple of six floats ``(x, y, z, rx, ry, rz)``: the COG
+displacement (m) and the platform's rotation vector (rad).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config.load import ConfigError
+from ..config.resolve import design_from_config
+from ..config.schema import Config
+from ..model.design import Design
+from ..model.pose_coupling import pose_coupling, pose_modes
+from ..model.workspace import AXES, LIMIT_KINDS, excursions, limit_slack, motion_limits, pose_from_vector
+
+#: Default half-range of a pose coordinate on a map without limits (m, rad).
+UNLIMITED_HALF_RANGE = {"x": 0.2, "y": 0.2, "z": 0.2, "rx": 0.3, "ry": 0.3, "rz": 0.3}
+#: A map with limits reaches this far past the excursion, so the masked border shows.
+MARGIN = 1.1
+
+
+class PoseInputError(ConfigError):
+    """A bad pose (outside the limits, or not a pose), phrased as the one line the user sees."""
+
+
+def pose_text(pose) -> str:
+    """``x=0.1,rz=0.2`` for the non-zero coordinates (``neutral`` for none)."""
+    parts = [f"{axis}={value:g}" for axis, value in zip(AXES, pose) if value != 0]
+    return ",".join(parts) if parts else "neutral"
+
+
+def config_limits(config: Config, design: Design):
+    """The config's motion limits for ``design`` (``None`` without a stroke)."""
+    if config.limits.stroke is None:
+        return None
+    return motion_limits(design, config.limits.stroke, config.limits.joint_angle)
+
+
+def check_pose(config: Config, design: Design, pose) -> str | None:
+    """Raise :class:`PoseInputError` naming the limit when ``pose`` is outside the config's stroke or
+    joint-angle limits; return a warning when the config gives no limits (``None`` when inside)."""
+    limits = config_limits(config, design)
+    if limits is None:
+        return (f"--pose {pose_text(pose)}: the config gives no limits.stroke, so the pose is not checked "
+                "against the stroke or joint limits")
+    c, R = pose_from_vector(np.asarray(pose, dtype=float))
+    slack = limit_slack(design, limits, c, R)[0]                     # (2p, 4)
+    strut, kind = np.unravel_index(np.argmin(slack), slack.shape)
+    if slack[strut, kind] < 0:
+        raise PoseInputError(f"--pose {pose_text(pose)}: outside the limits, strut {strut} passes its "
+                             f"{LIMIT_KINDS[kind]}; give a pose inside the workspace (see the excursions "
+                             "in `sspm evaluate`)")
+    return None
+
+
+def mode_rows(eigenvalues, D, leg_stiffness: float | None) -> list[dict]:
+    """Per mode (ascending eigenvalue): label, lambda, and with ``k`` the frequency and damping ratio."""
+    rows = []
+    for i, lam in enumerate(eigenvalues):
+        omega = np.sqrt(leg_stiffness * lam) if leg_stiffness else None
+        rows.append({"label": f"mode {i + 1}", "lambda": float(lam),
+                     "frequency_hz": None if omega is None else float(omega / (2 * np.pi)),
+                     "damping_ratio": None if omega is None else float(D[i, i] / (2 * omega))})
+    return rows
+
+
+def pose_report(config: Config, pose, normalization: str = "stiffness") -> dict:
+    """The ``sspm evaluate --pose`` object: the neutral report's design, payload and specs keys, and
+    theta, delta, ``M``, ``K_unit``, ``B``, ``U``, ``D`` and the modes at the pose (``pose``: six
+    floats).  The joint parts and the damped-mode analysis are neutral-pose quantities (``None``)."""
+    from ..reports.evaluate import design_parameters_of
+    from ..reports.specs import config_specs, specs_report
+
+    pose = tuple(float(v) for v in pose)
+    design = design_from_config(config)
+    warning = check_pose(config, design, pose)
+    modes = pose_modes(design, np.asarray(pose)[None, None, :], normalization)
+    if not modes.valid[0, 0]:
+        raise PoseInputError(f"--pose {pose_text(pose)}: the model is undefined there (singular stiffness or a "
+                             "U joint at its gimbal lock); give a pose nearer neutral")
+    pick = lambda X: X[0, 0]  # noqa: E731
+    ixx, iyy, izz = config.payload.inertia
+    report = {
+        "name": config.display_name, "limb": config.limb, "struts": config.struts,
+        "constraint": config.geometry.constraint, "normalization": normalization,
+        "pose": dict(zip(AXES, pose)), "pose_warning": warning,
+        "design": design_parameters_of(design),
+        "payload": {"mass": float(design.mass[0]), "inertia": [float(ixx), float(iyy), float(izz)]},
+        "weights": [float(w) for w in design.weights[0]], "leg_stiffness": config.legs.stiffness,
+        "theta_deg": float(np.degrees(pick(modes.theta))), "delta": float(pick(modes.delta)),
+        "theta_parts_deg": None,
+        "M": pick(modes.M), "K_unit": pick(modes.K_unit), "B": pick(modes.B), "U": pick(modes.U),
+        "D": pick(modes.D),
+        "modes": mode_rows(pick(modes.eigenvalues), pick(modes.D), config.legs.stiffness),
+        "damped_modes": None, "commutator": None,
+    }
+    return report | specs_report(config, config_specs(config, design))
+
+
+# ---------------------------------------------------------------------------------------------
+# pose maps
+
+def default_pose_range(config: Config, name: str) -> tuple[float, float]:
+    """``+-`` the config design's excursion along ``name`` (both signs, the larger) times
+    :data:`MARGIN` with limits, else ``+-`` :data:`UNLIMITED_HALF_RANGE`."""
+    design = design_from_config(config)
+    limits = config_limits(config, design)
+    if limits is None:
+        half = UNLIMITED_HALF_RANGE[name]
+    else:
+        k = AXES.index(name)
+        reach = excursions(design, limits).reach[0]
+        half = MARGIN * max(float(reach[k]), float(reach[6 + k]))
+    return -half, half
+
+
+def pose_point_theta(config: Config, design_values: dict, pose_values: dict):
+    """theta (rad), the model validity and whether each point is within the limits, for points that
+    set design parameters (``design_from_config`` keywords, flat arrays) and pose coordinates
+    (``{axis: flat array}``, the others 0).  Returns ``(design, theta, valid, inside)``, each (M,)."""
+    design = design_from_config(config, **design_values)
+    count = max([np.size(v) for v in pose_values.values()] + [design.size])
+    pose = np.zeros((count, 6))
+    for axis, values in pose_values.items():
+        pose[:, AXES.index(axis)] = values
+    # one pose per point: every pose for the single design, or pose k for design k
+    result = pose_coupling(design, pose if design.size == 1 else pose[None])
+    theta, valid = (x[:, 0] if design.size == 1 else x[0] for x in (result.theta, result.valid))
+    limits = config_limits(config, design)
+    if limits is None:
+        inside = np.ones(count, dtype=bool)
+    else:
+        c, R = pose_from_vector(pose)
+        inside = np.all(limit_slack(design, limits, c, R) >= 0.0, axis=(-2, -1))
+    return design, theta, valid, inside
