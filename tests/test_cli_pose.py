@@ -49,3 +49,38 @@ def test_evaluate_warns_without_limits():
     assert result.exit_code == 0
     assert "not checked against the stroke or joint limits" in " ".join(result.stderr.split())
     assert json.loads(result.stdout)["pose"]["rz"] == 0.3
+
+
+def test_pose_map_masks_outside_the_limits(tmp_path):
+    """Each valid cell is theta at that pose (one design, the model at a moved pose); cells outside the
+    limits are masked, and the grid's own largest value is what the report calls largest."""
+    from sspm_cli.config.load import load_config
+    from sspm_cli.model.workspace import within_limits, pose_from_vector
+    from sspm_cli.studies.maps import coupling_map, map_report
+    from sspm_cli.studies.pose import config_limits
+
+    config = load_config("case_a", [])
+    result = coupling_map(config, ("x", "rz"), {"x": (-0.8, 0.8), "rz": (-1.2, 1.2)}, (21, 17))
+    design = config_design("case_a")
+    x, rz = np.meshgrid(*result.axes, indexing="ij")
+    pose = np.zeros(x.shape + (6,))
+    pose[..., 0], pose[..., 5] = x, rz
+    inside = within_limits(design, config_limits(config, design), *pose_from_vector(pose.reshape(-1, 6)))
+    assert np.array_equal(np.isfinite(result.theta_deg).ravel(), inside)
+    assert 0 < result.masked < result.points
+    expected = np.degrees(pose_coupling(design, pose.reshape(-1, 6)).theta[:, 0])
+    np.testing.assert_allclose(result.theta_deg.ravel()[inside], expected[inside], atol=1e-12)
+    report = map_report(result, None, 10.0)
+    assert report["largest"]["theta_deg"] == np.nanmax(result.theta_deg)
+    assert report["theta_at_config_deg"] == pytest.approx(45.34757247, abs=1e-6)
+
+
+def test_map_command_with_a_pose_and_a_design_parameter(tmp_path):
+    result = run("map", "case_a", "--params", "rz,h", "--resolution", "11", "--out", str(tmp_path / "m"), "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["params"] == ["rz", "h"] and report["units"] == {"rz": "rad", "h": "m"}
+    assert report["best"] is None and report["largest"]["theta_deg"] > report["theta_at_config_deg"]
+    assert (tmp_path / "m" / "map.png").exists() and (tmp_path / "m" / "map-grid.csv").exists()
+    bad = runner.invoke(app, ["map", "case_a", "--params", "x,y", "--parts", "--out", str(tmp_path / "p")])
+    assert bad.exit_code == 2 and "--parts" in bad.stderr and not (tmp_path / "p").exists()

@@ -433,12 +433,14 @@ def map_(
     """theta over a grid of two design parameters (the paper's Figs. 3-7), every other parameter the
     config's: a heatmap with the acceptable region (theta <= --threshold), the config's design (white)
     and the refined optimum (red), the grid as CSV/NPZ, and a summary. On an (alpha, beta) map theta
-    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*.
+    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*. Pose coordinates
+    (x, y, z, rx, ry, rz: any two, or one with a design parameter) map theta over the workspace on the
+    model at a moved pose, masked outside the stroke/joint limits; the summary gives the largest theta.
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from ..studies.maps import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
-                                parse_resolution, refine_map, resolve_ranges)
+    from ..studies.maps import (MapInputError, check_params, check_parts, check_points, coupling_map, map_report,
+                                parse_range, parse_resolution, refine_map, resolve_ranges)
     from ..render.map_files import write_map_files
     from ..render.tables import map_tables
 
@@ -455,6 +457,7 @@ def map_(
         ranges[name] = (low, high)
     resolve_ranges(cfg, names, ranges)
     shape = check_points(parse_resolution(resolution, 2), parts)
+    check_parts(names, parts)
     if not 0 < threshold < 90:
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
     folder = result_folder(out, config, f"map-{names[0]}-{names[1]}")

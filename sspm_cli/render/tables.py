@@ -315,6 +315,9 @@ def map_summary_table(report: dict) -> Table:
     best = report["best"]
     table.add_row("refined optimum (red)", "-" if best is None else f"{_map_point(report, best)}: "
                   f"theta = {_map_theta(best['theta_deg'])}")
+    if report.get("largest"):
+        table.add_row("largest theta (poses)", f"{_map_point(report, report['largest'])}: "
+                      f"theta = {_map_theta(report['largest']['theta_deg'])}")
     line = report["alpha_plus_beta_line"]
     if line:
         table.add_row("optimal line", f"alpha + beta = {line['alpha_plus_beta']:.8g} rad, from (alpha, beta) = "

@@ -28,6 +28,7 @@ from ..config.resolve import design_from_config
 from ..model.design import FIXED_H
 from ..model.joints import PARTS
 from ..model.evaluate import evaluate
+from .pose import default_pose_range, pose_point_theta
 
 
 class MapInputError(ConfigError):
@@ -71,12 +72,23 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("Izz", r"$I_{zz}$", "kg m$^2$", "payload moment of inertia about z", "[0.5, 2] x config"),
 )}
 
+#: Pose coordinates a map can vary (theta on the model at a moved pose, :mod:`sspm_cli.studies.pose`):
+#: any two, or one with one design parameter.
+POSE_PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
+    *(Parameter(axis, f"${axis}$", "m", f"COG displacement along {axis} (pose)",
+                "+-1.1 x the excursion (limits), else +-0.2") for axis in ("x", "y", "z")),
+    *(Parameter(f"r{axis}", f"$r_{axis}$", "rad", f"rotation vector, {axis} component (pose)",
+                "+-1.1 x the excursion (limits), else +-0.3") for axis in ("x", "y", "z")),
+)}
+PARAMETERS |= POSE_PARAMETERS
+
 #: Why a grid point has no value, in order of precedence.
 MASK_DESCRIPTIONS = {
     "no_geometry": "strut shorter than its horizontal chord (no real H)",
     "vertical_strut": "vertical strut: U-joint axes undefined",
     "singular_K": "singular stiffness K",
     "not_rigid_body": "inertia violates the triangle inequality",
+    "outside_limits": "pose outside the stroke or joint-angle limits",
     "undefined": "theta undefined",
 }
 #: Mask codes: 0 is a valid point, code k is ``MASK_REASONS[k - 1]``.
@@ -108,7 +120,7 @@ def config_point(config: Config) -> dict[str, float]:
     values = {name: float(getattr(design, name)[0]) for name in
               ("h", "alpha", "beta", "r_a", "r_b", "H", "L", "mass", "Ixx", "Iyy", "Izz")}
     values["n"] = values["r_a"] / values["r_b"]
-    return values
+    return values | dict.fromkeys(POSE_PARAMETERS, 0.0)  # the config's design at its neutral pose
 
 
 def check_params(config: Config, params) -> tuple[str, ...]:
@@ -135,6 +147,8 @@ def check_params(config: Config, params) -> tuple[str, ...]:
 
 def default_range(config: Config, name: str) -> tuple[float, float]:
     """The default range of a parameter for this config (the paper's, where it has one)."""
+    if name in POSE_PARAMETERS:
+        return default_pose_range(config, name)
     point = config_point(config)
     angle_top = min(0.5, 0.99 * math.pi / config.p)
     if name == "n":
@@ -161,7 +175,7 @@ def check_range(config: Config, name: str, low: float, high: float) -> tuple[flo
         if low < 0 or high >= top:
             raise MapInputError(f"{option}: {name} must lie in [0, pi/p) = [0, {top:.6g}) so that joint "
                                 f"pairs do not overlap")
-    elif name != "h" and low <= 0:
+    elif name != "h" and name not in POSE_PARAMETERS and low <= 0:
         raise MapInputError(f"{option}: {name} must be > 0")
     return float(low), float(high)
 
@@ -235,8 +249,11 @@ class PointValues:
 def evaluate_points(config: Config, params, columns, parts: bool = False) -> PointValues:
     """Evaluate the designs of ``config`` with ``params`` set to ``columns`` (flat arrays of one length).
 
-    Masked designs (see :data:`MASK_REASONS`) get NaN.  No loop over designs: one batch.
+    Masked designs (see :data:`MASK_REASONS`) get NaN.  No loop over designs: one batch.  With pose
+    coordinates among ``params``, theta at those poses (:func:`evaluate_pose_points`).
     """
+    if set(params) & set(POSE_PARAMETERS):
+        return evaluate_pose_points(config, params, columns, parts)
     result, reason = _evaluate(config, params, columns, parts)
     ok = reason == 0
     theta = np.where(ok, np.degrees(result.theta), np.nan)
@@ -244,6 +261,32 @@ def evaluate_points(config: Config, params, columns, parts: bool = False) -> Poi
     if parts:
         theta_parts = np.where(ok[:, None], np.degrees(result.theta_parts), np.nan)
     return PointValues(theta_deg=theta, theta_parts_deg=theta_parts, reason=reason)
+
+
+def check_parts(params, parts: bool) -> None:
+    """``--parts`` (each joint part alone) is a neutral-pose map: not with pose coordinates."""
+    if parts and set(params) & set(POSE_PARAMETERS):
+        raise MapInputError("--parts: each joint part alone is a neutral-pose map; map pose coordinates "
+                            "without --parts")
+
+
+def evaluate_pose_points(config: Config, params, columns, parts: bool = False) -> PointValues:
+    """theta (deg) at points that set pose coordinates and at most one design parameter: the design's
+    own mask reasons (at neutral), then ``outside_limits`` where the pose leaves the config's stroke
+    or joint limits, then ``undefined`` where the model at the pose is (a singular K there)."""
+    check_parts(params, parts)
+    chosen = dict(zip(params, columns))
+    design_params = [name for name in params if name not in POSE_PARAMETERS]
+    design_columns = [np.asarray(chosen[name], dtype=float) for name in design_params]
+    _, reason = _evaluate(config, design_params, design_columns)
+    _, theta, valid, inside = pose_point_theta(
+        config, design_values(design_params, design_columns),
+        {name: np.asarray(chosen[name], dtype=float) for name in params if name in POSE_PARAMETERS})
+    reason = np.broadcast_to(reason, theta.shape).copy()
+    for name, flag in (("outside_limits", ~inside), ("undefined", ~valid)):
+        reason[(reason == 0) & flag] = MASK_REASONS.index(name) + 1
+    return PointValues(theta_deg=np.where(reason == 0, np.degrees(theta), np.nan), theta_parts_deg=None,
+                       reason=reason)
 
 
 def _evaluate(config: Config, params, columns, parts: bool = False):
@@ -624,8 +667,8 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
     minima of the grid, the lowest result kept, with ``grid`` (the best grid point) added.  None
     when every grid point is masked."""
     best_index = result.best_index()
-    if best_index is None:
-        return None
+    if best_index is None or set(result.params) & set(POSE_PARAMETERS):
+        return None  # over poses the largest theta matters, not a refined minimum (map_report)
     grid_best = result.point(best_index) | {"theta_deg": float(result.theta_deg[best_index])}
     step = result.spacing()
     if set(result.params) == {"alpha", "beta"}:
@@ -653,6 +696,12 @@ ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (M
                    "alpha + beta = s*, not a point")
 
 
+POSE_MAP_NOTE = ("theta on the model at a moved pose (README); points outside the stroke or joint limits are "
+                 "masked; 'largest' is the largest theta inside them")
+POSE_MAP_NO_LIMITS_NOTE = ("theta on the model at a moved pose (README); the config gives no limits.stroke, so no "
+                           "pose is masked")
+
+
 def acceptable_region(result: MapResult, threshold_deg: float) -> dict:
     """Where theta <= threshold: the fraction of grid points (masked points count as not acceptable),
     the fraction of the valid ones, and the extent along each axis (None when empty)."""
@@ -674,7 +723,8 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
     config = result.config
     point = config_point(config)
     config_values = {name: point[name] for name in result.params}
-    at_config = evaluate_points(config, result.params, [np.atleast_1d(config_values[name]) for name in result.params],
+    design_params = [name for name in result.params if name not in POSE_PARAMETERS]  # poses: neutral
+    at_config = evaluate_points(config, design_params, [np.atleast_1d(config_values[name]) for name in design_params],
                                 parts=True)
     theta_config = float(at_config.theta_deg[0])
     inside = all(low <= config_values[name] <= high for name, (low, high) in zip(result.params, result.ranges))
@@ -710,4 +760,10 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
         "designs_per_second": result.points / result.seconds if result.seconds > 0 else None,
     }
     report |= acceptable_region(result, threshold_deg)
+    report["largest"] = None
+    if set(result.params) & set(POSE_PARAMETERS) and result.masked < result.points:
+        index = np.unravel_index(np.nanargmax(result.theta_deg), result.theta_deg.shape)
+        report["largest"] = result.point(index) | {"theta_deg": float(result.theta_deg[index])}
+        report["note"] = "; ".join(filter(None, [report["note"], POSE_MAP_NOTE if config.limits.stroke is not None
+                                                 else POSE_MAP_NO_LIMITS_NOTE]))
     return report
