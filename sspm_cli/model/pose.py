@@ -145,8 +145,7 @@ class JointRates:
 
     ``q``: the rows of ``q1' .. q5'`` of the UCU joint coordinates (module docstring); ``r1``, ``r2``
     the lower U axes and ``n`` the strut direction (vectors), ``spin`` the spin row ``s`` of a strut
-    that turns with the upper U (SPU); ``w_s`` the three rows of the strut's angular velocity normal
-    to itself.
+    that turns with the upper U (SPU); ``state`` the struts.
     """
 
     q: tuple
@@ -154,7 +153,12 @@ class JointRates:
     r2: tuple
     n: tuple
     spin: tuple
-    w_s: tuple
+    state: StrutState
+
+    def w_s(self) -> tuple:
+        """The three rows of ``w_s``, the strut's angular velocity normal to itself (eq. A4)."""
+        zero, one = np.zeros_like(self.state.length), np.ones_like(self.state.length)
+        return tuple(strut_rate_row(self.state, e) for e in ((one, zero, zero), (zero, one, zero), (zero, zero, one)))
 
 
 def joint_rates(state: StrutState) -> JointRates:
@@ -173,10 +177,7 @@ def joint_rates(state: StrutState) -> JointRates:
     q3 = _row_scaled(_row_difference(_rotation_row(s), strut_rate_row(state, s)), 1.0 / sine)
     spin = _row_difference(_rotation_row(n), _row_scaled(q3, _dot(n, r3)))  # n . w_s = 0
     q5 = _row_difference(spin, _row_scaled(q1, r1n))
-    zero, one = np.zeros_like(r1n), np.ones_like(r1n)
-    axes = ((one, zero, zero), (zero, one, zero), (zero, zero, one))
-    w_s = tuple(strut_rate_row(state, e) for e in axes)
-    return JointRates(q=(q1, q2, q3, q4, q5), r1=r1, r2=r2, n=n, spin=spin, w_s=w_s)
+    return JointRates(q=(q1, q2, q3, q4, q5), r1=r1, r2=r2, n=n, spin=spin, state=state)
 
 
 def dissipation_rows(rates: JointRates, limb: str):
@@ -192,13 +193,13 @@ def dissipation_rows(rates: JointRates, limb: str):
                     for e, r1k, r2k in zip(axes, rates.r1, rates.r2)]
         return [(0, [q[0]]), (1, [q[1]]), (2, relative)]
     if limb == "SPU":   # the lower S joint: the strut turns with w_s + s n
-        strut = [tuple(x + nk * y for x, y in zip(w, rates.spin)) for w, nk in zip(rates.w_s, rates.n)]
+        strut = [tuple(x + nk * y for x, y in zip(w, rates.spin)) for w, nk in zip(rates.w_s(), rates.n)]
         return [(0, strut), (2, [q[2]]), (3, [q[3]])]
     if limb == "SPS":   # both S joints, the strut's free spin eliminated (series w5)
-        n = rates.n
+        n, w_s = rates.n, rates.w_s()
         normal = [_row_difference(_rotation_row(tuple(e[j] - n[k] * n[j] for j in range(3))), w)
-                  for k, (e, w) in enumerate(zip(axes, rates.w_s))]
-        return [(0, list(rates.w_s)), (2, normal), (4, [_rotation_row(n)])]
+                  for k, (e, w) in enumerate(zip(axes, w_s))]
+        return [(0, list(w_s)), (2, normal), (4, [_rotation_row(n)])]
     raise ValueError(f"unknown limb type {limb!r}")
 
 
