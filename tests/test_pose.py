@@ -288,3 +288,19 @@ def test_coupling_over_workspace_spec():
     assert entry["mean"] == pytest.approx(result.mean_deg[0]) and entry["pose"] == list(result.argmax_pose[0])
     no_limits = config_specs(load_config("case_a", ["limits.stroke=null", "specs={}"]))
     assert np.isnan(no_limits.values["coupling_over_workspace"][0])
+
+
+@pytest.mark.parametrize("name", ["simona", "case_b"])
+def test_heave_is_the_machine_with_a_longer_H(name):
+    """A pure heave z is the neutral pose of the machine with H + z: the generic path there (SIMONA:
+    degenerate clusters, basis minimising theta) equals the symmetric path of that machine."""
+    design = config_design(name)
+    z = np.array([-0.05, 0.03, 0.08])
+    pose = np.zeros((3, 6))
+    pose[:, 2] = z
+    H = design.H + z
+    taller = design.with_values(H=H, L=np.sqrt(design.L**2 - design.H**2 + H**2), r_a=np.repeat(design.r_a, 3),
+                                **{k: np.repeat(getattr(design, k), 3) for k in
+                                   ("r_b", "alpha", "beta", "h", "mass", "Ixx", "Iyy", "Izz")},
+                                weights=np.repeat(design.weights, 3, axis=0))
+    np.testing.assert_allclose(pose_coupling(design, pose).theta[:, 0], evaluate(taller).theta, rtol=0, atol=1e-9)
