@@ -304,3 +304,15 @@ def test_heave_is_the_machine_with_a_longer_H(name):
                                    ("r_b", "alpha", "beta", "h", "mass", "Ixx", "Iyy", "Izz")},
                                 weights=np.repeat(design.weights, 3, axis=0))
     np.testing.assert_allclose(pose_coupling(design, pose).theta[:, 0], evaluate(taller).theta, rtol=0, atol=1e-9)
+
+
+def test_coupling_is_computed_only_when_asked():
+    """The optimiser's batches skip the costliest quantity unless a spec requires it."""
+    from sspm_cli.model.specs import evaluate_specs
+
+    design = config_design("case_a")
+    limits = motion_limits(design, 0.3, 0.6)
+    assert np.isnan(evaluate_specs(design, limits).values["coupling_over_workspace"][0])
+    required = evaluate_specs(design, limits, {"coupling_over_workspace": 30.0})
+    assert required.values["coupling_over_workspace"][0] == workspace_coupling(design, limits).max_deg[0]
+    assert not required.passed[0]

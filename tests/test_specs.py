@@ -254,9 +254,10 @@ def test_a_design_that_does_not_exist_fails_without_spoiling_the_batch():
     design = make_design(3, r_a=0.6, r_b=1.1, alpha=0.15, beta=0.1, h=-0.2, mass=300.0, Ixx=40.0, Iyy=45.0,
                          Izz=70.0, weights=np.ones(5), constraint="fixed_L", L=np.array([1.8, 0.3]))
     required = {"workspace_volume": 0.1, "condition_number": 5.0}
-    batch = evaluate_specs(design, motion_limits(design, (1.5, 2.1), 0.6), required, strut_diameter=0.1)
+    batch = evaluate_specs(design, motion_limits(design, (1.5, 2.1), 0.6), required, strut_diameter=0.1,
+                           coupling=True)
     alone = evaluate_specs(design.take([0]), motion_limits(design.take([0]), (1.5, 2.1), 0.6), required,
-                           strut_diameter=0.1)
+                           strut_diameter=0.1, coupling=True)
     assert batch.passed.tolist() == [alone.passed[0], False]
     assert batch.values["workspace_volume"][1] == 0.0 and np.isnan(batch.values["condition_number"][1])
     for q in QUANTITIES:

@@ -276,13 +276,15 @@ def _take(array, index):
 def evaluate_specs(design: Design, limits: MotionLimits | None = None, required: dict | None = None,
                    strut_diameter: float | None = None, characteristic_length=None,
                    volume_polar: int | None = None, sample_polar: int = SAMPLE_POLAR,
-                   sample_radial: int = SAMPLE_RADIAL) -> SpecEvaluation:
+                   sample_radial: int = SAMPLE_RADIAL, coupling: bool | None = None) -> SpecEvaluation:
     """Every step (e) quantity of a batch (see the module docstring), and which pose limits it.
 
     ``limits`` ``None``: only the neutral-pose quantities (condition number, manipulability, accuracy,
     frequency spread); the others are NaN and listed in ``missing`` with the limit they need.
     ``required``: spec name -> required value (the config's ``specs``).  ``characteristic_length``:
-    ``L_c`` (m), scalar or (N,); default ``r_a``.
+    ``L_c`` (m), scalar or (N,); default ``r_a``.  ``coupling``: compute the coupling over the workspace
+    (theta at every sample pose, the costliest quantity); ``None``: only when it is ``required``
+    (otherwise its value is NaN, "not computed").
     """
     n = design.size
     required = dict(required or {})
@@ -353,9 +355,14 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
             poses["strut_clearance"] = _take(samples.pose, where)
             causes["strut_clearance"] = {"pair": np.stack([i[best], j[best]], axis=-1)}
         # theta at the same samples, on the model at a moved pose (docs/model.md)
-        coupling = workspace_coupling(design, limits, samples)
-        values["coupling_over_workspace"], poses["coupling_over_workspace"] = coupling.max_deg, coupling.argmax_pose
-        causes["coupling_over_workspace"] = {"mean_deg": coupling.mean_deg}
+        if coupling or (coupling is None and "coupling_over_workspace" in required):
+            result = workspace_coupling(design, limits, samples)
+            values["coupling_over_workspace"], poses["coupling_over_workspace"] = result.max_deg, result.argmax_pose
+            causes["coupling_over_workspace"] = {"mean_deg": result.mean_deg}
+        else:
+            values["coupling_over_workspace"] = np.full(n, np.nan)
+            poses["coupling_over_workspace"] = np.full((n, 6), np.nan)
+            causes["coupling_over_workspace"] = {"text": "not computed"}
         for name in ("global_conditioning", "singularity_margin", "strut_clearance"):
             values[name] = np.where(ok, values[name], np.nan)
     return SpecEvaluation(values=values, poses=poses, causes=causes, required=required,

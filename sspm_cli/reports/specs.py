@@ -28,7 +28,7 @@ def config_specs(config: Config, design: Design | None = None) -> SpecEvaluation
     design = design_from_config(config) if design is None else design
     return evaluate_specs(design, config_limits(config, design), config.specs.required(),
                           strut_diameter=config.limits.strut_diameter,
-                          characteristic_length=config.limits.characteristic_length)
+                          characteristic_length=config.limits.characteristic_length, coupling=True)
 
 
 def _number(value):
