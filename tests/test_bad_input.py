@@ -90,7 +90,9 @@ COMMAND_OPTIONS = [
     (["map", "--params", "n,h", "--range", "n=1:0.5"], ["n"]),
     (["map", "--params", "n,h", "--range", "n=abc"], ["--range"]),
     (["map", "--params", "n,n"], ["--params"]),
-    (["map", "--params", "n,x"], ["x"]),
+    (["map", "--params", "n,q"], ["q"]),            # x is a pose coordinate now; q is nothing
+    (["map", "--params", "x,y", "--parts"], ["--parts"]),
+    (["evaluate", "--pose", "x=1e3"], ["--pose", "max stroke"]),
     (["map", "--params", "H,h"], ["H", "--set"]),
     (["tolerance", "--samples", "0"], ["--samples"]),
     (["tolerance", "--samples", "-5"], ["--samples"]),

@@ -17,7 +17,8 @@ takes the basis that **minimises theta**: the one a modal controller, free to ch
 eigenspace, would use.  It is found by rotating pairs of modes inside each cluster, each rotation the
 exact minimiser of the off-diagonal sum over its angle (a sum of ``|a cos(psi) + b sin(psi)|`` terms is
 concave between its zeros, so the minimum is at one of them), in sweeps until no rotation improves
-it.  At the neutral pose with ``Ixx = Iyy`` (SIMONA) this gives the symmetry-adapted basis's theta
+it (a descent: exact for a single pair of modes; with several clusters it stops at a minimum over
+every pair rotation, which in the symmetric cases the tests check is the symmetric path's value).  At the neutral pose with ``Ixx = Iyy`` (SIMONA) this gives the symmetry-adapted basis's theta
 (docs/model.md, "Degenerate modes"); where no eigenvalues coincide the basis is the eigenvectors' and
 the result equals the symmetric path of :mod:`sspm_cli.model.modal` to round-off.
 """
