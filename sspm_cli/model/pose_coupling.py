@@ -168,8 +168,9 @@ def _modal(design: Design, pose, normalization: str):
     with np.errstate(invalid="ignore", divide="ignore"):
         A, Bt = scaled_matrices(design, pose)
         finite = np.all(np.isfinite(A), axis=(-2, -1)) & np.all(np.isfinite(Bt), axis=(-2, -1))
-        A = np.where(finite[..., None, None], A, np.eye(6))
-        Bt = np.where(finite[..., None, None], Bt, 0.0)
+        if not np.all(finite):  # e.g. a U joint at its gimbal lock: placeholders, marked invalid below
+            A = np.where(finite[..., None, None], A, np.eye(6))
+            Bt = np.where(finite[..., None, None], Bt, 0.0)
         eigenvalues, V = np.linalg.eigh(A)
         Dt = np.swapaxes(V, -1, -2) @ Bt @ V
         degenerate = np.any(_joined(eigenvalues), axis=-1)
