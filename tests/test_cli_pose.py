@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from conftest import config_design
+from helpers import config_design
 from sspm_cli.cli.commands import app
 from sspm_cli.model.pose_coupling import pose_coupling
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import config_design, random_designs
+from helpers import config_design, random_designs
 from sspm_cli.model.evaluate import evaluate
 from sspm_cli.model.kinematics import (decompose_zyx, joint_angles, joint_rotations, neutral_frames,
                                        rotation_matrix, strut_lengths, strut_vectors_at)

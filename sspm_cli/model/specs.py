@@ -14,7 +14,7 @@ interference and dynamic isotropy" without defining them; sspm defines them here
   (:mod:`sspm_cli.segments`) minus the strut diameter.
 - **Frequency spread** (dynamic isotropy): ``omega_max / omega_min = sqrt(lambda_max / lambda_min)``
   of ``K u = lambda M u`` (eq. 12), independent of the leg stiffness ``k``.
-- Workspace volume and single-axis excursions: :mod:`sspm_cli.workspace`.
+- Workspace volume and single-axis excursions: :mod:`sspm_cli.model.workspace`.
 - **Coupling over the workspace**: the largest coupling angle theta (deg) over the workspace samples,
   on the model at a moved pose (:mod:`sspm_cli.model.pose_coupling`); the report adds the
   volume-weighted mean and the pose of the largest.
@@ -24,24 +24,31 @@ global conditioning index, singularity margin and strut clearance over *workspac
 pose, Gauss-Jacobi radial nodes on the rays of a sphere rule (the volume quadrature), the boundary
 point of each ray, and points along all twelve single-axis excursions up to their limits.
 Everything is batched over designs; one design is a batch of one.
+
+How the batch is evaluated (the numbers are those of evaluating every sample in full): a large batch
+goes through in blocks of :data:`BLOCK` designs; at the samples, ``sigma_min`` and ``sigma_max`` come
+from the eigenvalues of ``J_h^T J_h`` (the SVD where that is ill-conditioned), the strut distances from
+a one-candidate closed form for the pairs that can be closest; both only pick the candidates of each
+minimum, whose value, pose and tie-break come from the SVD and the five-candidate segment distance.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from .design import Design
 from .geometry import joint_points
-from .kinematics import pose_points
+from .kinematics import pose_points, rotation_matrix
+from .joints import cross_components
 from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
 from .pose_coupling import workspace_coupling
-from .segments import segment_distance
-from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, MotionLimits, binding_limit,
-                        design_ray_limits, excursions, neutral_within, pose_from_vector, radial_rule,
-                        sphere_rule, translation_workspace)
+from .segments import segment_candidates, segment_distance, segment_distance_squared
+from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
+                        binding_limit, design_ray_limits, excursions, neutral_within, pose_from_vector,
+                        radial_rule, sphere_rule, translation_workspace)
 
 AT_LEAST = "at least"
 AT_MOST = "at most"
@@ -82,7 +89,7 @@ def pose_jacobian(design: Design, c, R):
     """The leg Jacobian at poses: rows ``[n_i^T, ((R a_i) x n_i)^T]``, broadcast(S, (N,)) + (2p, 6).
 
     ``n_i = unit(c + R a_i - b_i)`` (eq. A1); the strut extension rate is ``J [c_dot, w]`` with ``w``
-    the platform's angular velocity in the base frame (pose shapes as in :mod:`sspm_cli.kinematics`).
+    the platform's angular velocity in the base frame (pose shapes as in :mod:`sspm_cli.model.kinematics`).
     """
     a, b = joint_points(design)
     c = np.asarray(c, dtype=float)[..., None, :]
@@ -198,6 +205,173 @@ def workspace_samples(design: Design, limits: MotionLimits, excursion_result=Non
 
 
 # ---------------------------------------------------------------------------------------------
+# indices over the samples, batched
+
+#: The fast estimates (eigenvalues of ``J_h^T J_h``, one-candidate segment distances) only choose the
+#: candidates: the minima reported are the SVD's and :func:`segment_distance`'s at every sample within
+#: this relative margin of the smallest estimate, and the first of the smallest wins, so values, poses and
+#: ties are those of a full evaluation by those two.
+CANDIDATE_MARGIN = 1e-7
+#: Where ``lambda_min / lambda_max`` of ``J_h^T J_h`` is below this (``cond(J_h)`` above ~300), its
+#: eigenvalues would lose more than ~1e-10 of ``sigma_min``'s relative accuracy: such samples take the SVD.
+ILL_CONDITIONED = 1e-5
+
+
+def _first_minimum(estimate, exact, margin: float, absolute=0.0):
+    """Per design, the first index (over axis 0 of ``estimate`` (Q, N)) of the smallest exact value, and
+    that value.  ``estimate`` is within ``margin`` (relative, plus ``absolute`` (N,)) of the exact values;
+    ``exact(q, n)`` gives them at index arrays.  Where a design's estimates hold NaN (or are all inf),
+    its first NaN (first inf) is taken, as :func:`numpy.argmin` would."""
+    columns = np.arange(estimate.shape[1])
+    first = np.argmin(estimate, axis=0)
+    low = estimate[first, columns]
+    index, value = first.copy(), np.full(estimate.shape[1], np.nan)
+    finite = np.isfinite(low)
+    with np.errstate(invalid="ignore"):
+        bound = np.where(finite, low + margin * np.abs(low) + absolute, -np.inf)
+        q, k = np.nonzero(estimate <= bound)
+    if q.size:
+        exact_value = exact(q, k)
+        order = np.lexsort((q, exact_value, k))
+        keep = order[np.unique(k[order], return_index=True)[1]]
+        index[k[keep]], value[k[keep]] = q[keep], exact_value[keep]
+    value[~finite] = low[~finite]
+    return index, value
+
+
+def _upper_joints(a, c, R):
+    """The upper joints ``c + R a`` (eq. A1) at sample poses, component-major: 3 arrays (Q, N, 2p) for ``c``
+    (Q, N, 3) and ``R`` (Q, N, 3, 3) (the arithmetic of :func:`~sspm_cli.model.kinematics.pose_points`)."""
+    return tuple(c[..., k, None] + (R[..., k, 0, None] * a[..., 0] + R[..., k, 1, None] * a[..., 1]
+                                    + R[..., k, 2, None] * a[..., 2]) for k in range(3))
+
+
+def _sample_jacobian(design: Design, samples: WorkspaceSamples, characteristic_length, q, k):
+    """``J_h`` (K, 2p, 6) at samples ``q`` of designs ``k`` (index arrays), as :func:`pose_jacobian`."""
+    c, R = pose_from_vector(samples.pose[q, k])
+    return homogenised(pose_jacobian(design.take(k), c, R), characteristic_length[k])
+
+
+def sample_indices(design: Design, samples: WorkspaceSamples, characteristic_length, strut_diameter=None) -> dict:
+    """Global conditioning index, singularity margin and (with ``strut_diameter``) strut clearance over the
+    samples: name -> (value (N,), pose (N, 6), cause).
+
+    The singular values of ``J_h`` at every sample come from the eigenvalues of ``J_h^T J_h``
+    (``sigma^2``), the SVD where that is ill-conditioned and at the candidates of each minimum
+    (:data:`CANDIDATE_MARGIN`).  Strut distances: every pair of neighbouring struts (sharing a joint pair)
+    by :func:`segment_distance_squared`; any other pair only where its lower bound, the neutral
+    distance less the two upper joints' displacements, does not rule it out.
+    """
+    L_c = np.asarray(characteristic_length, dtype=float)
+    a, b = joint_points(design)
+    pose = samples.pose
+    rotated = np.nonzero(np.any(pose[..., 3:] != 0.0, axis=(1, 2)))[0]
+    upper = tuple(pose[..., k, None] + a[..., k] for k in range(3))       # R = I
+    if rotated.size:
+        moved = _upper_joints(a, pose[rotated, :, :3], rotation_matrix(pose[rotated, :, 3:]))
+        for k in range(3):
+            upper[k][rotated] = moved[k]
+    strut = tuple(upper[k] - b[..., k] for k in range(3))
+    length_sq = strut[0] * strut[0] + strut[1] * strut[1] + strut[2] * strut[2]
+    length = np.sqrt(length_sq)
+    n = tuple(x / length for x in strut)
+    arm = tuple(upper[k] - pose[..., k, None] for k in range(3))
+    scale = (1.0 / L_c)[:, None]
+    jacobian = np.stack(n + tuple(x * scale for x in cross_components(arm, n)), axis=-1)  # (Q, N, 2p, 6)
+    finite = np.all(np.isfinite(jacobian), axis=(-2, -1))
+    gram = np.matmul(np.swapaxes(jacobian, -1, -2), jacobian)
+    gram[~finite] = 0.0
+    lam = np.linalg.eigvalsh(gram)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sigma_min = np.where(finite, np.sqrt(np.maximum(lam[..., 0], 0.0)), np.nan)
+        sigma_max = np.where(finite, np.sqrt(lam[..., -1]), np.nan)
+        inverse_cond = sigma_min / sigma_max
+        ill = np.nonzero(finite & ~(lam[..., 0] >= ILL_CONDITIONED * lam[..., -1]))
+    if ill[0].size:
+        sigma = singular_values(_sample_jacobian(design, samples, L_c, *ill))
+        sigma_min[ill] = sigma[:, -1]
+        inverse_cond[ill] = 1.0 / condition_number(sigma)
+
+    def exact_sigma(q, k):
+        return singular_values(_sample_jacobian(design, samples, L_c, q, k))
+
+    out: dict[str, tuple] = {}
+    weighted = samples.weight > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        gci = np.sum(samples.weight * inverse_cond, axis=0) / np.sum(samples.weight, axis=0)
+    worst, _ = _first_minimum(np.where(weighted, inverse_cond, np.inf),
+                              lambda q, k: 1.0 / condition_number(exact_sigma(q, k)), CANDIDATE_MARGIN)
+    out["global_conditioning"] = (gci, _take(pose, worst), {"text": "largest cond"})
+    lowest, margin = _first_minimum(sigma_min, lambda q, k: exact_sigma(q, k)[:, -1], CANDIDATE_MARGIN)
+    out["singularity_margin"] = (margin, _take(pose, lowest), {"text": "smallest sigma_min"})
+    if strut_diameter is not None:
+        where, closest, pair = _closest_struts(design, samples, a, b, upper, strut, length_sq)
+        i, j = strut_pairs(design.struts)
+        out["strut_clearance"] = (closest - strut_diameter, _take(pose, where),
+                                  {"pair": np.stack([i[pair], j[pair]], axis=-1)})
+    return out
+
+
+def neighbour_pairs(p: int):
+    """(2p,) indices into :func:`strut_pairs` of the struts that share a joint pair: ``2k, 2k+1`` (the upper
+    pair at azimuth 2 pi k / p) and ``2k, 2k+3`` (mod 2p; the lower pair at (2k+1) pi / p)."""
+    i, j = strut_pairs(2 * p)
+    k = 2 * np.arange(p)
+    lookup = {(x, y): m for m, (x, y) in enumerate(zip(i.tolist(), j.tolist()))}
+    wanted = [(min(int(x), int(y)), max(int(x), int(y))) for x, y in zip(np.r_[k, k], np.r_[k + 1, (k + 3) % (2 * p)])]
+    return np.array([lookup[w] for w in wanted])
+
+
+#: The one-candidate squared distances are within ``~eps`` of the squared lengths of the five-candidate
+#: ones: candidates of the clearance are within this of the smallest, times ``L^2``.
+SQUARED_MARGIN = 1e-12
+
+
+def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, strut, length_sq):
+    """Per design, the sample index, distance and pair index of the closest two strut centre lines over
+    the samples (the first of the smallest in sample then pair order, as one array of all distances gives)."""
+    Q, N = samples.pose.shape[:2]
+    i, j = strut_pairs(design.struts)
+    P = i.size
+    estimate = np.full((Q, P, N), np.inf)
+    r = tuple(b[..., k][:, i] - b[..., k][:, j] for k in range(3))                  # (N, P)
+    near = neighbour_pairs(design.p)
+    estimate[:, near] = np.moveaxis(segment_distance_squared(
+        tuple(x[:, :, i[near]] for x in strut), tuple(x[:, :, j[near]] for x in strut),
+        tuple(x[:, near] for x in r), length_sq[:, :, i[near]], length_sq[:, :, j[near]]), -1, 1)
+    absolute = SQUARED_MARGIN * np.where(np.isfinite(design.L), design.L, 0.0) ** 2
+    with np.errstate(invalid="ignore"):
+        # no candidate's exact distance exceeds this: the candidates' estimates are within `absolute` of
+        # the smallest neighbour estimate, and the exact squares within `absolute` of the estimates
+        bound = (1.0 + 1e-9) * np.sqrt(np.min(estimate[:, near], axis=(0, 1)) + 2.0 * absolute)  # (N,)
+    others = np.setdiff1d(np.arange(P), near)
+    if others.size:
+        # a segment whose moving end moves by delta moves nowhere by more: distance >= neutral - both deltas
+        neutral = segment_distance(b[:, i[others]], a[:, i[others]], b[:, j[others]], a[:, j[others]])[0]
+        shift = np.sqrt(sum((upper[k] - a[..., k]) ** 2 for k in range(3)))              # (Q, N, 2p)
+        with np.errstate(invalid="ignore"):
+            possible = neutral - shift[..., i[others]] - shift[..., j[others]] <= bound[:, None]
+        q, k, m = np.nonzero(possible)
+        if q.size:
+            pairs = others[m]
+            estimate[q, pairs, k] = segment_distance_squared(
+                tuple(x[q, k, i[pairs]] for x in strut), tuple(x[q, k, j[pairs]] for x in strut),
+                tuple(x[k, pairs] for x in r), length_sq[q, k, i[pairs]], length_sq[q, k, j[pairs]])
+    # NaN geometry: the first entry, as argmin over all distances gives
+    estimate[:, :, ~np.all(np.isfinite(b), axis=(1, 2))] = np.nan
+
+    def exact(flat, k):
+        q, pairs = np.divmod(flat, P)
+        distance = segment_candidates(tuple(x[q, k, i[pairs]] for x in strut), tuple(x[q, k, j[pairs]] for x in strut),
+                                      tuple(x[k, pairs] for x in r))[0]
+        return np.min(distance, axis=0)
+
+    flat, closest = _first_minimum(estimate.reshape(Q * P, N), exact, 0.0, absolute)
+    where, pair = np.divmod(flat, P)
+    return where, closest, pair
+
+
+# ---------------------------------------------------------------------------------------------
 # the evaluation
 
 @dataclass(frozen=True)
@@ -273,6 +447,11 @@ def _take(array, index):
     return array[index, np.arange(array.shape[1])]
 
 
+#: Designs per block: :func:`evaluate_specs` works through a larger batch in blocks, whose arrays stay in
+#: cache (every design's evaluation is independent of the others).
+BLOCK = 32
+
+
 def evaluate_specs(design: Design, limits: MotionLimits | None = None, required: dict | None = None,
                    strut_diameter: float | None = None, characteristic_length=None,
                    volume_polar: int | None = None, sample_polar: int = SAMPLE_POLAR,
@@ -293,8 +472,46 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
         raise ValueError(f"unknown specs: {sorted(unknown)}")
     L_c = design.r_a if characteristic_length is None else np.broadcast_to(
         np.asarray(characteristic_length, dtype=float), (n,))
+    options: dict = dict(required=required, strut_diameter=strut_diameter, volume_polar=volume_polar,
+                   sample_polar=sample_polar, sample_radial=sample_radial, coupling=coupling)
+    if n <= BLOCK:
+        return _evaluate_block(design, limits, L_c, **options)
+    parts = []
+    for start in range(0, n, BLOCK):
+        rows = slice(start, start + BLOCK)
+        part_limits = None if limits is None else MotionLimits(
+            stroke_min=limits.stroke_min[rows], stroke_max=limits.stroke_max[rows], joint_angle=limits.joint_angle)
+        parts.append(_evaluate_block(design.take(rows), part_limits, L_c[rows], **options))
+    return _joined(parts, limits)
+
+
+def _joined(parts, limits):
+    """One :class:`SpecEvaluation` of the blocks ``parts`` in order (arrays joined along the design axis)."""
+    def join(items, axis=0):
+        first = items[0]
+        if isinstance(first, np.ndarray):
+            return np.concatenate(items, axis=axis)
+        if isinstance(first, dict):
+            return {key: join([item[key] for item in items], axis) for key in first}
+        if isinstance(first, (TranslationWorkspace, Excursions, WorkspaceSamples)):
+            axis = 1 if isinstance(first, WorkspaceSamples) else 0
+            return type(first)(**{f.name: join([getattr(item, f.name) for item in items], axis)
+                                  for f in fields(first)})
+        return first                                   # the same in every block: text, numbers, None
+
+    whole = {f.name: join([getattr(part, f.name) for part in parts]) for f in fields(SpecEvaluation)}
+    return SpecEvaluation(**(whole | {"limits": limits}))
+
+
+def _evaluate_block(design: Design, limits: MotionLimits | None, L_c, required: dict, strut_diameter,
+                    volume_polar, sample_polar: int, sample_radial: int,
+                    coupling: bool | None = None) -> SpecEvaluation:
+    """:func:`evaluate_specs` of one block."""
+    n = design.size
     neutral = np.zeros((n, 6))
-    values, poses, causes = {}, {}, {}
+    values: dict = {}
+    poses: dict = {}
+    causes: dict[str, dict] = {}
 
     # neutral pose: condition number, manipulability, accuracy; frequency spread
     sigma0 = singular_values(homogenised(pose_jacobian(design, np.zeros(3), np.eye(3)), L_c))
@@ -330,30 +547,12 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
             causes[name] = {"strut": binding["strut"][k], "limit": binding["limit"][k], "unlimited": free}
         # indices over the workspace samples
         samples = workspace_samples(design, limits, excursion_result, sample_polar, sample_radial)
-        c, R = pose_from_vector(samples.pose)
-        sigma = singular_values(homogenised(pose_jacobian(design, c, R), L_c))    # (Q, N, 6)
-        inverse_cond = 1.0 / condition_number(sigma)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            gci = np.sum(samples.weight * inverse_cond, axis=0) / np.sum(samples.weight, axis=0)
-        worst = np.argmin(np.where(samples.weight > 0, inverse_cond, np.inf), axis=0)
-        values["global_conditioning"], poses["global_conditioning"] = gci, _take(samples.pose, worst)
-        causes["global_conditioning"] = {"text": "largest cond"}
-        lowest = np.argmin(sigma[..., -1], axis=0)
-        values["singularity_margin"] = _take(sigma[..., -1], lowest)
-        poses["singularity_margin"], causes["singularity_margin"] = _take(samples.pose, lowest), {"text": "smallest sigma_min"}
+        found = sample_indices(design, samples, L_c, strut_diameter)
+        for name, (value, pose, cause) in found.items():
+            values[name], poses[name], causes[name] = value, pose, cause
         if strut_diameter is None:
             values["strut_clearance"], poses["strut_clearance"] = np.full(n, np.nan), np.full((n, 6), np.nan)
             missing["strut_clearance"] = ("strut_diameter",)
-        else:
-            distance = strut_distances(design, c, R)                             # (Q, N, pairs)
-            pair = np.argmin(distance, axis=-1)
-            closest = np.take_along_axis(distance, pair[..., None], -1)[..., 0]  # (Q, N)
-            where = np.argmin(closest, axis=0)
-            i, j = strut_pairs(design.struts)
-            best = _take(pair, where)
-            values["strut_clearance"] = _take(closest, where) - strut_diameter
-            poses["strut_clearance"] = _take(samples.pose, where)
-            causes["strut_clearance"] = {"pair": np.stack([i[best], j[best]], axis=-1)}
         # theta at the same samples, on the model at a moved pose (docs/model.md)
         if coupling or (coupling is None and "coupling_over_workspace" in required):
             result = workspace_coupling(design, limits, samples)

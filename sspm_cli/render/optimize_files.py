@@ -10,9 +10,7 @@ import os
 from pathlib import Path
 
 from ..config.schema import Config
-from ..config.resolve import design_from_config
 from ..studies.maps import MASK_DESCRIPTIONS, PARAMETERS
-from ..model.geometry import joint_points
 from .map_files import SYMBOLS
 from ..studies.optimize import OptimizeRun
 from .output import write_summary, write_text
@@ -84,7 +82,7 @@ def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path
         Marker(start["alpha"], start["beta"], d["theta_at_start_deg"], "start α, β"),
         Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"],
                f"step (d): best {quantity}" if d["tie_break"]["applied"] else "step (d): the line's only point"),
-        f"θ depends on α + β only: the optimum is a line; " + (f"red: its best split by {quantity}"
+        "θ depends on α + β only: the optimum is a line; " + (f"red: its best split by {quantity}"
                                                                if d["tie_break"]["applied"] else
                                                                "it meets the bounds in one point"),
         line=((line["from"]["alpha"], line["from"]["beta"]), (line["to"]["alpha"], line["to"]["beta"])),
@@ -92,26 +90,24 @@ def write_map_figures(folder: Path, run: OptimizeRun, report: dict) -> list[Path
     return [n_h, alpha_beta]
 
 
-def _drawn(config: Config, label: str, theta_deg: float) -> dict:
-    design = design_from_config(config)
-    a, b = joint_points(design)
-    g = {key: float(getattr(design, key)[0]) for key in ("r_a", "r_b", "h", "H", "L", "alpha", "beta")}
+def _drawn(drawing: dict, label: str, theta_deg: float) -> dict:
+    g = drawing
     subtitle = (f"θ = {theta_deg:.4g}°; n = {g['r_a'] / g['r_b']:.4g}, r_a = {g['r_a']:.4g} m, α = {g['alpha']:.4g}, "
                 f"β = {g['beta']:.4g} rad, L = {g['L']:.4g} m")
-    return {"label": label, "subtitle": subtitle, "a": a[0], "b": b[0]} | g
+    return {"label": label, "subtitle": subtitle} | g
 
 
-def write_mechanism_figure(folder: Path, start: Config, final: Config, report: dict) -> Path:
+def write_mechanism_figure(folder: Path, run: OptimizeRun, report: dict) -> Path:
     from .mechanism_plot import mechanism_figure
 
     path = folder / "mechanism.png"
-    mechanism_figure(path, [_drawn(start, "before", report["theta_start_deg"]),
-                            _drawn(final, "after", report["theta_final_deg"])],
-                     f"{start.display_name}: the mechanism before and after sspm optimize (neutral pose)")
+    mechanism_figure(path, [_drawn(run.drawings["before"], "before", report["theta_start_deg"]),
+                            _drawn(run.drawings["after"], "after", report["theta_final_deg"])],
+                     f"{run.config.display_name}: the mechanism before and after sspm optimize (neutral pose)")
     return path
 
 
-def write_optimize_files(folder: Path, run: OptimizeRun, report: dict, final: Config, yaml_path: Path,
+def write_optimize_files(folder: Path, run: OptimizeRun, report: dict, yaml_path: Path,
                          yaml_text: str) -> list[dict]:
     """Write every file, last ``optimize.json`` (the report, listing them all); returns one
     ``{"path", "kind"}`` entry per file."""
@@ -119,7 +115,7 @@ def write_optimize_files(folder: Path, run: OptimizeRun, report: dict, final: Co
     n_h, alpha_beta = write_map_figures(folder, run, report)
     files.append({"path": str(n_h), "kind": "step (c) map over (n, h) (PNG)"})
     files.append({"path": str(alpha_beta), "kind": "step (d) map over (alpha, beta) (PNG)"})
-    mechanism = write_mechanism_figure(folder, run.config, final, report)
+    mechanism = write_mechanism_figure(folder, run, report)
     files.append({"path": str(mechanism), "kind": "before/after drawing, top and side view (PNG)"})
     files.append({"path": str(folder / "optimize.json"), "kind": "summary (JSON)"})
     write_summary(folder / "optimize.json", report, files)

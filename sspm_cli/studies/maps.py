@@ -9,7 +9,7 @@ counted by reason, never given a value.
 theta has sharp V-shaped minima where an off-diagonal term of ``D`` crosses zero (the ``|D_ij|`` of
 eq. 17), so the best grid point is only a start: :func:`refine_optimum` polishes it with bracketed
 1-D searches (SciPy's bounded Brent) and, for two parameters, a zoom-and-polish search that does
-not assume smoothness.  On an (alpha, beta) map theta depends on alpha + beta only (MODEL.md, "The
+not assume smoothness.  On an (alpha, beta) map theta depends on alpha + beta only (docs/model.md, "The
 alpha + beta theorem"): the optimum is the line ``alpha + beta = s*``, which is what is reported.
 """
 
@@ -18,14 +18,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
 from ..config.schema import Config
 from ..config.load import ConfigError
 from ..config.resolve import design_from_config
-from ..model.design import FIXED_H
 from ..model.joints import PARTS
 from ..model.evaluate import evaluate
 from .pose import default_pose_range, pose_point_theta
@@ -109,11 +108,6 @@ MAX_POINTS_PARTS = 5_000_000
 # ---------------------------------------------------------------------------------------------
 # parameters and ranges
 
-def held_length(config: Config) -> str:
-    """``"H"`` for a fixed_H design, ``"L"`` for fixed_L."""
-    return "H" if config.geometry.constraint == FIXED_H else "L"
-
-
 def config_point(config: Config) -> dict[str, float]:
     """Every mappable parameter's value in the config's own (resolved) design."""
     design = design_from_config(config)
@@ -134,7 +128,7 @@ def check_params(config: Config, params) -> tuple[str, ...]:
             raise MapInputError(f"--params: unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
     if len(set(params)) != len(params):
         raise MapInputError(f"--params: {params[0]} twice; give two different parameters")
-    held = held_length(config)
+    held = config.held
     for name in params:
         if name in ("H", "L") and name != held:
             value = config_point(config)[name]
@@ -417,7 +411,7 @@ def coupling_map(config: Config, params, ranges=None, resolution=201, parts: boo
         values = evaluate_points(config, params, columns, parts)
         theta[begin:end] = values.theta_deg
         reason[begin:end] = values.reason
-        if parts:
+        if theta_parts is not None:
             theta_parts[begin:end] = values.theta_parts_deg
         if progress is not None:
             progress(end, total)
@@ -514,7 +508,7 @@ def _epigraph_polish(objective: _Objective, start):
     """Minimise |G_1| + |G_2| from ``start`` (u) as the smooth problem min t_1 + t_2, t_k >= +-G_k."""
     dims = len(start)
     eye = np.eye(dims)
-    cache = {}
+    cache: dict[tuple, Any] = {}
 
     def jacobian_batch(u):
         key = tuple(u)
@@ -609,9 +603,9 @@ def alpha_beta_segment(s, ranges, toward):
 def refine_alpha_beta(config: Config, params, ranges, start=None, step=None) -> dict:
     """The optimal line ``alpha + beta = s*`` of an (alpha, beta) map.
 
-    theta depends on alpha and beta only through s = alpha + beta (MODEL.md), so the search is 1-D
-    over s in [alpha_lo + beta_lo, alpha_hi + beta_hi]: a batched profile of s, then the zoom and
-    exact polish from its lowest local minima.  Returns ``alpha_plus_beta`` and the line's two ends
+    theta depends on alpha and beta only through s = alpha + beta (docs/model.md, "The alpha + beta
+    theorem"), so the search is 1-D over s in [alpha_lo + beta_lo, alpha_hi + beta_hi]: a batched
+    profile of s, then the zoom and exact polish from its lowest local minima.  Returns ``alpha_plus_beta`` and the line's two ends
     inside the box, ``theta_deg``, and under the names alpha, beta the point of the line nearest to
     the config's own (alpha, beta) (a representative: every point of the line has the same theta).
     """
@@ -680,7 +674,9 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
             candidate = refine_optimum(result.config, result.params, result.ranges, start, step)
             if best is None or candidate["theta_deg"] < best["theta_deg"]:
                 best = candidate
+        assert best is not None  # the grid's best point is among the local minima
         best["start_theta_deg"] = grid_best["theta_deg"]
+    assert best is not None
     best["grid"] = grid_best
     return best
 
@@ -691,7 +687,7 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
 EQUAL_INERTIA_NOTE = ("Ixx = Iyy: the (y, rx) and (x, ry) blocks are alike, both off-diagonal pairs of D vanish "
                       "together and theta = 0 along whole curves (the valleys): the refined optimum is one point "
                       "of many")
-ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (MODEL.md, the alpha + beta "
+ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (docs/model.md, the alpha + beta "
                    "theorem): the map is constant along alpha + beta = const and its optimum is the line "
                    "alpha + beta = s*, not a point")
 
@@ -727,6 +723,7 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
     at_config = evaluate_points(config, design_params, [np.atleast_1d(config_values[name]) for name in design_params],
                                 parts=True)
     theta_config = float(at_config.theta_deg[0])
+    assert at_config.theta_parts_deg is not None  # evaluated with parts
     inside = all(low <= config_values[name] <= high for name, (low, high) in zip(result.params, result.ranges))
     line = set(result.params) == {"alpha", "beta"}
     ixx, iyy, _ = config.payload.inertia
@@ -764,6 +761,6 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
     if set(result.params) & set(POSE_PARAMETERS) and result.masked < result.points:
         index = np.unravel_index(np.nanargmax(result.theta_deg), result.theta_deg.shape)
         report["largest"] = result.point(index) | {"theta_deg": float(result.theta_deg[index])}
-        report["note"] = "; ".join(filter(None, [report["note"], POSE_MAP_NOTE if config.limits.stroke is not None
-                                                 else POSE_MAP_NO_LIMITS_NOTE]))
+        pose_note = POSE_MAP_NOTE if config.limits.stroke is not None else POSE_MAP_NO_LIMITS_NOTE
+        report["note"] = f"{report['note']}; {pose_note}" if report["note"] else pose_note
     return report

@@ -1,4 +1,4 @@
-"""Studies at moved poses: the evaluate report at a pose, and theta at the points of a pose map.
+"""Studies at moved poses: the check of a pose against the limits, and theta at the points of a pose map.
 
 The model is :mod:`sspm_cli.model.pose` / :mod:`sspm_cli.model.pose_coupling` (docs/model.md, "The
 model at a moved pose").  A pose is a tuple of six floats ``(x, y, z, rx, ry, rz)``: the COG
@@ -13,7 +13,7 @@ from ..config.load import ConfigError
 from ..config.resolve import design_from_config
 from ..config.schema import Config
 from ..model.design import Design
-from ..model.pose_coupling import pose_coupling, pose_modes
+from ..model.pose_coupling import pose_coupling
 from ..model.workspace import AXES, LIMIT_KINDS, excursions, limit_slack, motion_limits, pose_from_vector
 
 #: Default half-range of a pose coordinate on a map without limits (m, rad).
@@ -54,50 +54,6 @@ def check_pose(config: Config, design: Design, pose) -> str | None:
                              f"{LIMIT_KINDS[kind]}; give a pose inside the workspace (see the excursions "
                              "in `sspm evaluate`)")
     return None
-
-
-def mode_rows(eigenvalues, D, leg_stiffness: float | None) -> list[dict]:
-    """Per mode (ascending eigenvalue): label, lambda, and with ``k`` the frequency and damping ratio."""
-    rows = []
-    for i, lam in enumerate(eigenvalues):
-        omega = np.sqrt(leg_stiffness * lam) if leg_stiffness else None
-        rows.append({"label": f"mode {i + 1}", "lambda": float(lam),
-                     "frequency_hz": None if omega is None else float(omega / (2 * np.pi)),
-                     "damping_ratio": None if omega is None else float(D[i, i] / (2 * omega))})
-    return rows
-
-
-def pose_report(config: Config, pose, normalization: str = "stiffness") -> dict:
-    """The ``sspm evaluate --pose`` object: the neutral report's design, payload and specs keys, and
-    theta, delta, ``M``, ``K_unit``, ``B``, ``U``, ``D`` and the modes at the pose (``pose``: six
-    floats).  The joint parts and the damped-mode analysis are neutral-pose quantities (``None``)."""
-    from ..reports.evaluate import design_parameters_of
-    from ..reports.specs import config_specs, specs_report
-
-    pose = tuple(float(v) for v in pose)
-    design = design_from_config(config)
-    warning = check_pose(config, design, pose)
-    modes = pose_modes(design, np.asarray(pose)[None, None, :], normalization)
-    if not modes.valid[0, 0]:
-        raise PoseInputError(f"--pose {pose_text(pose)}: the model is undefined there (singular stiffness or a "
-                             "U joint at its gimbal lock); give a pose nearer neutral")
-    pick = lambda X: X[0, 0]  # noqa: E731
-    ixx, iyy, izz = config.payload.inertia
-    report = {
-        "name": config.display_name, "limb": config.limb, "struts": config.struts,
-        "constraint": config.geometry.constraint, "normalization": normalization,
-        "pose": dict(zip(AXES, pose)), "pose_warning": warning,
-        "design": design_parameters_of(design),
-        "payload": {"mass": float(design.mass[0]), "inertia": [float(ixx), float(iyy), float(izz)]},
-        "weights": [float(w) for w in design.weights[0]], "leg_stiffness": config.legs.stiffness,
-        "theta_deg": float(np.degrees(pick(modes.theta))), "delta": float(pick(modes.delta)),
-        "theta_parts_deg": None,
-        "M": pick(modes.M), "K_unit": pick(modes.K_unit), "B": pick(modes.B), "U": pick(modes.U),
-        "D": pick(modes.D),
-        "modes": mode_rows(pick(modes.eigenvalues), pick(modes.D), config.legs.stiffness),
-        "damped_modes": None, "commutator": None,
-    }
-    return report | specs_report(config, config_specs(config, design))
 
 
 # ---------------------------------------------------------------------------------------------
