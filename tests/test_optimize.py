@@ -15,7 +15,7 @@ from helpers import assert_bad_input
 from sspm_cli.config.load import bundled_configs, load_config, parse_yaml
 from sspm_cli.studies.optimize import NAN_MARGIN, best_split, line_splits, violation
 from sspm_cli.reports.optimize import optimised_config_text
-from sspm_cli.reports.specs import config_specs
+from sspm_cli.config.resolve import config_specs
 
 FAST = ["--set", "optimize.resolution=61"]
 NO_SPECS = ["--set", "specs={}"]

@@ -17,7 +17,7 @@ from sspm_cli.model.evaluate import evaluate
 from sspm_cli.model.families import FAMILY_TOLERANCE, family_residuals
 from sspm_cli.model.specs import evaluate_specs
 from sspm_cli.reports.optimize import optimised_config
-from sspm_cli.reports.specs import config_specs
+from sspm_cli.config.resolve import config_specs
 from sspm_cli.studies.optimize import run_optimize
 
 #: Brute-force points per axis: h held (n, alpha, beta), h free (n, h, alpha, beta).

@@ -271,6 +271,31 @@ def report_failed_specs(report: dict, check: bool) -> None:
             raise typer.Exit(EXIT_SPECS_FAILED)
 
 
+def parse_pose(text: str) -> tuple[float, ...]:
+    """``"x=0.1,rz=0.2"`` -> the six pose coordinates (x, y, z, rx, ry, rz), omitted ones 0."""
+    from ..model.workspace import AXES
+    from ..studies.pose import PoseInputError
+
+    values = dict.fromkeys(AXES, 0.0)
+    seen = set()
+    for item in text.split(","):
+        key, sep, value = (part.strip() for part in item.partition("="))
+        if not sep or key not in AXES:
+            raise PoseInputError(f"--pose {text}: expected KEY=VALUE pairs with keys {', '.join(AXES)} "
+                                 "(m, rad), for example --pose x=0.1,rz=0.2")
+        if key in seen:
+            raise PoseInputError(f"--pose {text}: {key} given twice; give each coordinate once")
+        seen.add(key)
+        try:
+            number = float(value)
+        except ValueError:
+            number = float("nan")
+        if not math.isfinite(number):
+            raise PoseInputError(f"--pose {text}: {key}={value} is not a finite number")
+        values[key] = number
+    return tuple(values.values())
+
+
 @command(short_help='Everything about one design: theta, modes, D, damped modes, the step (e) specifications.')
 @user_errors
 def evaluate(
@@ -282,12 +307,18 @@ def evaluate(
         help="Mode normalisation for D: stiffness (the paper's eq. 14) or mass (symmetric D)."),
     check: bool = typer.Option(
         False, "--check", help="Exit with code 3 when the design fails a step (e) specification (for scripts)."),
+    pose: Optional[str] = typer.Option(
+        None, "--pose", metavar="x=X,rz=RZ",
+        help="Evaluate at a moved pose: keys x, y, z (m, COG displacement) and rx, ry, rz (rad, rotation "
+             "vector), omitted ones 0, e.g. --pose x=0.1,rz=0.2. Outside the stroke/joint limits is an error."),
     as_json: bool = JsonOption,
     out: Optional[Path] = OutOption,
 ):
     """Everything about one design: resolved geometry, theta and delta, each joint part's theta,
     the modes and the modal damping matrix D, and the step (e) specifications. A failing
     specification is reported (and named on stderr); the exit code is 0 unless --check is given.
+    With --pose, theta, delta, the matrices and the modes at that pose (the model at a moved pose:
+    README).
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
@@ -296,7 +327,9 @@ def evaluate(
 
     config = chosen_config(config_argument, config_option)
     cfg = load_config(config, set_)
-    report = evaluate_config(cfg, normalization.value)
+    report = evaluate_config(cfg, normalization.value, None if pose is None else parse_pose(pose))
+    if report.get("pose_warning"):
+        say(f"warning: {report['pose_warning']}")
     warning = near_singular_warning(report)
     if warning:
         say(warning)
@@ -540,12 +573,14 @@ def map_(
     """theta over a grid of two design parameters (the paper's Figs. 3-7), every other parameter the
     config's: a heatmap with the acceptable region (theta <= --threshold), the config's design (white)
     and the refined optimum (red), the grid as CSV/NPZ, and a summary. On an (alpha, beta) map theta
-    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*.
+    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*. Pose coordinates
+    (x, y, z, rx, ry, rz: any two, or one with a design parameter) map theta over the workspace on the
+    model at a moved pose, masked outside the stroke/joint limits; the summary gives the largest theta.
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from ..studies.maps import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
-                                parse_resolution, refine_map, resolve_ranges)
+    from ..studies.maps import (MapInputError, check_params, check_parts, check_points, coupling_map, map_report,
+                                parse_range, parse_resolution, refine_map, resolve_ranges)
     from ..render.map_files import write_map_files
     from ..render.tables import map_tables
 
@@ -562,6 +597,7 @@ def map_(
         ranges[name] = (low, high)
     resolve_ranges(cfg, names, ranges)
     shape = check_points(parse_resolution(resolution, 2), parts)
+    check_parts(names, parts)
     if not 0 < threshold < 90:
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
     folder = result_folder(out, config, f"map-{names[0]}-{names[1]}")
@@ -663,7 +699,7 @@ def _sweep_key(text: str, sobol: bool):
     return SweepKey(key.strip(), low, high, count)
 
 
-@app.command()
+@command(short_help="theta and the step (e) specs over many design keys at once, on Dask: a Parquet dataset and Pareto fronts.")
 @user_errors
 def sweep(
     config_argument: Optional[str] = ConfigArgument,

@@ -15,6 +15,9 @@ interference and dynamic isotropy" without defining them; sspm defines them here
 - **Frequency spread** (dynamic isotropy): ``omega_max / omega_min = sqrt(lambda_max / lambda_min)``
   of ``K u = lambda M u`` (eq. 12), independent of the leg stiffness ``k``.
 - Workspace volume and single-axis excursions: :mod:`sspm_cli.model.workspace`.
+- **Coupling over the workspace**: the largest coupling angle theta (deg) over the workspace samples,
+  on the model at a moved pose (:mod:`sspm_cli.model.pose_coupling`); the report adds the
+  volume-weighted mean and the pose of the largest.
 
 Condition number, manipulability, accuracy and frequency spread are taken at the neutral pose; the
 global conditioning index, singularity margin and strut clearance over *workspace samples*: the neutral
@@ -41,6 +44,7 @@ from .kinematics import pose_points, rotation_matrix
 from .joints import cross_components
 from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
+from .pose_coupling import workspace_coupling
 from .segments import segment_candidates, segment_distance, segment_distance_squared
 from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
                         binding_limit, design_ray_limits, excursions, neutral_within, pose_from_vector,
@@ -73,6 +77,7 @@ QUANTITIES = (
     Quantity("strut_clearance", "strut clearance", "m", AT_LEAST, ("stroke", "strut_diameter")),
     Quantity("frequency_spread", "frequency spread", "", AT_MOST),
     Quantity("accuracy", "accuracy (neutral)", "", AT_MOST),
+    Quantity("coupling_over_workspace", "coupling over the workspace", "deg", AT_MOST, ("stroke",)),
 )
 QUANTITY = {q.name: q for q in QUANTITIES}
 
@@ -429,6 +434,8 @@ class SpecEvaluation:
         if "pair" in cause:
             i, j = cause["pair"][index]
             return f"struts {int(i)} and {int(j)}"
+        if "mean_deg" in cause:
+            return f"largest theta; mean {cause['mean_deg'][index]:.4g} deg"
         if "modes" in cause:
             high, low = cause["modes"][index]
             return f"{MODE_LABELS[int(high)]} / {MODE_LABELS[int(low)]}"
@@ -448,13 +455,15 @@ BLOCK = 32
 def evaluate_specs(design: Design, limits: MotionLimits | None = None, required: dict | None = None,
                    strut_diameter: float | None = None, characteristic_length=None,
                    volume_polar: int | None = None, sample_polar: int = SAMPLE_POLAR,
-                   sample_radial: int = SAMPLE_RADIAL) -> SpecEvaluation:
+                   sample_radial: int = SAMPLE_RADIAL, coupling: bool | None = None) -> SpecEvaluation:
     """Every step (e) quantity of a batch (see the module docstring), and which pose limits it.
 
     ``limits`` ``None``: only the neutral-pose quantities (condition number, manipulability, accuracy,
     frequency spread); the others are NaN and listed in ``missing`` with the limit they need.
     ``required``: spec name -> required value (the config's ``specs``).  ``characteristic_length``:
-    ``L_c`` (m), scalar or (N,); default ``r_a``.
+    ``L_c`` (m), scalar or (N,); default ``r_a``.  ``coupling``: compute the coupling over the workspace
+    (theta at every sample pose, the costliest quantity); ``None``: only when it is ``required``
+    (otherwise its value is NaN, "not computed").
     """
     n = design.size
     required = dict(required or {})
@@ -464,7 +473,7 @@ def evaluate_specs(design: Design, limits: MotionLimits | None = None, required:
     L_c = design.r_a if characteristic_length is None else np.broadcast_to(
         np.asarray(characteristic_length, dtype=float), (n,))
     options: dict = dict(required=required, strut_diameter=strut_diameter, volume_polar=volume_polar,
-                   sample_polar=sample_polar, sample_radial=sample_radial)
+                   sample_polar=sample_polar, sample_radial=sample_radial, coupling=coupling)
     if n <= BLOCK:
         return _evaluate_block(design, limits, L_c, **options)
     parts = []
@@ -495,7 +504,8 @@ def _joined(parts, limits):
 
 
 def _evaluate_block(design: Design, limits: MotionLimits | None, L_c, required: dict, strut_diameter,
-                    volume_polar, sample_polar: int, sample_radial: int) -> SpecEvaluation:
+                    volume_polar, sample_polar: int, sample_radial: int,
+                    coupling: bool | None = None) -> SpecEvaluation:
     """:func:`evaluate_specs` of one block."""
     n = design.size
     neutral = np.zeros((n, 6))
@@ -543,6 +553,15 @@ def _evaluate_block(design: Design, limits: MotionLimits | None, L_c, required: 
         if strut_diameter is None:
             values["strut_clearance"], poses["strut_clearance"] = np.full(n, np.nan), np.full((n, 6), np.nan)
             missing["strut_clearance"] = ("strut_diameter",)
+        # theta at the same samples, on the model at a moved pose (docs/model.md)
+        if coupling or (coupling is None and "coupling_over_workspace" in required):
+            result = workspace_coupling(design, limits, samples)
+            values["coupling_over_workspace"], poses["coupling_over_workspace"] = result.max_deg, result.argmax_pose
+            causes["coupling_over_workspace"] = {"mean_deg": result.mean_deg}
+        else:
+            values["coupling_over_workspace"] = np.full(n, np.nan)
+            poses["coupling_over_workspace"] = np.full((n, 6), np.nan)
+            causes["coupling_over_workspace"] = {"text": "not computed"}
         for name in ("global_conditioning", "singularity_margin", "strut_clearance"):
             values[name] = np.where(ok, values[name], np.nan)
     return SpecEvaluation(values=values, poses=poses, causes=causes, required=required,

@@ -14,11 +14,18 @@ from ..model.joints import PARTS
 from ..model.matrices import mass_matrix
 from ..model.modal import MODE_LABELS
 from ..model.evaluate import Evaluation, damping_ratios, evaluate, natural_frequencies_hz
+from ..model.pose_coupling import pose_modes
+from ..model.workspace import AXES
+from ..studies.pose import PoseInputError, check_pose, pose_text
 
 
 def design_parameters(evaluation: Evaluation, index: int = 0) -> dict:
     """The resolved design of one member of a batch: r_a, r_b, n, alpha, beta, h, H, L."""
-    d = evaluation.design
+    return design_parameters_of(evaluation.design, index)
+
+
+def design_parameters_of(d, index: int = 0) -> dict:
+    """:func:`design_parameters` of a :class:`~sspm_cli.model.design.Design`."""
     return {key: float(getattr(d, key)[index]) for key in ("r_a", "r_b")} | {
         "n": float(d.n[index])} | {key: float(getattr(d, key)[index]) for key in ("alpha", "beta", "h", "H", "L")}
 
@@ -68,16 +75,64 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
 def config_evaluation(config: Config, normalization: str = "stiffness") -> tuple[Evaluation, dict]:
     """The model's evaluation of a config (a batch of one) and its report, with step (e): ``specs``,
     ``specs_summary``."""
-    from .specs import config_specs, specs_report
+    from ..config.resolve import config_specs
+    from .specs import specs_report
 
     design = design_from_config(config)
     evaluation = evaluate(design, normalization)
     return evaluation, evaluation_report(config, evaluation) | specs_report(config, config_specs(config, design))
 
 
-def evaluate_config(config: Config, normalization: str = "stiffness") -> dict:
-    """The report of a config (the ``sspm evaluate --json`` object), with step (e)."""
+def evaluate_config(config: Config, normalization: str = "stiffness", pose=None) -> dict:
+    """The report of a config (the ``sspm evaluate --json`` object), with step (e); with ``pose`` (six
+    floats x, y, z, rx, ry, rz) the report at that pose (:func:`pose_report`)."""
+    if pose is not None:
+        return pose_report(config, pose, normalization)
     return config_evaluation(config, normalization)[1]
+
+
+def pose_mode_rows(eigenvalues, D, leg_stiffness: float | None) -> list[dict]:
+    """Per mode (ascending eigenvalue): label, lambda, and with ``k`` the frequency and damping ratio."""
+    rows = []
+    for i, lam in enumerate(eigenvalues):
+        omega = np.sqrt(leg_stiffness * lam) if leg_stiffness else None
+        rows.append({"label": f"mode {i + 1}", "lambda": float(lam),
+                     "frequency_hz": None if omega is None else float(omega / (2 * np.pi)),
+                     "damping_ratio": None if omega is None else float(D[i, i] / (2 * omega))})
+    return rows
+
+
+def pose_report(config: Config, pose, normalization: str = "stiffness") -> dict:
+    """The ``sspm evaluate --pose`` object: the neutral report's design, payload and specs keys, and
+    theta, delta, ``M``, ``K_unit``, ``B``, ``U``, ``D`` and the modes at the pose (``pose``: six
+    floats).  The joint parts and the damped-mode analysis are neutral-pose quantities (``None``)."""
+    from ..config.resolve import config_specs
+    from .specs import specs_report
+
+    pose = tuple(float(v) for v in pose)
+    design = design_from_config(config)
+    warning = check_pose(config, design, pose)
+    modes = pose_modes(design, np.asarray(pose)[None, None, :], normalization)
+    if not modes.valid[0, 0]:
+        raise PoseInputError(f"--pose {pose_text(pose)}: the model is undefined there (singular stiffness or a "
+                             "U joint at its gimbal lock); give a pose nearer neutral")
+    pick = lambda X: X[0, 0]  # noqa: E731
+    ixx, iyy, izz = config.payload.inertia
+    report = {
+        "name": config.display_name, "limb": config.limb, "struts": config.struts,
+        "constraint": config.geometry.constraint, "normalization": normalization,
+        "pose": dict(zip(AXES, pose)), "pose_warning": warning,
+        "design": design_parameters_of(design),
+        "payload": {"mass": float(design.mass[0]), "inertia": [float(ixx), float(iyy), float(izz)]},
+        "weights": [float(w) for w in design.weights[0]], "leg_stiffness": config.legs.stiffness,
+        "theta_deg": float(np.degrees(pick(modes.theta))), "delta": float(pick(modes.delta)),
+        "theta_parts_deg": None,
+        "M": pick(modes.M), "K_unit": pick(modes.K_unit), "B": pick(modes.B), "U": pick(modes.U),
+        "D": pick(modes.D),
+        "modes": pose_mode_rows(pick(modes.eigenvalues), pick(modes.D), config.legs.stiffness),
+        "damped_modes": None, "commutator": None,
+    }
+    return report | specs_report(config, config_specs(config, design))
 
 
 def bundled_config_summaries() -> list[dict]:

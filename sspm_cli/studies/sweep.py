@@ -330,7 +330,7 @@ def column_names(plan: SweepPlan) -> list[str]:
 
 def evaluate_points(plan: SweepPlan, values: np.ndarray, first: int = 0) -> dict[str, np.ndarray]:
     """The rows of the designs with the swept keys at ``values`` (N, keys), numbered from ``first``."""
-    from ..reports.specs import config_specs
+    from ..config.resolve import config_specs
 
     size = values.shape[0]
     builder = _DesignBuilder(plan)
