@@ -66,19 +66,28 @@ def brute_force(config, variant, below_deg):
     return best, int(candidates.size)
 
 
+#: Beyond the bundled cases: another limb type with unequal weights (w1 + w2 != w3 + w4), where the
+#: old iterations missed the best feasible theta by a factor of almost 2.
+OTHER = {"case_b_sps": ("case_b", ["limb=SPS", "damping.weights=[1, 1, 2, 2, null]"])}
+
+
 @pytest.fixture(scope="module")
 def runs():
-    """One optimize run per bundled case and h variant (step (c)/(d) maps at 61 points: they do not
-    limit step (e))."""
+    """One optimize run per case and h variant (step (c)/(d) maps at 61 points: they do not limit
+    step (e))."""
     out = {}
-    for name in ("case_a", "case_b", "simona"):
+    cases = {name: (name, []) for name in ("case_a", "case_b", "simona")} | OTHER
+    for key, (name, overrides) in cases.items():
         for variant in ("held", "free"):
-            config = load_config(name, [f"optimize.h={variant}", "optimize.resolution=61"])
-            out[name, variant] = (config, run_optimize(config))
+            if key in OTHER and variant == "held":
+                continue
+            config = load_config(name, overrides + [f"optimize.h={variant}", "optimize.resolution=61"])
+            out[key, variant] = (config, run_optimize(config))
     return out
 
 
-CASES = [(name, variant) for name in ("case_a", "case_b", "simona") for variant in ("held", "free")]
+CASES = [(name, variant) for name in ("case_a", "case_b", "simona") for variant in ("held", "free")] + \
+    [("case_b_sps", "free")]
 
 
 @pytest.mark.parametrize("name, variant", CASES)
