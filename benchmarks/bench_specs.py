@@ -28,7 +28,7 @@ from sspm_cli.config.resolve import design_from_config  # noqa: E402
 from sspm_cli.model.design import make_design  # noqa: E402
 from sspm_cli.model.specs import evaluate_specs  # noqa: E402
 from sspm_cli.model.workspace import motion_limits  # noqa: E402
-from sspm_cli.reports.specs import config_limits  # noqa: E402
+from sspm_cli.config.resolve import config_limits  # noqa: E402
 
 
 def median_time(function, repeats: int) -> float:

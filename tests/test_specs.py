@@ -22,7 +22,8 @@ from sspm_cli.model.specs import (QUANTITIES, QUANTITY, evaluate_specs, frequenc
                                   pose_jacobian, singular_values, strut_distances, strut_pairs)
 from sspm_cli.model.workspace import motion_limits, pose_from_vector
 from sspm_cli.render.tables import specs_table
-from sspm_cli.reports.specs import config_limits, config_specs, specs_report
+from sspm_cli.config.resolve import config_limits, config_specs
+from sspm_cli.reports.specs import specs_report
 
 # ---------------------------------------------------------------------------------------------
 # the Jacobian at a pose
@@ -254,9 +255,10 @@ def test_a_design_that_does_not_exist_fails_without_spoiling_the_batch():
     design = make_design(3, r_a=0.6, r_b=1.1, alpha=0.15, beta=0.1, h=-0.2, mass=300.0, Ixx=40.0, Iyy=45.0,
                          Izz=70.0, weights=np.ones(5), constraint="fixed_L", L=np.array([1.8, 0.3]))
     required = {"workspace_volume": 0.1, "condition_number": 5.0}
-    batch = evaluate_specs(design, motion_limits(design, (1.5, 2.1), 0.6), required, strut_diameter=0.1)
+    batch = evaluate_specs(design, motion_limits(design, (1.5, 2.1), 0.6), required, strut_diameter=0.1,
+                           coupling=True)
     alone = evaluate_specs(design.take([0]), motion_limits(design.take([0]), (1.5, 2.1), 0.6), required,
-                           strut_diameter=0.1)
+                           strut_diameter=0.1, coupling=True)
     assert batch.passed.tolist() == [alone.passed[0], False]
     assert batch.values["workspace_volume"][1] == 0.0 and np.isnan(batch.values["condition_number"][1])
     for q in QUANTITIES:
@@ -309,7 +311,7 @@ def test_bad_limits_exit_2_without_output(sspm):
 
 
 def test_evaluate_json_has_specs_and_a_failing_one_fails(sspm):
-    result, report = sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True, expect=3)
+    result, report = sspm("evaluate", "case_a", "--set", "specs.excursions.z=1.0", "--json", check_json=True)
     specs = report["specs"]
     assert set(specs) == {q.name for q in QUANTITIES}
     for name, entry in specs.items():
@@ -319,12 +321,12 @@ def test_evaluate_json_has_specs_and_a_failing_one_fails(sspm):
     z = specs["excursions.z"]
     assert z["ok"] is False and z["required"] == 1.0 and "stroke" in z["limited_by"]
     assert report["specs_summary"]["failed"] == ["excursions.z"] and report["specs_summary"]["passed"] is False
-    assert result.returncode == 3  # reported in full, then the exit code for failing specifications
+    assert "excursions.z" in result.stderr  # reported in full and named on stderr; exit 0 without --check
 
 
 def test_evaluate_table_shows_step_e(sspm):
     result = sspm("evaluate", "case_a", "--set", "specs.frequency_spread=2")
-    assert result.returncode == 3
+    assert result.returncode == 0
     assert "Step (e)" in result.stdout and "FAIL" in result.stdout and "frequency_spread" in result.stdout
 
 

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import functools
+import inspect
+import math
+import os
 import sys
 from dataclasses import dataclass
 from enum import Enum
@@ -11,6 +14,7 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from typer.core import TyperCommand, TyperGroup
 
 from .. import __version__
 from . import EXIT_INTERRUPTED
@@ -19,7 +23,40 @@ from ..render.output import OutputError, RunFolder, WriteError, dumps, prepare_f
 from ..config.text import shorten
 from ..render.text import literal, visible
 
+#: The order of ``sspm --help``'s command list: the main job first, the helpers last.
+COMMAND_ORDER = ("optimize", "evaluate", "map", "tolerance", "simulate", "export", "init", "configs", "schema")
+
+
+class _PlainHelp:
+    """--help as Unix tools write it: a flag shows no metavar (typer would print ``<bool>``) and a
+    required argument is bare in the usage line (``NAME``, not ``{NAME}``)."""
+
+    def get_params(self, ctx):
+        params = super().get_params(ctx)
+        for param in params:
+            if getattr(param, "is_flag", False) and param.metavar is None:
+                param.metavar = ""
+        return params
+
+    def collect_usage_pieces(self, ctx):
+        return [piece[1:-1] if piece.startswith("{") and piece.endswith("}") else piece
+                for piece in super().collect_usage_pieces(ctx)]
+
+
+class SspmCommand(_PlainHelp, TyperCommand):
+    """An sspm subcommand (flags shown without a metavar)."""
+
+
+class SspmGroup(_PlainHelp, TyperGroup):
+    """The sspm command group: commands listed in :data:`COMMAND_ORDER`."""
+
+    def list_commands(self, ctx):
+        names = super().list_commands(ctx)
+        return sorted(names, key=lambda name: COMMAND_ORDER.index(name) if name in COMMAND_ORDER else len(COMMAND_ORDER))
+
+
 app = typer.Typer(
+    cls=SspmGroup,
     help="Design optimiser for symmetric spatial parallel mechanisms (Stewart-Gough platforms) with "
          "passive-joint damping: mass, stiffness and damping matrices, the damping coupling angle theta, "
          "and geometries that make the damping nearly proportional.",
@@ -32,6 +69,9 @@ EXIT_BAD_INPUT = 2
 EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
 EXIT_WRITE_FAILED = 4   # the results could not be written (disk full, permissions); nothing was changed
 
+QUIET_HELP = "No progress or messages on stderr (errors still show). Accepted anywhere on the command line."
+NO_COLOR_HELP = ("No colour in tables and messages (also off when stdout is not a terminal, or NO_COLOR is set). "
+                 "Accepted anywhere on the command line.")
 GLOBAL_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--no-color": "no_color"}
 
 
@@ -78,22 +118,35 @@ def _configure_consoles(quiet: bool, no_color: bool) -> None:
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
                                  help="Print the version and exit."),
-    quiet: bool = typer.Option(False, "--quiet", "-q",
-                               help="No progress or messages on stderr (errors still show). "
-                                    "Accepted anywhere on the command line."),
-    no_color: bool = typer.Option(False, "--no-color",
-                                  help="No colour in tables and messages (also off when stdout is not a "
-                                       "terminal, or NO_COLOR is set). Accepted anywhere on the command line."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    no_color: bool = typer.Option(False, "--no-color", help=NO_COLOR_HELP),
 ):
     """sspm: symmetric spatial parallel mechanism design."""
     _configure_consoles(quiet, no_color)
 
 
+#: --quiet and --no-color, shown (and accepted) by every subcommand as well as before it
+GLOBAL_PARAMETERS = [
+    inspect.Parameter("global_quiet", inspect.Parameter.KEYWORD_ONLY, annotation=bool,
+                      default=typer.Option(False, "--quiet", "-q", help=QUIET_HELP)),
+    inspect.Parameter("global_no_color", inspect.Parameter.KEYWORD_ONLY, annotation=bool,
+                      default=typer.Option(False, "--no-color", help=NO_COLOR_HELP)),
+]
+
+
+def command(name: Optional[str] = None, *, short_help: str):
+    """``@app.command`` for an sspm subcommand: one line in the command list, flags without metavar."""
+    return app.command(name, cls=SspmCommand, short_help=short_help)
+
+
 def user_errors(function):
-    """Turn a bad-input exception into one line on stderr and exit code 2 (no traceback)."""
+    """Turn a bad-input exception into one line on stderr and exit code 2 (no traceback); also give the
+    command the global --quiet and --no-color options."""
 
     @functools.wraps(function)
-    def wrapper(*args, **kwargs):
+    def wrapper(*args, global_quiet: bool = False, global_no_color: bool = False, **kwargs):
+        if global_quiet or global_no_color:
+            _configure_consoles(global_quiet, global_no_color)
         try:
             return function(*args, **kwargs)
         except WriteError as exc:
@@ -102,10 +155,18 @@ def user_errors(function):
         except (ConfigError, OutputError) as exc:
             print_error(f"--set {exc}" if isinstance(exc, OverrideError) else str(exc))
             raise typer.Exit(EXIT_BAD_INPUT) from None
+        except BrokenPipeError:
+            # stdout was closed early (sspm ... | head): the reader has what it wanted; end quietly with 0,
+            # and point stdout at /dev/null so that the interpreter's final flush does not fail again
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            raise typer.Exit(0) from None
         except KeyboardInterrupt:
             interrupted(f"sspm {function.__name__.rstrip('_')}")
             raise typer.Exit(EXIT_INTERRUPTED) from None
 
+    signature = inspect.signature(function)
+    wrapper.__signature__ = signature.replace(parameters=[*signature.parameters.values(), *GLOBAL_PARAMETERS])
     return wrapper
 
 
@@ -121,8 +182,22 @@ def interrupted(command: str) -> None:
                           "files are moved into place together, at the end)", highlight=False, markup=False, soft_wrap=True)
 
 
+def complete_config(incomplete: str) -> list[str]:
+    """Shell completion of a config: the bundled names, then YAML files, that start with ``incomplete``."""
+    from ..config.load import bundled_configs
+
+    folder, _, stem = incomplete.rpartition("/")
+    try:
+        files = sorted(str(Path(folder) / path.name) if folder else path.name
+                       for path in Path(folder or ".").iterdir()
+                       if path.name.startswith(stem) and (path.is_dir() or path.suffix in (".yaml", ".yml")))
+    except OSError:
+        files = []
+    return [name for name in bundled_configs() if name.startswith(incomplete)] + files
+
+
 ConfigArgument = typer.Argument(
-    None, metavar="[CONFIG]",
+    None, metavar="CONFIG", autocompletion=complete_config, show_default=False,
     help="A config file, or the bare name of a bundled one (case_a, case_b, simona). Default: case_a.")
 SetOption = typer.Option(
     [], "--set", metavar="KEY.PATH=VALUE",
@@ -135,14 +210,15 @@ def _out_path(text: str) -> Path:
     return Path(text)
 
 
-OutOption = typer.Option(None, "--out", parser=_out_path, help="Folder to write result files into.")
+OutOption = typer.Option(None, "--out", metavar="DIR", parser=_out_path, help="Folder to write result files into.")
 ConfigOption = typer.Option(
-    None, "--config", metavar="CONFIG", help="The design (same as the CONFIG argument). Default: case_a.")
+    None, "--config", metavar="CONFIG", autocompletion=complete_config,
+    help="The design (same as the CONFIG argument; give one of them). Default: case_a.")
 
 
 def out_option(default: str):
     """``--out`` of a command that writes into ``sspm-out/<config name>/<default>`` unless told."""
-    return typer.Option(None, "--out", parser=_out_path,
+    return typer.Option(None, "--out", metavar="DIR", parser=_out_path,
                         help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
 
 
@@ -173,10 +249,27 @@ def say_wrote(run: RunFolder, paths) -> None:
     say_run(run, f"wrote {', '.join(str(path) for path in paths)}")
 
 
+def prefetch(*modules: str) -> None:
+    """Import ``modules`` in a background thread: a command that needs them only after its numpy work
+    (SciPy's optimiser, matplotlib) overlaps their import with that work on a second core."""
+    import importlib
+    import threading
+
+    def load():
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001  the command's own import reports any problem
+                return
+
+    threading.Thread(target=load, name="sspm-prefetch", daemon=True).start()
+
+
 def say(text: str) -> None:
-    """A progress line or message on stderr (silenced by --quiet), shown literally (names and paths in
-    it are not markup)."""
-    consoles.stderr.print(visible(text), highlight=False, markup=False, emoji=False)
+    """A progress line or message on stderr (silenced by --quiet), never hard-wrapped (a terminal
+    wraps it for the eye, and a log file keeps one line per message), shown literally (names and
+    paths in it are not markup)."""
+    consoles.stderr.print(visible(text), highlight=False, markup=False, emoji=False, soft_wrap=True)
 
 
 def emit(report: dict, as_json: bool, tables) -> None:
@@ -184,42 +277,89 @@ def emit(report: dict, as_json: bool, tables) -> None:
     if as_json:
         sys.stdout.write(dumps(report) + "\n")
         return
-    for table in tables(report):
-        consoles.stdout.print(table)
+    from ..render.fit import print_tables
+
+    try:
+        print_tables(consoles.stdout, tables(report))
+    except SystemExit:
+        if consoles.stdout.quiet:  # rich's answer to a closed stdout: quiet, then exit 1; ours is a quiet 0
+            raise BrokenPipeError from None
+        raise
 
 
-def exit_on_failed_specs(report: dict) -> None:
-    """Exit with :data:`EXIT_SPECS_FAILED` when the reported design fails a step (e) specification."""
+def report_failed_specs(report: dict, check: bool) -> None:
+    """Name the step (e) specifications the reported design fails on stderr; with ``check`` exit with
+    :data:`EXIT_SPECS_FAILED` then (without, the command evaluated what it was asked to: exit 0)."""
     summary = report.get("specs_summary") or {}
     if summary.get("failed"):
-        consoles.stderr.print(f"the design fails its specifications: {', '.join(summary['failed'])} "
-                     f"(exit code {EXIT_SPECS_FAILED})", soft_wrap=True, highlight=False)
-        raise typer.Exit(EXIT_SPECS_FAILED)
+        say(f"{'error' if check else 'note'}: the design fails its specifications: {', '.join(summary['failed'])}"
+            + (f" (exit code {EXIT_SPECS_FAILED}, --check)" if check else " (--check makes this exit code 3)"))
+        if check:
+            raise typer.Exit(EXIT_SPECS_FAILED)
 
 
-@app.command()
+def parse_pose(text: str) -> tuple[float, ...]:
+    """``"x=0.1,rz=0.2"`` -> the six pose coordinates (x, y, z, rx, ry, rz), omitted ones 0."""
+    from ..model.workspace import AXES
+    from ..studies.pose import PoseInputError
+
+    values = dict.fromkeys(AXES, 0.0)
+    seen = set()
+    for item in text.split(","):
+        key, sep, value = (part.strip() for part in item.partition("="))
+        if not sep or key not in AXES:
+            raise PoseInputError(f"--pose {text}: expected KEY=VALUE pairs with keys {', '.join(AXES)} "
+                                 "(m, rad), for example --pose x=0.1,rz=0.2")
+        if key in seen:
+            raise PoseInputError(f"--pose {text}: {key} given twice; give each coordinate once")
+        seen.add(key)
+        try:
+            number = float(value)
+        except ValueError:
+            number = float("nan")
+        if not math.isfinite(number):
+            raise PoseInputError(f"--pose {text}: {key}={value} is not a finite number")
+        values[key] = number
+    return tuple(values.values())
+
+
+@command(short_help='Everything about one design: theta, modes, D, damped modes, the step (e) specifications.')
 @user_errors
 def evaluate(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     normalization: Normalization = typer.Option(
         Normalization.stiffness, "--normalization",
-        help="Mode normalisation for D: stiffness (the paper's eq. 14, default) or mass (symmetric D)."),
+        help="Mode normalisation for D: stiffness (the paper's eq. 14) or mass (symmetric D)."),
+    check: bool = typer.Option(
+        False, "--check", help="Exit with code 3 when the design fails a step (e) specification (for scripts)."),
+    pose: Optional[str] = typer.Option(
+        None, "--pose", metavar="x=X,rz=RZ",
+        help="Evaluate at a moved pose: keys x, y, z (m, COG displacement) and rx, ry, rz (rad, rotation "
+             "vector), omitted ones 0, e.g. --pose x=0.1,rz=0.2. Outside the stroke/joint limits is an error."),
     as_json: bool = JsonOption,
     out: Optional[Path] = OutOption,
 ):
     """Everything about one design: resolved geometry, theta and delta, each joint part's theta,
-    the modes and the modal damping matrix D, and the step (e) specifications (exit code 3 when one
-    fails).
+    the modes and the modal damping matrix D, and the step (e) specifications. A failing
+    specification is reported (and named on stderr); the exit code is 0 unless --check is given.
+    With --pose, theta, delta, the matrices and the modes at that pose (the model at a moved pose:
+    README).
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
-    from ..reports.evaluate import evaluate_config
+    from ..reports.evaluate import evaluate_config, near_singular_warning
     from ..render.tables import evaluate_tables
 
-    config_file = open_config(config)
+    config_file = open_config(chosen_config(config_argument, config_option))
     cfg = load_config(config_file, set_)
-    report = evaluate_config(cfg, normalization.value)
+    report = evaluate_config(cfg, normalization.value, None if pose is None else parse_pose(pose))
+    if report.get("pose_warning"):
+        say(f"warning: {report['pose_warning']}")
+    warning = near_singular_warning(report)
+    if warning:
+        say(warning)
     if out is not None:
         with run_folder(out, config_file, "", "evaluate.json") as run:
             path = run.final("evaluate.json")
@@ -228,14 +368,17 @@ def evaluate(
         if not as_json:
             say_run(run, f"wrote {path}")
     emit(report, as_json, evaluate_tables)
-    exit_on_failed_specs(report)
+    report_failed_specs(report, check)
 
 
-@app.command()
+@command(short_help='Write a commented starter config.')
 @user_errors
 def init(
-    name: str = typer.Argument(..., help="Name of the new design; the file is NAME.yaml unless NAME ends in .yaml."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder to write the file into (default: here)."),
+    name: str = typer.Argument(..., metavar="NAME", show_default=False,
+                               help="Name of the new design; the file is NAME.yaml unless NAME ends in .yaml "
+                                    "(a NAME with folders, rigs/second, writes into them)."),
+    out: Optional[Path] = typer.Option(None, "--out", metavar="DIR",
+                                       help="Folder to write the file into (default: here)."),
 ):
     """Write a commented starter config (the paper's Case A with every key explained).
 
@@ -244,9 +387,13 @@ def init(
     from ..config.load import starter_config_text
     from ..render.output import write_text
 
+    base = "" if name.endswith(("/", os.sep)) else Path(name).name
+    stem = base.removesuffix(".yaml") if base.endswith(".yaml") else base.removesuffix(".yml")
+    if not stem.strip() or stem in (".", ".."):
+        raise ConfigError(f"NAME {name!r}: give the new design a file name, e.g. sspm init my_rig")
     filename = name if name.endswith((".yaml", ".yml")) else f"{name}.yaml"
-    folder = prepare_folder(out) if out is not None else Path(".")
-    path = folder / Path(filename).name
+    path = (out if out is not None else Path(".")) / filename
+    prepare_folder(path.parent)
     try:
         if path.exists():
             raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
@@ -259,7 +406,7 @@ def init(
     say(f"wrote {path}")
 
 
-@app.command()
+@command(short_help='List the bundled configs.')
 @user_errors
 def configs(as_json: bool = JsonOption):
     """List the bundled configs (usable by bare name from any folder).
@@ -272,7 +419,8 @@ def configs(as_json: bool = JsonOption):
     emit({"configs": bundled_config_summaries()}, as_json, lambda report: [configs_table(report)])
 
 
-@app.command()
+@command(short_help='Print the JSON Schema of a config.')
+@user_errors
 def schema():
     """Print the JSON Schema of a config, for editors' YAML support.
 
@@ -288,7 +436,7 @@ class WeightDistribution(str, Enum):
     loguniform = "loguniform"
 
 
-@app.command()
+@command(short_help='How robust the decoupling is to unknown joint damping and build tolerances (Fig. 9).')
 @user_errors
 def tolerance(
     config_argument: Optional[str] = ConfigArgument,
@@ -300,7 +448,7 @@ def tolerance(
     seed: int = typer.Option(0, "--seed", metavar="S", help="Random seed; the same seed gives the same samples."),
     weights: WeightDistribution = typer.Option(
         WeightDistribution.uniform, "--weights",
-        help="How each free joint weight is drawn: uniform (default) or loguniform on --weight-range."),
+        help="How each free joint weight is drawn: uniform or loguniform on --weight-range."),
     weight_range: Optional[str] = typer.Option(
         None, "--weight-range", metavar="LO:HI",
         help="Range of the random weights. Default 0:1 (uniform), 0.01:1 (loguniform, needs LO > 0). theta does "
@@ -356,15 +504,16 @@ def tolerance(
     emit(report, as_json, tolerance_tables)
 
 
-@app.command()
+@command(short_help='The free response in modal coordinates: what theta does to cross-talk.')
 @user_errors
 def simulate(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     mode: str = typer.Option(
         "2", "--mode", metavar="K",
         help="The excited mode: 1..6 in the paper's order (1 yaw, 2 y-rx 1, 3 y-rx 2, 4 heave, 5 x-ry 1, "
-             "6 x-ry 2) or its label. Default: 2."),
+             "6 x-ry 2) or its label."),
     duration: Optional[float] = typer.Option(
         None, "--duration", metavar="T", help="Simulated time in s. Default: 20 periods of the excited mode."),
     compare: Optional[str] = typer.Option(
@@ -376,7 +525,7 @@ def simulate(
     out: Optional[Path] = out_option("simulate/"),
 ):
     """Free response of M x'' + B x' + K x = 0 from a unit displacement in one modal coordinate
-    (exact matrix exponential): all six modal coordinates against time and the cross-talk ratio.
+    (exact, from one eigendecomposition of the state matrix): all six modal coordinates against time and the cross-talk ratio.
     Needs legs.stiffness. Writes simulate.png, response.csv and simulate.json.
 
     Example: sspm simulate case_a --mode 2 --compare case_a --compare-set geometry.alpha=0
@@ -385,6 +534,7 @@ def simulate(
     from ..render.simulate_files import SIMULATE_SUMMARY, write_simulate_files
     from ..render.tables import simulate_table
 
+    config = chosen_config(config_argument, config_option)
     column = parse_mode(mode)
     config_file = open_config(config)
     configs, others = [load_config(config_file, set_)], ()
@@ -406,12 +556,13 @@ class ExportFormat(str, Enum):
     npz = "npz"
 
 
-@app.command()
+@command(short_help='The matrices a modal-space controller needs.')
 @user_errors
 def export(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
-    format_: ExportFormat = typer.Option(ExportFormat.json, "--format", help="json (default), csv or npz."),
+    format_: ExportFormat = typer.Option(ExportFormat.json, "--format", help="The file format: json, csv or npz."),
     as_json: bool = JsonOption,
     out: Optional[Path] = out_option("export/"),
 ):
@@ -425,7 +576,7 @@ def export(
     from ..studies.controller import config_controller_matrices, export_report
     from ..render.tables import export_table
 
-    config_file = open_config(config)
+    config_file = open_config(chosen_config(config_argument, config_option))
     header, matrices = config_controller_matrices(load_config(config_file, set_))
     with run_folder(out, config_file, "export", EXPORT_SUMMARY[format_.value], owned=EXPORT_FILES) as folder:
         paths = write_controller_files(folder, format_.value, header, matrices)
@@ -440,7 +591,7 @@ _MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if
                                 for p in MAP_PARAMETERS.values())
 
 
-@app.command("map")
+@command("map", short_help='theta over two design parameters (Figs. 3-7): refined optimum, acceptable region.')
 @user_errors
 def map_(
     config_argument: Optional[str] = ConfigArgument,
@@ -453,7 +604,7 @@ def map_(
     range_: List[str] = typer.Option(
         [], "--range", metavar="P=LO:HI", help="Override a parameter's range, e.g. --range h=-0.5:0.5 (repeatable)."),
     resolution: str = typer.Option(
-        "201", "--resolution", metavar="N|N1xN2", help="Grid points per axis: N for both, or N1xN2. Default: 201."),
+        "201", "--resolution", metavar="N|N1xN2", help="Grid points per axis: N for both, or N1xN2."),
     threshold: float = typer.Option(
         10.0, "--threshold", metavar="DEG", help="The acceptable coupling angle: theta <= DEG (the paper's 10 deg)."),
     parts: bool = typer.Option(
@@ -465,12 +616,14 @@ def map_(
     """theta over a grid of two design parameters (the paper's Figs. 3-7), every other parameter the
     config's: a heatmap with the acceptable region (theta <= --threshold), the config's design (white)
     and the refined optimum (red), the grid as CSV/NPZ, and a summary. On an (alpha, beta) map theta
-    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*.
+    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*. Pose coordinates
+    (x, y, z, rx, ry, rz: any two, or one with a design parameter) map theta over the workspace on the
+    model at a moved pose, masked outside the stroke/joint limits; the summary gives the largest theta.
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from ..studies.maps import (MapInputError, check_params, check_points, coupling_map, map_report, parse_range,
-                                parse_resolution, refine_map, resolve_ranges)
+    from ..studies.maps import (MapInputError, check_params, check_parts, check_points, coupling_map, map_report,
+                                parse_range, parse_resolution, refine_map, resolve_ranges)
     from ..render.map_files import MAP_SUMMARY, write_map_files
     from ..render.tables import map_tables
 
@@ -487,10 +640,12 @@ def map_(
         ranges[name] = (low, high)
     resolve_ranges(cfg, names, ranges)
     shape = check_points(parse_resolution(resolution, 2), parts)
+    check_parts(names, parts)
     if not 0 < threshold < 90:
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
     folder = run_folder(out, config_file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
 
+    prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
     total = shape[0] * shape[1]
     announce = total > 1_000_000 and not consoles.stderr.quiet
     if announce and not consoles.stderr.is_terminal:  # no live bar into a file or pipe: one line instead
@@ -514,10 +669,11 @@ def map_(
     emit(report, as_json, map_tables)
 
 
-@app.command()
+@command(short_help="The paper's design procedure (a)-(e): from a given machine and payload to a better one.")
 @user_errors
 def optimize(
-    config: Optional[str] = ConfigArgument,
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
     set_: List[str] = SetOption,
     as_json: bool = JsonOption,
     out: Optional[Path] = out_option(""),
@@ -538,7 +694,7 @@ def optimize(
     from ..reports.evaluate import evaluate_config
     from ..render.tables import optimize_tables
 
-    config_file = open_config(config)
+    config_file = open_config(chosen_config(config_argument, config_option))
     cfg = load_config(config_file, set_)
     raw = apply_overrides(config_file.raw, set_)  # the data the optimised config is a copy of
     folder = run_folder(out, config_file, "optimize", OPTIMIZE_SUMMARY)
@@ -555,6 +711,145 @@ def optimize(
     emit(report, as_json, optimize_tables)
     if not run.specs_ok:
         raise typer.Exit(EXIT_SPECS_FAILED)
+
+
+def _sweep_count(text: str, option: str) -> int:
+    """A whole number from ``1000``, ``1_000`` or ``1e3``."""
+    try:
+        value = float(text.replace("_", ""))
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value == int(value)):
+        raise ConfigError(f"{option} {text}: expected a whole number, for example 1000 or 1e4")
+    return int(value)
+
+
+def _sweep_key(text: str, sobol: bool):
+    """``--param KEY=LO:HI:N`` (a grid) or ``KEY=LO:HI`` (with --samples) -> a SweepKey."""
+    from ..studies.sweep import SweepKey
+
+    key, sep, span = text.partition("=")
+    parts = span.split(":")
+    example = "--param geometry.n=0.3:1" if sobol else "--param geometry.n=0.3:1:31"
+    form = "KEY=LO:HI (with --samples)" if sobol else "KEY=LO:HI:N"
+    try:
+        if not sep or not key.strip() or len(parts) != (2 if sobol else 3):
+            raise ValueError
+        low, high = float(parts[0]), float(parts[1])
+        count = None if sobol else _sweep_count(parts[2], f"--param {key.strip()}=...:")
+    except ValueError:
+        raise ConfigError(f"--param {text}: expected {form}, for example {example}") from None
+    return SweepKey(key.strip(), low, high, count)
+
+
+@command(short_help="theta and the step (e) specs over many design keys at once, on Dask: a Parquet dataset and Pareto fronts.")
+@user_errors
+def sweep(
+    config_argument: Optional[str] = ConfigArgument,
+    config_option: Optional[str] = ConfigOption,
+    set_: List[str] = SetOption,
+    param: List[str] = typer.Option(
+        [], "--param", metavar="KEY=LO:HI[:N]",
+        help="A numeric config key and its range (repeatable): KEY=LO:HI:N for a grid of N points, KEY=LO:HI "
+             "with --samples. Any numeric key: geometry.n, geometry.h, geometry.alpha, payload.mass, "
+             "payload.inertia.0 (Ixx), damping.weights.1 (w2: list entries count from 0), struts, limits.stroke, ..."),
+    samples: Optional[str] = typer.Option(
+        None, "--samples", metavar="N", help="A scrambled Sobol design of N points instead of a grid (a power of 2 "
+                                             "keeps Sobol's balance)."),
+    seed: int = typer.Option(0, "--seed", metavar="S", help="Seed of the Sobol design."),
+    specs: bool = typer.Option(False, "--specs", help="Also every step (e) quantity and its margin; feasible then "
+                                                      "means meeting every spec of the config."),
+    pareto: Optional[str] = typer.Option(
+        None, "--pareto", metavar="OBJ,OBJ[,...]",
+        help="Objectives of the Pareto front among the feasible designs, e.g. theta,workspace_volume. theta and "
+             "delta are minimised, a spec's quantity maximised (at least) or minimised (at most); OBJ:min or "
+             "OBJ:max to choose (swept keys, manipulability)."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", metavar="ADDRESS",
+        help="Run on an existing Dask cluster (e.g. tcp://host:8786 of `dask scheduler`); default: a local "
+             "cluster on this machine."),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", metavar="N", help="Workers of the local cluster (default: the machine's cores); 0: in "
+                                             "this process, without a cluster."),
+    chunk_size: Optional[str] = typer.Option(
+        None, "--chunk-size", metavar="N",
+        help="Designs per chunk (default 4096, with --specs 64; memory per worker grows with it: about 4 MB a "
+             "design with --specs)."),
+    yes: bool = typer.Option(False, "--yes", help="Run a sweep of more than 1_000_000 designs."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = out_option("sweep/"),
+):
+    """Sweep many config keys at once: every design a full config (validated; invalid ones are rows with
+    feasible = false and the reason), evaluated in chunks on Dask (a local cluster, or --scheduler).
+    Writes a Parquet dataset (one row per design), the Pareto designs as CSV and PNG, and sweep.json.
+    Re-running the same command into the same --out resumes: finished chunks are kept and skipped.
+
+    Example: sspm sweep case_a --param geometry.n=0.3:1:31 --param geometry.h=-0.6:0.2:21 --specs --pareto theta,workspace_volume
+    """
+    from ..studies.sweep import CONFIRM_DESIGNS, SweepError, objective, plan_sweep
+    from ..studies.sweep_dask import dask_client, require_sweep_extra
+    from ..render.sweep_files import SweepFolder, sweep_into
+    from ..render.tables import sweep_tables
+
+    require_sweep_extra()
+    config = chosen_config(config_argument, config_option)
+    if not param:
+        raise ConfigError("--param: give at least one key to sweep, for example --param geometry.n=0.3:1:31")
+    count = None if samples is None else _sweep_count(samples, "--samples")
+    keys = [_sweep_key(text, count is not None) for text in param]
+    config_file = open_config(config)
+    cfg = load_config(config_file, set_)
+    size = None if chunk_size is None else _sweep_count(chunk_size, "--chunk-size")
+    plan = plan_sweep(cfg, keys, samples=count, seed=seed, chunk_size=size, specs=specs)
+    objectives = []
+    for text in (pareto.split(",") if pareto else []):
+        name, _, sense = text.strip().partition(":")
+        objectives.append(objective(plan, name, sense or None))
+    if pareto is not None and len(objectives) < 2:
+        raise SweepError(f"--pareto {pareto}: give two or more objectives separated by commas, e.g. theta,delta")
+    if plan.designs > CONFIRM_DESIGNS and not yes:
+        raise SweepError(f"{plan.designs:,} designs is more than {CONFIRM_DESIGNS:,}".replace(",", "_")
+                         + f" ({plan.chunks:,} chunks): add --yes to run it")
+    if workers is not None and scheduler is not None:
+        raise ConfigError(f"--workers {workers}: sizes the local cluster; with --scheduler the cluster's own "
+                          f"workers run the chunks, so leave --workers out")
+    if workers is not None and workers < 0:
+        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
+    # checked, not yet created: nothing is written before the cluster is reached
+    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config_file.stem / "sweep", plan)
+    folder = store.folder
+    # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
+    local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
+
+    def execute(client, progress):
+        return sweep_into(folder, plan, objectives, client=client, progress=progress, name=cfg.display_name)
+
+    def with_progress(client):
+        say(f"sweep {cfg.display_name}: {plan.designs:,} designs in {plan.chunks:,} chunks into {folder}")
+        if consoles.stderr.quiet or not consoles.stderr.is_terminal:
+            return execute(client, None)
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        with Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("chunks"),
+                      TimeRemainingColumn(), console=consoles.stderr, transient=True) as bar:
+            task = bar.add_task("sweep", total=None)
+            return execute(client, lambda done, total: bar.update(task, completed=done, total=total))
+
+    try:
+        if local:
+            report, _ = with_progress(None)
+        else:
+            with dask_client(scheduler, workers) as client:
+                report, _ = with_progress(client)
+    except KeyboardInterrupt:
+        done = plan.chunks - len(SweepFolder(folder, plan).pending())
+        consoles.errors.print(f"interrupted: {done:,} of {plan.chunks:,} chunks are stored in {folder}; run the same "
+                     f"command again to resume", highlight=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    say(f"{report['chunks_run']:,} chunks run, {report['chunks_skipped']:,} already done; "
+        f"{report['feasible']:,} of {report['designs']:,} designs feasible; wrote {len(report['files'])} files into "
+        f"{folder}")
+    emit(report, as_json, sweep_tables)
 
 
 def main(argv: Optional[List[str]] = None) -> int:

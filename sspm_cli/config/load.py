@@ -259,8 +259,18 @@ def override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[
     return [parse_override(item) for item in overrides]
 
 
+def _list_index(items: list, part: str, key: str, name: str) -> int:
+    """``part`` as an index into the list ``items`` (0-based: ``payload.inertia.0`` is Ixx)."""
+    if not (part.isdigit() and int(part) < len(items)):
+        raise OverrideError(key, f"{name} is a list of {len(items)}; give an index 0 to {len(items) - 1}, "
+                                 f"got {part!r}")
+    return int(part)
+
+
 def apply_overrides(raw: dict, overrides: Mapping[str, Any] | Iterable[str] | None) -> dict:
-    """A copy of raw config data with ``overrides`` set (key paths such as ``geometry.h``).
+    """A copy of raw config data with ``overrides`` set (key paths such as ``geometry.h``); a list
+    entry is ``key.path.INDEX`` (0-based, e.g. ``payload.inertia.0`` for Ixx, ``damping.weights.4``
+    for w5).
 
     Setting one of ``r_a``/``n`` removes the other; setting ``H`` (``L``) removes ``L`` (``H``) and,
     unless ``geometry.constraint`` is also set, makes the constraint ``fixed_H`` (``fixed_L``).
@@ -272,15 +282,21 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any] | Iterable[str] | No
         if not path:
             raise OverrideError(key, "empty key; for example geometry.h=-0.2")
         node = raw
-        for part in path[:-1]:
-            child = node.get(part) if isinstance(node, dict) else None
-            if child is None:
-                child = {}
-                node[part] = child
-            if not isinstance(child, dict):
+        for depth, part in enumerate(path[:-1]):
+            if isinstance(node, list):
+                child = node[_list_index(node, part, key, path[depth - 1])]
+            else:
+                child = node.get(part)
+                if child is None:
+                    child = {}
+                    node[part] = child
+            if not isinstance(child, (dict, list)):
                 raise OverrideError(key, f"{part} is not a section")
             node = child
-        node[path[-1]] = copy.deepcopy(value)
+        if isinstance(node, list):
+            node[_list_index(node, path[-1], key, path[-2])] = copy.deepcopy(value)
+        else:
+            node[path[-1]] = copy.deepcopy(value)
         for other in _ALTERNATIVES.get(path, []):
             raw.get(other[0], {}).pop(other[1], None)
         keys_set.append(path)
@@ -340,17 +356,29 @@ def _describe(error: dict, source: str) -> str:
         return f"{source}: {inner.key}: {inner.message}"
     message = error["msg"]
     got = error.get("input")
-    shown = "" if isinstance(got, dict) else f", got {shorten(repr(got))}"
+    shown = "" if isinstance(got, dict) else " (it is empty)" if got is None else f", got {shorten(repr(got))}"
     if kind == "value_error":
         message, shown = message.removeprefix("Value error, "), ""
+    elif kind in ("model_type", "model_attributes_type", "dict_type"):
+        message = f"must be a mapping of keys ({', '.join(_allowed_keys(Config, loc + ('',)))})"
+    # pydantic's phrasing ("Input should be ...", "List should have ... after validation") in the
+    # words of the other messages
+    message = (message.replace("Input should be", "must be").replace("List should have", "must have")
+               .replace(" after validation", ""))
     return f"{source}: {key}: {message}{shown}"
+
+
+def _kind_of(value: Any) -> str:
+    """What a YAML value is, for a message: "a list", "a string", ..."""
+    names = {list: "a list", str: "a string", int: "a number", float: "a number", bool: "true or false"}
+    return names.get(type(value), type(value).__name__)
 
 
 def validate_config(raw: Any, source: str) -> Config:
     """Validate raw YAML data; the first problem becomes a one-line :class:`ConfigError`."""
     if not isinstance(raw, dict):
-        raise ConfigError(f"{source}: a config is a YAML mapping of keys (name, limb, struts, geometry, "
-                          f"payload, damping, legs, tolerance), got {type(raw).__name__}")
+        problem = "the file is empty" if raw is None else f"it holds {_kind_of(raw)}"
+        raise ConfigError(f"{source}: {problem}; a config is a YAML mapping of keys ({', '.join(Config.model_fields)})")
     try:
         return Config.model_validate(raw)
     except ValidationError as exc:

@@ -1,10 +1,13 @@
-"""Resolving a validated config into model inputs: the :class:`~sspm_cli.model.design.Design`."""
+"""Resolving a validated config into model inputs: the :class:`~sspm_cli.model.design.Design`, its
+motion limits and its step (e) specifications."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..model.design import Design, make_design
+from ..model.specs import SpecEvaluation, evaluate_specs
+from ..model.workspace import MotionLimits, motion_limits
 from .schema import Config
 
 
@@ -33,4 +36,20 @@ def design_from_config(config: Config, **values) -> Design:
                        mass=values.get("mass", config.payload.mass), Ixx=values.get("Ixx", ixx),
                        Iyy=values.get("Iyy", iyy), Izz=values.get("Izz", izz),
                        weights=np.asarray(values.get("weights", config.effective_weights())),
-                       constraint=g.constraint, **{held: held_value})
+                       constraint=g.constraint, limb=config.limb, **{held: held_value})
+
+
+def config_limits(config: Config, design: Design) -> MotionLimits | None:
+    """The config's stroke and joint limits for ``design`` (``None`` without a stroke)."""
+    limits = config.limits
+    if limits.stroke is None:
+        return None
+    return motion_limits(design, limits.stroke, limits.joint_angle)
+
+
+def config_specs(config: Config, design: Design | None = None) -> SpecEvaluation:
+    """Every step (e) quantity of a config's design (or of ``design``, a batch) against its ``specs``."""
+    design = design_from_config(config) if design is None else design
+    return evaluate_specs(design, config_limits(config, design), config.specs.required(),
+                          strut_diameter=config.limits.strut_diameter,
+                          characteristic_length=config.limits.characteristic_length, coupling=True)

@@ -46,7 +46,9 @@ class Marker:
 
 def _save(figure, path) -> None:
     with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=DPI, format="png")
+        # zlib level 1 instead of PIL's 6: the same pixels in a somewhat larger file, written in a
+        # fraction of the time (the encoder is most of a big map's file writing)
+        figure.savefig(temporary, dpi=DPI, format="png", pil_kwargs={"compress_level": 1})
     plt.close(figure)
 
 
@@ -55,6 +57,8 @@ def _degrees(value: float) -> str:
         return "masked"
     if value == 0:
         return "0°"
+    if abs(value) < 1e-9:  # round-off of an exact zero (theta vanishes there): digits would mislead
+        return "≈ 0°"
     return f"{value:.4g}°" if abs(value) >= 1e-3 else f"{value:.2e}°"
 
 
@@ -85,16 +89,22 @@ def _heat(ax, x, y, theta, norm, threshold_deg, mask):
     """One heatmap panel: theta (len(x), len(y)) as colour, masked cells grey and hatched, and the
     threshold contour drawn white over black so it reads on any colour."""
     cmap = plt.get_cmap(CMAP).with_extremes(bad=MASK_COLOR)
-    image = ax.imshow(np.ma.masked_invalid(theta.T), origin="lower", extent=_extent(x, y), aspect="auto",
-                      interpolation="nearest", cmap=cmap, norm=norm)
+    # colour each cell once, here (a lookup of the square-root scale), and hand the picture over as
+    # RGBA: the same pixels as imshow of the data with ``norm`` and nearest interpolation, without
+    # its masked-array pipeline (a million-point map draws in a fraction of the time)
+    finite = np.isfinite(theta)
+    rgba = cmap(norm(np.where(finite, theta, 0.0)).filled(0.0), bytes=True)
+    rgba[~finite] = np.array(colors.to_rgba(MASK_COLOR, 1.0)) * 255
+    ax.imshow(rgba.transpose(1, 0, 2), origin="lower", extent=_extent(x, y), aspect="auto", interpolation="nearest")
+    image = matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap)
     X, Y = np.meshgrid(x, y, indexing="ij")
     if mask.any():
         ax.contourf(X, Y, mask.astype(float), levels=[0.5, 1.5], colors="none", hatches=["////"])
-    finite = np.isfinite(theta)
     if finite.any() and np.nanmin(theta) < threshold_deg < np.nanmax(theta):
         filled = np.where(finite, theta, np.nanmax(theta) + 1.0)  # no contour along the mask's edge
-        ax.contour(X, Y, filled, levels=[threshold_deg], colors="black", linewidths=3.0)
-        ax.contour(X, Y, filled, levels=[threshold_deg], colors="white", linewidths=1.4)
+        # one contour, white on a black stroke (the legend's line), so it reads on any colour
+        contour = ax.contour(X, Y, filled, levels=[threshold_deg], colors="white", linewidths=1.4)
+        contour.set_path_effects([patheffects.withStroke(linewidth=3.0, foreground="black")])
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(y[0], y[-1])
     return image
@@ -105,9 +115,9 @@ def _mark(ax, marker: Marker, style: str, x_range, y_range, fontsize=9, away_fro
     already labelled marker near this one) the label goes to the other vertical side so the two
     labels do not overlap."""
     if style == "config":
-        ax.plot(marker.x, marker.y, "o", ms=10, mfc="white", mec="black", mew=1.6, zorder=6)
-    else:
-        ax.plot(marker.x, marker.y, "*", ms=17, mfc="#e41a1c", mec="white", mew=1.2, zorder=7)
+        ax.plot(marker.x, marker.y, "o", ms=10, mfc="white", mec="black", mew=1.6, zorder=6, clip_on=False)
+    else:  # not clipped: a marker on the edge of the map shows whole
+        ax.plot(marker.x, marker.y, "*", ms=17, mfc="#e41a1c", mec="white", mew=1.2, zorder=7, clip_on=False)
     right = marker.x > (x_range[0] + x_range[1]) / 2
     top = marker.y > (y_range[0] + y_range[1]) / 2
     if away_from is not None and _close(marker, away_from, x_range, y_range):
@@ -210,8 +220,8 @@ def parts_figure(path, x, y, panels: list[dict], *, xlabel: str, ylabel: str, ti
     bar = figure.colorbar(image, ax=axes, shrink=0.9, pad=0.01)
     _label_bar(bar, norm, threshold_deg)
     figure.suptitle(title, fontsize=12)
-    handles = _legend_handles(threshold_deg, int(mask.sum()), mask_label, None,
-                              panels[0].get("config"), panels[-1].get("optimum"))
+    drawn = [marker if _inside(marker, x, y) else None for marker in (panels[0].get("config"), panels[-1].get("optimum"))]
+    handles = _legend_handles(threshold_deg, int(mask.sum()), mask_label, None, *drawn)
     figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=9, frameon=False)
     _save(figure, path)
 

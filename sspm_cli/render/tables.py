@@ -39,8 +39,10 @@ def coupling_table(report: dict) -> Table:
     table.add_column("value", justify="right")
     table.add_row("theta (eq. 17)", f"{report['theta_deg']:.4f} deg")
     table.add_row("delta (eq. 4)", f"{report['delta']:.6f}")
-    for key, value in report["theta_parts_deg"].items():
+    for key, value in (report["theta_parts_deg"] or {}).items():
         table.add_row(f"theta, {key} alone ({PART_NAMES[key]})", f"{value:.4f} deg")
+    if report.get("pose"):
+        table.title += " at the pose " + ", ".join(f"{k} = {v:g}" for k, v in report["pose"].items() if v)
     return table
 
 
@@ -67,8 +69,9 @@ def matrix_table(title: str, matrix, rows=MODE_LABELS, columns=MODE_LABELS) -> T
 
 
 def evaluate_tables(report: dict) -> list[Table]:
+    labels = [row["label"] for row in report["modes"]]  # at a pose: mode 1..6, ascending
     return [design_table(report), coupling_table(report), mode_table(report),
-            matrix_table("Modal damping matrix D (eq. 16)", report["D"])] + (
+            matrix_table("Modal damping matrix D (eq. 16)", report["D"], labels, labels)] + (
         [damped_mode_table(report)] if report.get("damped_modes") else []) + (
         [specs_table(report)] if report.get("specs") else [])
 
@@ -95,7 +98,17 @@ def _tolerance_designs(report: dict) -> list[dict]:
 
 
 def _percent(value) -> str:
-    return "-" if value is None else f"{100 * value:.4g} %"
+    return "-" if value is None else f"{_share(value)} %"
+
+
+def _share(fraction: float) -> str:
+    """A fraction in percent to 4 significant digits, with more where rounding would print 0 or 100
+    for a share that is not exactly that (0.99998 is 99.998 %, not 100 %)."""
+    for digits in range(4, 12):
+        text = f"{100 * fraction:.{digits}g}"
+        if (float(text) != 100 or fraction == 1) and (float(text) != 0 or fraction == 0):
+            return text
+    return text
 
 
 def tolerance_setup_table(report: dict) -> Table:
@@ -198,8 +211,10 @@ def simulate_table(report: dict) -> Table:
     table = Table(title=f"Free response from mode {report['mode']} ({report['excited_mode']}), "
                         f"{report['duration_s']:.4g} s, {report['samples']} samples", title_justify="left")
     table.add_column("")
-    for design in report["designs"]:
-        table.add_column(literal(design["name"]), justify="right")
+    from .simulate_files import design_labels
+
+    for label in design_labels(report):  # a compared design of the same name: "(compare)"
+        table.add_column(literal(label), justify="right")
     designs = report["designs"]
     table.add_row("theta", *(f"{d['theta_deg']:.4f} deg" for d in designs))
     table.add_row("cross-talk ratio", *(f"{d['cross_talk']:.4g}" for d in designs))
@@ -283,6 +298,18 @@ def _map_theta(value) -> str:
     return f"{value:.6g} deg" if value >= 1e-4 or value == 0 else f"{value:.3e} deg"
 
 
+def _edge_warning(best: dict) -> str:
+    """What an optimum on the edge of its map means (empty when it is inside)."""
+    edges = best.get("at_edge") or []
+    if not edges:
+        return ""
+    if edges == ["alpha_plus_beta"]:
+        return "; ON THE EDGE: alpha + beta = s* is where the ranges end; widen --range alpha or beta to look beyond"
+    names = " and ".join(edges)
+    return (f"; ON THE EDGE of the {names} range: the best inside the map, not a minimum; widen "
+            + ", ".join(f"--range {name}" for name in edges) + " to look beyond")
+
+
 def map_summary_table(report: dict) -> Table:
     """The parameters and grid, the white point, the best grid point, the refined optimum and the
     acceptable region of a coupling map."""
@@ -309,7 +336,10 @@ def map_summary_table(report: dict) -> Table:
                   f"theta = {_map_theta(grid['theta_deg'])}")
     best = report["best"]
     table.add_row("refined optimum (red)", "-" if best is None else f"{_map_point(report, best)}: "
-                  f"theta = {_map_theta(best['theta_deg'])}")
+                  f"theta = {_map_theta(best['theta_deg'])}" + _edge_warning(best))
+    if report.get("largest"):
+        table.add_row("largest theta (poses)", f"{_map_point(report, report['largest'])}: "
+                      f"theta = {_map_theta(report['largest']['theta_deg'])}")
     line = report["alpha_plus_beta_line"]
     if line:
         table.add_row("optimal line", f"alpha + beta = {line['alpha_plus_beta']:.8g} rad, from (alpha, beta) = "
@@ -319,8 +349,8 @@ def map_summary_table(report: dict) -> Table:
     threshold = report["threshold_deg"]
     valid = report["acceptable_fraction_of_valid"]
     table.add_row(f"acceptable (theta <= {threshold:g} deg)",
-                  f"{100 * report['acceptable_fraction']:.4g} % of the map's points"
-                  + ("" if valid is None or not masked else f" ({100 * valid:.4g} % of the valid ones)"))
+                  f"{_share(report['acceptable_fraction'])} % of the map's points"
+                  + ("" if valid is None or not masked else f" ({_share(valid)} % of the valid ones)"))
     for name, extent in report["acceptable_extent"].items():
         table.add_row(f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]")
     if report["note"]:
@@ -370,7 +400,7 @@ def _optimize_step_table(title: str, rows) -> Table:
 
 def _acceptable_rows(step: dict) -> list:
     threshold = step["threshold_deg"]
-    rows = [(f"acceptable (theta <= {threshold:g} deg)", f"{100 * step['acceptable_fraction']:.4g} % of the map")]
+    rows = [(f"acceptable (theta <= {threshold:g} deg)", f"{_share(step['acceptable_fraction'])} % of the map")]
     for name, extent in step["acceptable_extent"].items():
         rows.append((f"  extent along {name}", "-" if extent is None else f"[{extent[0]:.6g}, {extent[1]:.6g}]"))
     return rows
@@ -516,3 +546,67 @@ def optimize_before_after_table(report: dict) -> Table:
 
 def optimize_tables(report: dict) -> list[Table]:
     return optimize_step_tables(report) + [optimize_before_after_table(report), map_files_table(report)]
+
+
+# ---------------------------------------------------------------------------------------------
+# sspm sweep
+
+def _sweep_value(value) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, (int, float)):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def sweep_summary_table(report: dict) -> Table:
+    """What was swept, what ran, and how many designs are valid and feasible."""
+    settings = report["settings"]
+    table = Table(title=f"{literal(report['name'])}: sweep of {report['designs']:,} designs ({settings['sampling']}"
+                        f"{', with specs' if settings['specs'] else ''})", title_justify="left")
+    table.add_column("")
+    table.add_column("value")
+    for key in settings["keys"]:
+        count = f", {key['count']} points" if key["count"] else ""
+        table.add_row(escape(key["key"]), f"[{key['low']:.6g}, {key['high']:.6g}]{count}")
+    if settings["samples"] is not None:
+        table.add_row("Sobol points", f"{settings['samples']:,} (seed {settings['seed']})")
+    table.add_row("chunks", f"{report['chunks']:,} of {settings['chunk_size']:,} designs: {report['chunks_run']:,} run, "
+                            f"{report['chunks_skipped']:,} already done")
+    table.add_row("ran on", f"{escape(report['executor'])}, {report['seconds']:.3g} s")
+    if report["complete"]:
+        table.add_row("valid designs", f"{report['valid']:,}")
+        table.add_row("feasible designs", f"{report['feasible']:,}")
+        for reason, count in list(report["not_feasible_by_reason"].items())[:5]:
+            table.add_row(f"  not feasible: {escape(reason)}", f"{count:,}")
+        best = report["best_theta"]
+        if best is not None:
+            keys = ", ".join(f"{k['key']} = {best[k['key']]:.6g}" for k in settings["keys"])
+            table.add_row("lowest theta (feasible)", f"{best['theta_deg']:.6g} deg at {escape(keys)}")
+    row = report["config_design"]
+    table.add_row("the config's design", f"theta = {_sweep_value(row['theta_deg'])} deg, feasible {row['feasible']}")
+    return table
+
+
+def sweep_pareto_table(report: dict, limit: int = 20) -> Table:
+    """The first ``limit`` Pareto designs: the swept keys and the objectives."""
+    objectives = report["settings"]["pareto"]
+    keys = [k["key"] for k in report["settings"]["keys"]]
+    shown = report["pareto"][:limit]
+    table = Table(title=f"Pareto front of {', '.join(o['name'] for o in objectives)}: {len(report['pareto'])} designs"
+                        + (f" (first {limit} shown)" if len(report["pareto"]) > limit else ""), title_justify="left")
+    columns = ["design"] + keys + [o["column"] for o in objectives if o["column"] not in keys]
+    for name in columns:
+        table.add_column(escape(name))
+    for row in shown:
+        table.add_row(*(_sweep_value(row[name]) for name in columns))
+    return table
+
+
+def sweep_tables(report: dict) -> list[Table]:
+    tables = [sweep_summary_table(report)]
+    if report["complete"] and report["settings"]["pareto"]:
+        tables.append(sweep_pareto_table(report))
+    if report.get("file_details"):
+        tables.append(map_files_table(report))
+    return tables

@@ -9,26 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..config.schema import Config
-from ..config.resolve import design_from_config
-from ..model.design import Design
-from ..model.specs import QUANTITIES, SpecEvaluation, evaluate_specs
-from ..model.workspace import MotionLimits, motion_limits
-
-
-def config_limits(config: Config, design: Design) -> MotionLimits | None:
-    """The config's stroke and joint limits for ``design`` (``None`` without a stroke)."""
-    limits = config.limits
-    if limits.stroke is None:
-        return None
-    return motion_limits(design, limits.stroke, limits.joint_angle)
-
-
-def config_specs(config: Config, design: Design | None = None) -> SpecEvaluation:
-    """Every step (e) quantity of a config's design (or of ``design``, a batch) against its ``specs``."""
-    design = design_from_config(config) if design is None else design
-    return evaluate_specs(design, config_limits(config, design), config.specs.required(),
-                          strut_diameter=config.limits.strut_diameter,
-                          characteristic_length=config.limits.characteristic_length)
+from ..config.resolve import config_specs
+from ..model.specs import QUANTITIES, SpecEvaluation
 
 
 def _number(value):
@@ -57,6 +39,8 @@ def specs_report(config: Config, evaluation: SpecEvaluation | None = None, index
             pose = e.poses[q.name][index] + 0.0  # + 0.0: no negative zeros in the output
             entry["pose"] = [float(x) for x in pose]
             entry["limited_by"] = e.describe(q.name, index)
+            if "mean_deg" in e.causes.get(q.name, {}):  # coupling over the workspace: its mean too
+                entry["mean"] = _number(e.causes[q.name]["mean_deg"][index])
         specs[q.name] = entry
     limits = e.limits
     workspace = {

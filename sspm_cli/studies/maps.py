@@ -28,6 +28,7 @@ from ..config.load import ConfigError
 from ..config.resolve import design_from_config
 from ..model.joints import PARTS
 from ..model.evaluate import evaluate
+from .pose import default_pose_range, pose_point_theta
 
 
 class MapInputError(ConfigError):
@@ -71,12 +72,23 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("Izz", r"$I_{zz}$", "kg m$^2$", "payload moment of inertia about z", "[0.5, 2] x config"),
 )}
 
+#: Pose coordinates a map can vary (theta on the model at a moved pose, :mod:`sspm_cli.studies.pose`):
+#: any two, or one with one design parameter.
+POSE_PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
+    *(Parameter(axis, f"${axis}$", "m", f"COG displacement along {axis} (pose)",
+                "+-1.1 x the excursion (limits), else +-0.2") for axis in ("x", "y", "z")),
+    *(Parameter(f"r{axis}", f"$r_{axis}$", "rad", f"rotation vector, {axis} component (pose)",
+                "+-1.1 x the excursion (limits), else +-0.3") for axis in ("x", "y", "z")),
+)}
+PARAMETERS |= POSE_PARAMETERS
+
 #: Why a grid point has no value, in order of precedence.
 MASK_DESCRIPTIONS = {
     "no_geometry": "strut shorter than its horizontal chord (no real H)",
     "vertical_strut": "vertical strut: U-joint axes undefined",
     "singular_K": "singular stiffness K",
     "not_rigid_body": "inertia violates the triangle inequality",
+    "outside_limits": "pose outside the stroke or joint-angle limits",
     "undefined": "theta undefined",
 }
 #: Mask codes: 0 is a valid point, code k is ``MASK_REASONS[k - 1]``.
@@ -103,7 +115,7 @@ def config_point(config: Config) -> dict[str, float]:
     values = {name: float(getattr(design, name)[0]) for name in
               ("h", "alpha", "beta", "r_a", "r_b", "H", "L", "mass", "Ixx", "Iyy", "Izz")}
     values["n"] = values["r_a"] / values["r_b"]
-    return values
+    return values | dict.fromkeys(POSE_PARAMETERS, 0.0)  # the config's design at its neutral pose
 
 
 def check_params(config: Config, params) -> tuple[str, ...]:
@@ -128,22 +140,40 @@ def check_params(config: Config, params) -> tuple[str, ...]:
     return params
 
 
+#: How far a default range reaches past the config's own value when it has to be widened to hold it,
+#: as a fraction of the value's distance from the range's middle.
+CONTAIN_MARGIN = 0.1
+
+
 def default_range(config: Config, name: str) -> tuple[float, float]:
-    """The default range of a parameter for this config (the paper's, where it has one)."""
+    """The default range of a parameter for this config (the paper's, where it has one), widened
+    where needed so that it always holds the config's own value (the white point is on its map)."""
+    if name in POSE_PARAMETERS:
+        return default_pose_range(config, name)
     point = config_point(config)
     angle_top = min(0.5, 0.99 * math.pi / config.p)
     if name == "n":
-        return 0.2, 1.0
-    if name == "r_a":
-        return 0.2 * point["r_b"], 1.0 * point["r_b"]
-    if name == "h":
-        half = abs(point["H"]) / 2
+        low, high = 0.2, 1.0
+    elif name == "r_a":
+        low, high = 0.2 * point["r_b"], 1.0 * point["r_b"]
+    elif name == "h":
+        half = max(abs(point["H"]) / 2, (1 + CONTAIN_MARGIN) * abs(point["h"]))  # symmetric about h = 0
         return -half, half
-    if name in ("alpha", "beta"):
-        return 0.0, angle_top
-    if name in ("r_b", "H", "L"):
-        return 0.5 * point[name], 1.5 * point[name]
-    return 0.5 * point[name], 2.0 * point[name]
+    elif name in ("alpha", "beta"):
+        low, high = 0.0, angle_top
+    elif name in ("r_b", "H", "L"):
+        low, high = 0.5 * point[name], 1.5 * point[name]
+    else:
+        low, high = 0.5 * point[name], 2.0 * point[name]
+    value = point[name]
+    middle = (low + high) / 2
+    if value > high:
+        high = value + CONTAIN_MARGIN * (value - middle)
+        if name in ("alpha", "beta"):  # stay below pi/p, where the joint pairs would overlap
+            high = min(high, max(value, 0.99 * math.pi / config.p))
+    elif value < low:
+        low = max(value - CONTAIN_MARGIN * (middle - value), value / 2)  # n, r_a stay > 0
+    return low, high
 
 
 def check_range(config: Config, name: str, low: float, high: float) -> tuple[float, float]:
@@ -156,7 +186,7 @@ def check_range(config: Config, name: str, low: float, high: float) -> tuple[flo
         if low < 0 or high >= top:
             raise MapInputError(f"{option}: {name} must lie in [0, pi/p) = [0, {top:.6g}) so that joint "
                                 f"pairs do not overlap")
-    elif name != "h" and low <= 0:
+    elif name != "h" and name not in POSE_PARAMETERS and low <= 0:
         raise MapInputError(f"{option}: {name} must be > 0")
     # as in a config (README "Limits"): a moment of inertia at most MAX_INERTIA_RATIO mass r_b^2
     inertia = MAX_INERTIA_RATIO * config.payload.mass * config.geometry.r_b**2
@@ -237,8 +267,11 @@ class PointValues:
 def evaluate_points(config: Config, params, columns, parts: bool = False) -> PointValues:
     """Evaluate the designs of ``config`` with ``params`` set to ``columns`` (flat arrays of one length).
 
-    Masked designs (see :data:`MASK_REASONS`) get NaN.  No loop over designs: one batch.
+    Masked designs (see :data:`MASK_REASONS`) get NaN.  No loop over designs: one batch.  With pose
+    coordinates among ``params``, theta at those poses (:func:`evaluate_pose_points`).
     """
+    if set(params) & set(POSE_PARAMETERS):
+        return evaluate_pose_points(config, params, columns, parts)
     result, reason = _evaluate(config, params, columns, parts)
     ok = reason == 0
     theta = np.where(ok, np.degrees(result.theta), np.nan)
@@ -248,17 +281,49 @@ def evaluate_points(config: Config, params, columns, parts: bool = False) -> Poi
     return PointValues(theta_deg=theta, theta_parts_deg=theta_parts, reason=reason)
 
 
+def check_parts(params, parts: bool) -> None:
+    """``--parts`` (each joint part alone) is a neutral-pose map: not with pose coordinates."""
+    if parts and set(params) & set(POSE_PARAMETERS):
+        raise MapInputError("--parts: each joint part alone is a neutral-pose map; map pose coordinates "
+                            "without --parts")
+
+
+def evaluate_pose_points(config: Config, params, columns, parts: bool = False) -> PointValues:
+    """theta (deg) at points that set pose coordinates and at most one design parameter: the design's
+    own mask reasons (at neutral), then ``outside_limits`` where the pose leaves the config's stroke
+    or joint limits, then ``undefined`` where the model at the pose is (a singular K there)."""
+    check_parts(params, parts)
+    chosen = dict(zip(params, columns))
+    design_params = [name for name in params if name not in POSE_PARAMETERS]
+    design_columns = [np.asarray(chosen[name], dtype=float) for name in design_params]
+    _, reason = _evaluate(config, design_params, design_columns)
+    _, theta, valid, inside = pose_point_theta(
+        config, design_values(design_params, design_columns),
+        {name: np.asarray(chosen[name], dtype=float) for name in params if name in POSE_PARAMETERS})
+    reason = np.broadcast_to(reason, theta.shape).copy()
+    for name, flag in (("outside_limits", ~inside), ("undefined", ~valid)):
+        reason[(reason == 0) & flag] = MASK_REASONS.index(name) + 1
+    return PointValues(theta_deg=np.where(reason == 0, np.degrees(theta), np.nan), theta_parts_deg=None,
+                       reason=reason)
+
+
 def _evaluate(config: Config, params, columns, parts: bool = False):
     """The model's :class:`~sspm_cli.model.evaluate.Evaluation` of the designs and each one's mask reason."""
     design = design_from_config(config, **design_values(params, [np.asarray(c, dtype=float) for c in columns]))
     result = evaluate(design, parts=parts)
+    return result, mask_codes(design, result, inertia=bool({"Ixx", "Iyy", "Izz"} & set(params)))
+
+
+def mask_codes(design, result, inertia: bool = True) -> np.ndarray:
+    """(N,) int8 mask code of each design of an evaluation: 0 valid, k: ``MASK_REASONS[k - 1]``, the first
+    reason that applies.  ``inertia``: also mask inertias that violate the triangle inequality."""
     lam = result.eigenvalues
     with np.errstate(invalid="ignore"):
         low, high = lam[:, 0], lam[:, 0]
         for k in range(1, lam.shape[1]):  # column by column: a small-axis reduction is slow on big batches
             low, high = np.minimum(low, lam[:, k]), np.maximum(high, lam[:, k])
         ok = result.valid & (low > SINGULAR_RCOND * high)
-        if {"Ixx", "Iyy", "Izz"} & set(params):
+        if inertia:
             ixx, iyy, izz = design.Ixx, design.Iyy, design.Izz
             ok &= (ixx + iyy >= izz) & (iyy + izz >= ixx) & (izz + ixx >= iyy)
     reason = np.zeros(design.size, dtype=np.int8)
@@ -274,7 +339,7 @@ def _evaluate(config: Config, params, columns, parts: bool = False):
         for code, flag in reversed(list(enumerate(flags, 1))):
             codes[flag] = code
         reason[bad] = codes
-    return result, reason
+    return reason
 
 
 # ---------------------------------------------------------------------------------------------
@@ -626,8 +691,8 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
     minima of the grid, the lowest result kept, with ``grid`` (the best grid point) added.  None
     when every grid point is masked."""
     best_index = result.best_index()
-    if best_index is None:
-        return None
+    if best_index is None or set(result.params) & set(POSE_PARAMETERS):
+        return None  # over poses the largest theta matters, not a refined minimum (map_report)
     grid_best = result.point(best_index) | {"theta_deg": float(result.theta_deg[best_index])}
     step = result.spacing()
     if set(result.params) == {"alpha", "beta"}:
@@ -657,6 +722,12 @@ ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (d
                    "alpha + beta = s*, not a point")
 
 
+POSE_MAP_NOTE = ("theta on the model at a moved pose (README); points outside the stroke or joint limits are "
+                 "masked; 'largest' is the largest theta inside them")
+POSE_MAP_NO_LIMITS_NOTE = ("theta on the model at a moved pose (README); the config gives no limits.stroke, so no "
+                           "pose is masked")
+
+
 def acceptable_region(result: MapResult, threshold_deg: float) -> dict:
     """Where theta <= threshold: the fraction of grid points (masked points count as not acceptable),
     the fraction of the valid ones, and the extent along each axis (None when empty)."""
@@ -673,12 +744,39 @@ def acceptable_region(result: MapResult, threshold_deg: float) -> dict:
             "acceptable_points": count, "acceptable_extent": extent}
 
 
+#: An optimum within this fraction of a range's span of its end is on the edge (the refinement
+#: resolves the optimum to 1e-6 of each range).
+EDGE_TOLERANCE = 1e-6
+
+
+def optimum_at_edge(result: MapResult, best: dict) -> list[str]:
+    """The parameters whose range ends where the refined optimum lies: widening that range may move
+    the optimum, so it is the best inside the map, not a minimum.  The lower end 0 of alpha and
+    beta is the geometry's own limit and does not count.  On an (alpha, beta) map the optimum is
+    the line alpha + beta = s*: ``alpha_plus_beta`` when s* is at an end of what the box reaches."""
+    if set(result.params) == {"alpha", "beta"}:
+        (a_low, a_high), (b_low, b_high) = result.ranges
+        low, high = a_low + b_low, a_high + b_high
+        s = best["alpha_plus_beta"]
+        near = EDGE_TOLERANCE * (high - low)
+        return ["alpha_plus_beta"] if (s >= high - near or (low > 0 and s <= low + near)) else []
+    edges = []
+    for name, (low, high) in zip(result.params, result.ranges):
+        near = EDGE_TOLERANCE * (high - low)
+        value = best[name]
+        hard_low = name in ("alpha", "beta") and low == 0
+        if value >= high - near or (value <= low + near and not hard_low):
+            edges.append(name)
+    return edges
+
+
 def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> dict:
     """The plain-data summary of a map (the ``sspm map --json`` object, ``files`` added by the caller)."""
     config = result.config
     point = config_point(config)
     config_values = {name: point[name] for name in result.params}
-    at_config = evaluate_points(config, result.params, [np.atleast_1d(config_values[name]) for name in result.params],
+    design_params = [name for name in result.params if name not in POSE_PARAMETERS]  # poses: neutral
+    at_config = evaluate_points(config, design_params, [np.atleast_1d(config_values[name]) for name in design_params],
                                 parts=True)
     theta_config = float(at_config.theta_deg[0])
     assert at_config.theta_parts_deg is not None  # evaluated with parts
@@ -703,7 +801,8 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
         "grid_best": None if best is None else best["grid"],
         "best": None if best is None else ({name: best[name] for name in result.params}
                                            | {"theta_deg": best["theta_deg"]}
-                                           | ({"alpha_plus_beta": best["alpha_plus_beta"]} if line else {})),
+                                           | ({"alpha_plus_beta": best["alpha_plus_beta"]} if line else {})
+                                           | {"at_edge": optimum_at_edge(result, best)}),
         "optimum_is_line": line,
         "alpha_plus_beta_line": best.get("line") if (line and best) else None,
         "zero_curves": equal_inertia,
@@ -715,4 +814,10 @@ def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> di
         "designs_per_second": result.points / result.seconds if result.seconds > 0 else None,
     }
     report |= acceptable_region(result, threshold_deg)
+    report["largest"] = None
+    if set(result.params) & set(POSE_PARAMETERS) and result.masked < result.points:
+        index = np.unravel_index(np.nanargmax(result.theta_deg), result.theta_deg.shape)
+        report["largest"] = result.point(index) | {"theta_deg": float(result.theta_deg[index])}
+        pose_note = POSE_MAP_NOTE if config.limits.stroke is not None else POSE_MAP_NO_LIMITS_NOTE
+        report["note"] = f"{report['note']}; {pose_note}" if report["note"] else pose_note
     return report
