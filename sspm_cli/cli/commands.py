@@ -14,12 +14,14 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
-from rich.markup import escape
 from typer.core import TyperCommand, TyperGroup
 
 from .. import __version__
-from ..config.load import ConfigError, OverrideError, load_config
-from ..render.output import OutputError, dumps, prepare_folder, write_json
+from . import EXIT_INTERRUPTED
+from ..config.load import ConfigError, ConfigFile, OverrideError, load_config, open_config
+from ..render.output import OutputError, RunFolder, WriteError, dumps, prepare_folder, write_json
+from ..config.text import shorten
+from ..render.text import literal, visible
 
 #: The order of ``sspm --help``'s command list: the main job first, the helpers last.
 COMMAND_ORDER = ("optimize", "evaluate", "map", "tolerance", "simulate", "export", "init", "configs", "schema")
@@ -65,7 +67,7 @@ app = typer.Typer(
 
 EXIT_BAD_INPUT = 2
 EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
-EXIT_INTERRUPTED = 130  # Ctrl-C, as shells report SIGINT
+EXIT_WRITE_FAILED = 4   # the results could not be written (disk full, permissions); nothing was changed
 
 QUIET_HELP = "No progress or messages on stderr (errors still show). Accepted anywhere on the command line."
 NO_COLOR_HELP = ("No colour in tables and messages (also off when stdout is not a terminal, or NO_COLOR is set). "
@@ -85,7 +87,8 @@ class Consoles:
 
     @classmethod
     def build(cls, quiet: bool = False, no_color: bool = False) -> "Consoles":
-        colour = {"no_color": True} if no_color else {}
+        # emoji off: ":b:" in a user's value is text, not a picture
+        colour = {"no_color": True, "emoji": False} if no_color else {"emoji": False}
         return cls(Console(**colour), Console(stderr=True, quiet=quiet, **colour), Console(stderr=True, **colour))
 
 
@@ -146,10 +149,11 @@ def user_errors(function):
             _configure_consoles(global_quiet, global_no_color)
         try:
             return function(*args, **kwargs)
+        except WriteError as exc:
+            print_error(str(exc))
+            raise typer.Exit(EXIT_WRITE_FAILED) from None
         except (ConfigError, OutputError) as exc:
-            message = f"--set {exc}" if isinstance(exc, OverrideError) else str(exc)
-            # escaped: messages quote values like [min, max], which are not markup
-            consoles.errors.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True, markup=True)
+            print_error(f"--set {exc}" if isinstance(exc, OverrideError) else str(exc))
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except BrokenPipeError:
             # stdout was closed early (sspm ... | head): the reader has what it wanted; end quietly with 0,
@@ -158,8 +162,7 @@ def user_errors(function):
             os.dup2(devnull, sys.stdout.fileno())
             raise typer.Exit(0) from None
         except KeyboardInterrupt:
-            consoles.errors.print(f"interrupted: sspm {function.__name__} did not finish; every file already in place "
-                         "is complete (files are renamed into place only once written)", highlight=False)
+            interrupted(f"sspm {function.__name__.rstrip('_')}")
             raise typer.Exit(EXIT_INTERRUPTED) from None
 
     signature = inspect.signature(function)
@@ -181,6 +184,18 @@ def complete_config(incomplete: str) -> list[str]:
     return [name for name in bundled_configs() if name.startswith(incomplete)] + files
 
 
+def print_error(message: str) -> None:
+    """One line on stderr, never silenced; the message is shown literally (it quotes the user's
+    values, such as [min, max] or a name, which are not markup)."""
+    consoles.errors.print(f"[bold red]error:[/] {literal(message)}", highlight=False, soft_wrap=True, markup=True,
+                          emoji=False)
+
+
+def interrupted(command: str) -> None:
+    consoles.errors.print(f"interrupted: {command} did not finish; its output folder is as it was (a run's "
+                          "files are moved into place together, at the end)", highlight=False, markup=False, soft_wrap=True)
+
+
 ConfigArgument = typer.Argument(
     None, metavar="CONFIG", autocompletion=complete_config, show_default=False,
     help="A config file, or the bare name of a bundled one (case_a, case_b, simona). Default: case_a.")
@@ -188,7 +203,14 @@ SetOption = typer.Option(
     [], "--set", metavar="KEY.PATH=VALUE",
     help="Override a config key, e.g. --set geometry.h=-0.2 (repeatable; VALUE is YAML).")
 JsonOption = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
-OutOption = typer.Option(None, "--out", metavar="DIR", help="Folder to write result files into.")
+def _out_path(text: str) -> Path:
+    """``--out``: an empty folder name is refused (it is not the current folder; that is ``.``)."""
+    if not text.strip():
+        raise typer.BadParameter("the folder name is empty; give a folder (--out . for the current one)")
+    return Path(text)
+
+
+OutOption = typer.Option(None, "--out", metavar="DIR", parser=_out_path, help="Folder to write result files into.")
 ConfigOption = typer.Option(
     None, "--config", metavar="CONFIG", autocompletion=complete_config,
     help="The design (same as the CONFIG argument; give one of them). Default: case_a.")
@@ -196,7 +218,8 @@ ConfigOption = typer.Option(
 
 def out_option(default: str):
     """``--out`` of a command that writes into ``sspm-out/<config name>/<default>`` unless told."""
-    return typer.Option(None, "--out", metavar="DIR", help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
+    return typer.Option(None, "--out", metavar="DIR", parser=_out_path,
+                        help=f"Folder for the files. Default: sspm-out/<config name>/{default} here.")
 
 
 def chosen_config(argument: Optional[str], option: Optional[str]) -> Optional[str]:
@@ -206,17 +229,24 @@ def chosen_config(argument: Optional[str], option: Optional[str]) -> Optional[st
     return argument if argument is not None else option
 
 
-def config_stem(config: Optional[str]) -> str:
-    """The file stem of the config ``config`` names (``case_a`` when none is given)."""
-    from ..config.load import find_config
+def run_folder(out: Optional[Path], config: ConfigFile, subfolder: str, summary: Optional[str],
+               others: tuple = (), owned: tuple = ()) -> RunFolder:
+    """Where a command's run goes (:class:`~sspm_cli.render.output.RunFolder`): ``--out``, else
+    ``sspm-out/<config file stem>/<subfolder>`` in the working directory; the input configs
+    (``config`` and ``others``) are never written over."""
+    folder = out if out is not None else Path("sspm-out") / config.stem / subfolder
+    return RunFolder(folder, summary, protected=[config.path] + [other.path for other in others], owned=owned)
 
-    return Path(find_config(config)).stem
+
+def say_run(run: RunFolder, text: str) -> None:
+    """The notes of a committed run (a file written beside the input config), then ``text``."""
+    for note in run.notes:
+        say(note)
+    say(text)
 
 
-def result_folder(out: Optional[Path], config: Optional[str], subfolder: str = "") -> Path:
-    """The folder a command writes into, created: ``--out``, else ``sspm-out/<config file
-    stem>/<subfolder>`` in the working directory."""
-    return prepare_folder(out if out is not None else Path("sspm-out") / config_stem(config) / subfolder)
+def say_wrote(run: RunFolder, paths) -> None:
+    say_run(run, f"wrote {', '.join(str(path) for path in paths)}")
 
 
 def prefetch(*modules: str) -> None:
@@ -236,13 +266,9 @@ def prefetch(*modules: str) -> None:
 
 
 def say(text: str) -> None:
-    """A progress line or message on stderr (silenced by --quiet), never hard-wrapped: a terminal
-    wraps it for the eye, and a log file keeps one line per message."""
-    consoles.stderr.print(text, highlight=False, soft_wrap=True)
-
-
-def say_wrote(paths) -> None:
-    say(f"wrote {', '.join(str(path) for path in paths)}")
+    """A progress line or message on stderr (silenced by --quiet), shown literally (names and paths in
+    it are not markup)."""
+    consoles.stderr.print(visible(text), highlight=False, markup=False, emoji=False, soft_wrap=True)
 
 
 def emit(report: dict, as_json: bool, tables) -> None:
@@ -325,8 +351,8 @@ def evaluate(
     from ..reports.evaluate import evaluate_config, near_singular_warning
     from ..render.tables import evaluate_tables
 
-    config = chosen_config(config_argument, config_option)
-    cfg = load_config(config, set_)
+    config_file = open_config(chosen_config(config_argument, config_option))
+    cfg = load_config(config_file, set_)
     report = evaluate_config(cfg, normalization.value, None if pose is None else parse_pose(pose))
     if report.get("pose_warning"):
         say(f"warning: {report['pose_warning']}")
@@ -334,11 +360,12 @@ def evaluate(
     if warning:
         say(warning)
     if out is not None:
-        folder = prepare_folder(out)
-        path = write_json(folder / "evaluate.json", report)
-        report["files"] = [str(path)]
+        with run_folder(out, config_file, "", "evaluate.json") as run:
+            path = run.final("evaluate.json")
+            report["files"] = [str(path)]
+            write_json(run.file("evaluate.json"), report)
         if not as_json:
-            consoles.stderr.print(f"wrote {path}")
+            say_run(run, f"wrote {path}")
     emit(report, as_json, evaluate_tables)
     report_failed_specs(report, check)
 
@@ -365,11 +392,17 @@ def init(
         raise ConfigError(f"NAME {name!r}: give the new design a file name, e.g. sspm init my_rig")
     filename = name if name.endswith((".yaml", ".yml")) else f"{name}.yaml"
     path = (out if out is not None else Path(".")) / filename
-    prepare_folder(path.parent)
-    if path.exists():
-        raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
-    write_text(path, starter_config_text(Path(filename).stem))
-    consoles.stderr.print(f"wrote {path}")
+    try:
+        prepare_folder(path.parent)
+        if path.exists():
+            raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
+        write_text(path, starter_config_text(Path(filename).stem))
+    except OutputError:
+        raise
+    except OSError as exc:  # a read-only folder, a name too long for the file system
+        raise OutputError(f"{shorten(path)}: cannot write the config: {exc.strerror or exc}; choose another NAME "
+                          f"or --out folder") from None
+    say(f"wrote {path}")
 
 
 @command(short_help='List the bundled configs.')
@@ -438,23 +471,25 @@ def tolerance(
     from ..render.tables import tolerance_tables
     from ..studies.tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies, design_summaries,
                                      parse_samples, parse_weight_range, run_tolerance_designs, tolerance_report)
-    from ..render.tolerance_files import write_tolerance_files
+    from ..render.tolerance_files import TOLERANCE_SUMMARY, write_tolerance_files
 
     config = chosen_config(config_argument, config_option)
     draws = Draws(parse_samples(samples), check_seed(seed))
     threshold = check_threshold(threshold)
     sampling = parse_weight_range(weight_range, weights.value)
-    cfg = load_config(config, set_)
-    sources = [config_stem(config)]
-    configs = [cfg]
+    config_file = open_config(config)
+    cfg = load_config(config_file, set_)
+    sources = [config_file.stem]
+    configs, others = [cfg], ()
     if compare is not None:
-        other = load_config(compare)
+        others = (open_config(compare),)
+        other = load_config(others[0])
         check_tolerance_applies(cfg.tolerance, other, f"--compare {compare}")
         if other.tolerance.items() and other.tolerance != cfg.tolerance:
             say(f"note: the tolerance section of {compare} is not used; both designs get the "
                 f"perturbations of {config or 'the first config'}")
         configs.append(other)
-        sources.append(config_stem(compare))
+        sources.append(others[0].stem)
 
     runs = run_tolerance_designs(configs, sources, sampling, draws, progress=say)
     report = tolerance_report(runs, threshold)
@@ -462,7 +497,9 @@ def tolerance(
         if not summary["evaluated"]:
             say(f"warning: no sample of {summary['name']} is a buildable machine, so there are no "
                 f"statistics; reduce the tolerances")
-    say_wrote(write_tolerance_files(result_folder(out, config, "tolerance"), runs, report))
+    with run_folder(out, config_file, "tolerance", TOLERANCE_SUMMARY, others) as folder:
+        files = write_tolerance_files(folder, runs, report)
+    say_wrote(folder, files)
     emit(report, as_json, tolerance_tables)
 
 
@@ -493,18 +530,22 @@ def simulate(
     Example: sspm simulate case_a --mode 2 --compare case_a --compare-set geometry.alpha=0
     """
     from ..studies.simulate import parse_mode, simulate_configs
-    from ..render.simulate_files import write_simulate_files
+    from ..render.simulate_files import SIMULATE_SUMMARY, write_simulate_files
     from ..render.tables import simulate_table
 
     config = chosen_config(config_argument, config_option)
     column = parse_mode(mode)
-    configs = [load_config(config, set_)]
+    config_file = open_config(config)
+    configs, others = [load_config(config_file, set_)], ()
     if compare is not None:
-        configs.append(load_config(compare, compare_set))
+        others = (open_config(compare),)
+        configs.append(load_config(others[0], compare_set))
     elif compare_set:
         raise ConfigError("--compare-set needs --compare OTHER")
     report, times, responses = simulate_configs(configs, column, duration)
-    say_wrote(write_simulate_files(result_folder(out, config, "simulate"), report, times, responses, column))
+    with run_folder(out, config_file, "simulate", SIMULATE_SUMMARY, others) as folder:
+        files = write_simulate_files(folder, report, times, responses, column)
+    say_wrote(folder, files)
     emit(report, as_json, lambda r: [simulate_table(r)])
 
 
@@ -530,15 +571,16 @@ def export(
 
     Example: sspm export case_a --format csv --out controller/
     """
-    from ..render.controller_files import write_controller_files
+    from ..render.controller_files import EXPORT_FILES, EXPORT_SUMMARY, write_controller_files
     from ..studies.controller import config_controller_matrices, export_report
     from ..render.tables import export_table
 
-    config = chosen_config(config_argument, config_option)
-    header, matrices = config_controller_matrices(load_config(config, set_))
-    paths = write_controller_files(result_folder(out, config, "export"), format_.value, header, matrices)
+    config_file = open_config(chosen_config(config_argument, config_option))
+    header, matrices = config_controller_matrices(load_config(config_file, set_))
+    with run_folder(out, config_file, "export", EXPORT_SUMMARY[format_.value], owned=EXPORT_FILES) as folder:
+        paths = write_controller_files(folder, format_.value, header, matrices)
     report = export_report(header, format_.value, matrices, paths)
-    say_wrote(report["files"])
+    say_wrote(folder, report["files"])
     emit(report, as_json, lambda r: [export_table(r)])
 
 
@@ -581,11 +623,11 @@ def map_(
     """
     from ..studies.maps import (MapInputError, check_params, check_parts, check_points, coupling_map, map_report,
                                 parse_range, parse_resolution, refine_map, resolve_ranges)
-    from ..render.map_files import write_map_files
+    from ..render.map_files import MAP_SUMMARY, write_map_files
     from ..render.tables import map_tables
 
-    config = chosen_config(config_argument, config_option)
-    cfg = load_config(config, set_)
+    config_file = open_config(chosen_config(config_argument, config_option))
+    cfg = load_config(config_file, set_)
     names = check_params(cfg, [name.strip() for name in params.split(",")])
     if len(names) != 2:
         raise MapInputError(f"--params {params}: give two parameter names separated by a comma, e.g. --params n,h")
@@ -600,7 +642,7 @@ def map_(
     check_parts(names, parts)
     if not 0 < threshold < 90:
         raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
-    folder = result_folder(out, config, f"map-{names[0]}-{names[1]}")
+    folder = run_folder(out, config_file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
 
     prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
     total = shape[0] * shape[1]
@@ -620,8 +662,9 @@ def map_(
     if result.masked == result.points:
         say("warning: every grid point is masked (no machine exists there); change --range")
     report = map_report(result, refine_map(result), threshold)
-    details = write_map_files(folder, result, report, parts, surface)
-    say(f"wrote {len(details)} files into {folder}")
+    with folder:
+        details = write_map_files(folder, result, report, parts, surface)
+    say_run(folder, f"wrote {len(details)} files into {folder.folder}")
     emit(report, as_json, map_tables)
 
 
@@ -643,28 +686,27 @@ def optimize(
 
     Example: sspm optimize case_a --set optimize.h=free --out my_run/
     """
-    from ..config.load import apply_overrides, find_config, read_config_data
+    from ..config.load import apply_overrides
     from ..studies.optimize import run_optimize
-    from ..render.optimize_files import optimised_config_path, write_optimize_files
+    from ..render.optimize_files import OPTIMIZE_SUMMARY, optimised_config_path, write_optimize_files
     from ..reports.optimize import optimised_config, optimize_report
     from ..reports.evaluate import evaluate_config
     from ..render.tables import optimize_tables
 
-    config = chosen_config(config_argument, config_option)
-    cfg = load_config(config, set_)
-    raw, source = read_config_data(config)
-    raw = apply_overrides(raw, set_)  # the data the optimised config is a copy of
-    folder = result_folder(out, config)
+    config_file = open_config(chosen_config(config_argument, config_option))
+    cfg = load_config(config_file, set_)
+    raw = apply_overrides(config_file.raw, set_)  # the data the optimised config is a copy of
+    folder = run_folder(out, config_file, "optimize", OPTIMIZE_SUMMARY)
     say(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2")
     run = run_optimize(cfg, progress=say)
 
-    yaml_path = optimised_config_path(folder, Path(find_config(config)))
-    text, final = optimised_config(run, raw, source, yaml_path)
+    text, final = optimised_config(run, raw, config_file.source, optimised_config_path(folder))
     report = optimize_report(run, evaluate_config(cfg), final)
-    details = write_optimize_files(folder, run, report, yaml_path, text)
+    with folder:
+        details = write_optimize_files(folder, run, report, text)
     say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
         f"{report['verdict']}; {run.seconds:.1f} s")
-    say(f"wrote {len(details)} files into {folder}")
+    say_run(folder, f"wrote {len(details)} files into {folder.folder}")
     emit(report, as_json, optimize_tables)
     if not run.specs_ok:
         raise typer.Exit(EXIT_SPECS_FAILED)
@@ -749,12 +791,12 @@ def sweep(
     from ..render.tables import sweep_tables
 
     require_sweep_extra()
-    config = chosen_config(config_argument, config_option)
+    config_file = open_config(chosen_config(config_argument, config_option))
     if not param:
         raise ConfigError("--param: give at least one key to sweep, for example --param geometry.n=0.3:1:31")
     count = None if samples is None else _sweep_count(samples, "--samples")
     keys = [_sweep_key(text, count is not None) for text in param]
-    cfg = load_config(config, set_)
+    cfg = load_config(config_file, set_)
     size = None if chunk_size is None else _sweep_count(chunk_size, "--chunk-size")
     plan = plan_sweep(cfg, keys, samples=count, seed=seed, chunk_size=size, specs=specs)
     objectives = []
@@ -772,7 +814,7 @@ def sweep(
     if workers is not None and workers < 0:
         raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
     # checked, not yet created: nothing is written before the cluster is reached
-    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config_stem(config) / "sweep", plan)
+    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config_file.stem / "sweep", plan)
     folder = store.folder
     # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
     local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
@@ -830,9 +872,19 @@ def main(argv: Optional[List[str]] = None) -> int:
     _main_flags = flags
     _configure_consoles(False, False)
     try:
-        app(args=kept, prog_name="sspm")  # standalone: always ends in SystemExit
+        # not standalone: a command-line error comes back here as an exception, to be one line
+        code = app(args=kept, prog_name="sspm", standalone_mode=False)
+    except typer.TyperException as exc:  # a usage error: unknown option, bad value, missing argument
+        context = getattr(exc, "ctx", None)
+        command = context.command_path if context is not None else "sspm"
+        text = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        print_error(f"{text} (see {command} --help)")
+        return EXIT_BAD_INPUT
+    except (typer.Abort, KeyboardInterrupt):  # Ctrl-C before a command started
+        interrupted("sspm")
+        return EXIT_INTERRUPTED
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else int(exc.code is not None)
     finally:
         _main_flags = {name: False for name in GLOBAL_FLAGS.values()}
-    return 0
+    return code if isinstance(code, int) else 0

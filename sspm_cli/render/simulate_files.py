@@ -1,7 +1,7 @@
 """The files of ``sspm simulate``: the free-response figure, the modal coordinates against time (CSV)
 and the summary JSON.
 
-Every file is written through :mod:`sspm_cli.render.output` (complete or absent).
+Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (one complete run).
 """
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ from pathlib import Path
 
 from ..studies.simulate import response_csv
 from ..labels import MODE_LABELS
-from .output import write_json, write_text
+from .output import RunFolder, write_json, write_text
+from .text import figure_text
 
 
 def design_labels(report: dict) -> list[str]:
@@ -27,17 +28,21 @@ def write_response_figure(path: Path, report: dict, times, responses: list, mode
     title = (f"Free response from q[{report['excited_mode']}](0) = 1\n(stiffness-normalised modal coordinates, "
              f"exact solution from the state matrix's eigendecomposition)")
     modal_response_figure(path, times, [
-        {"label": f"{name}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}
+        {"label": f"{figure_text(name)}: theta = {d['theta_deg']:.3g} deg", "q": r.q[0], "cross_talk": d["cross_talk"]}
         for name, d, r in zip(design_labels(report), report["designs"], responses)], mode, MODE_LABELS, title)
     return path
 
 
-def write_simulate_files(folder: Path, report: dict, times, responses: list, mode: int) -> list[Path]:
+#: The file that lists a simulate run's files.
+SIMULATE_SUMMARY = "simulate.json"
+
+
+def write_simulate_files(out: RunFolder, report: dict, times, responses: list, mode: int) -> list[Path]:
     """Write ``simulate.png``, ``response.csv`` and last ``simulate.json`` (the report, whose ``files``
-    lists them all) into ``folder``; returns their paths.  ``mode``: the excited column 0..5."""
-    figure = write_response_figure(folder / "simulate.png", report, times, responses, mode)
-    csv = write_text(folder / "response.csv", response_csv(times, design_labels(report), responses))
-    files = [figure, csv, folder / "simulate.json"]
+    lists them all) into ``out``; returns where they end up.  ``mode``: the excited column 0..5."""
+    write_response_figure(out.file("simulate.png"), report, times, responses, mode)
+    write_text(out.file("response.csv"), response_csv(times, design_labels(report), responses))
+    files = [out.final(name) for name in ("simulate.png", "response.csv", SIMULATE_SUMMARY)]
     report["files"] = [str(path) for path in files]
-    write_json(folder / "simulate.json", report)
+    write_json(out.file(SIMULATE_SUMMARY), report)
     return files

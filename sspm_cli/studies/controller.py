@@ -1,4 +1,4 @@
-"""The matrices a modal-space controller needs, and writing them as JSON, CSV or NPZ.
+"""The matrices a modal-space controller needs (written as JSON, CSV or NPZ by :mod:`sspm_cli.render.controller_files`).
 
 With the stiffness-normalised modes ``U`` of eq. (14) (``U^T J^T J U = I``), ``x = U q`` turns
 ``M x'' + B x' + K x = W`` (``W = J^T f`` the wrench of the strut forces ``f``) into

@@ -22,7 +22,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..config.schema import Config
+from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
+from ..config.text import shorten
 from ..config.load import ConfigError
 from ..config.resolve import design_from_config
 from ..model.joints import PARTS
@@ -187,6 +188,13 @@ def check_range(config: Config, name: str, low: float, high: float) -> tuple[flo
                                 f"pairs do not overlap")
     elif name != "h" and name not in POSE_PARAMETERS and low <= 0:
         raise MapInputError(f"{option}: {name} must be > 0")
+    # as in a config (README "Limits"): a moment of inertia at most MAX_INERTIA_RATIO mass r_b^2
+    inertia = MAX_INERTIA_RATIO * config.payload.mass * config.geometry.r_b**2
+    bound = {"n": MAX_LENGTH_RATIO, "mass": MAX_MASS, "Ixx": inertia, "Iyy": inertia, "Izz": inertia}.get(
+        name, MAX_LENGTH if PARAMETERS[name].unit == "m" else math.inf)
+    if max(abs(low), abs(high)) > bound:
+        raise MapInputError(f"{option}: {name} must lie within +-{bound:g} {PARAMETERS[name].plain_unit}".rstrip()
+                            + ", the bound of a config's values")
     return float(low), float(high)
 
 
@@ -199,7 +207,7 @@ def parse_range(text: str) -> tuple[str, float, float]:
             raise ValueError
         return name.strip(), float(low), float(high)
     except ValueError:
-        raise MapInputError(f"--range {text}: expected P=lo:hi, for example --range n=0.2:1 "
+        raise MapInputError(f"--range {shorten(text, 80)}: expected P=lo:hi, for example --range n=0.2:1 "
                             f"or --range h=-0.8:0.8") from None
 
 
