@@ -170,18 +170,6 @@ def user_errors(function):
     return wrapper
 
 
-def print_error(message: str) -> None:
-    """One line on stderr, never silenced; the message is shown literally (it quotes the user's
-    values, such as [min, max] or a name, which are not markup)."""
-    consoles.errors.print(f"[bold red]error:[/] {literal(message)}", highlight=False, soft_wrap=True, markup=True,
-                          emoji=False)
-
-
-def interrupted(command: str) -> None:
-    consoles.errors.print(f"interrupted: {command} did not finish; its output folder is as it was (a run's "
-                          "files are moved into place together, at the end)", highlight=False, markup=False, soft_wrap=True)
-
-
 def complete_config(incomplete: str) -> list[str]:
     """Shell completion of a config: the bundled names, then YAML files, that start with ``incomplete``."""
     from ..config.load import bundled_configs
@@ -194,6 +182,18 @@ def complete_config(incomplete: str) -> list[str]:
     except OSError:
         files = []
     return [name for name in bundled_configs() if name.startswith(incomplete)] + files
+
+
+def print_error(message: str) -> None:
+    """One line on stderr, never silenced; the message is shown literally (it quotes the user's
+    values, such as [min, max] or a name, which are not markup)."""
+    consoles.errors.print(f"[bold red]error:[/] {literal(message)}", highlight=False, soft_wrap=True, markup=True,
+                          emoji=False)
+
+
+def interrupted(command: str) -> None:
+    consoles.errors.print(f"interrupted: {command} did not finish; its output folder is as it was (a run's "
+                          "files are moved into place together, at the end)", highlight=False, markup=False, soft_wrap=True)
 
 
 ConfigArgument = typer.Argument(
@@ -393,8 +393,8 @@ def init(
         raise ConfigError(f"NAME {name!r}: give the new design a file name, e.g. sspm init my_rig")
     filename = name if name.endswith((".yaml", ".yml")) else f"{name}.yaml"
     path = (out if out is not None else Path(".")) / filename
-    prepare_folder(path.parent)
     try:
+        prepare_folder(path.parent)
         if path.exists():
             raise OutputError(f"{path}: already exists; sspm init never overwrites a config, choose another NAME")
         write_text(path, starter_config_text(Path(filename).stem))
@@ -792,12 +792,11 @@ def sweep(
     from ..render.tables import sweep_tables
 
     require_sweep_extra()
-    config = chosen_config(config_argument, config_option)
+    config_file = open_config(chosen_config(config_argument, config_option))
     if not param:
         raise ConfigError("--param: give at least one key to sweep, for example --param geometry.n=0.3:1:31")
     count = None if samples is None else _sweep_count(samples, "--samples")
     keys = [_sweep_key(text, count is not None) for text in param]
-    config_file = open_config(config)
     cfg = load_config(config_file, set_)
     size = None if chunk_size is None else _sweep_count(chunk_size, "--chunk-size")
     plan = plan_sweep(cfg, keys, samples=count, seed=seed, chunk_size=size, specs=specs)

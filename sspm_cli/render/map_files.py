@@ -80,10 +80,6 @@ def _markers(report: dict, result: MapResult, best_label="refined optimum"):
     return config, optimum
 
 
-#: The file that lists a map's files.
-MAP_SUMMARY = "map.json"
-
-
 def edge_note(report: dict) -> str | None:
     """The figure's title line for an optimum on the edge of the map (None when it is inside)."""
     edges = (report["best"] or {}).get("at_edge") or []
@@ -93,6 +89,10 @@ def edge_note(report: dict) -> str | None:
         return "the optimal line lies where the α, β ranges end: widen them to look beyond"
     names = " and ".join(SYMBOLS.get(name, name) for name in edges)
     return f"the refined optimum lies on the edge of the {names} range: the best inside the map, not a minimum"
+
+
+#: The file that lists a map's files.
+MAP_SUMMARY = "map.json"
 
 
 def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool, surface: bool) -> list[dict]:
