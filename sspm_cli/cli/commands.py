@@ -266,8 +266,9 @@ def prefetch(*modules: str) -> None:
 
 
 def say(text: str) -> None:
-    """A progress line or message on stderr (silenced by --quiet), shown literally (names and paths in
-    it are not markup)."""
+    """A progress line or message on stderr (silenced by --quiet), never hard-wrapped (a terminal
+    wraps it for the eye, and a log file keeps one line per message), shown literally (names and
+    paths in it are not markup)."""
     consoles.stderr.print(visible(text), highlight=False, markup=False, emoji=False, soft_wrap=True)
 
 

@@ -562,7 +562,7 @@ def _sweep_value(value) -> str:
 def sweep_summary_table(report: dict) -> Table:
     """What was swept, what ran, and how many designs are valid and feasible."""
     settings = report["settings"]
-    table = Table(title=f"{report['name']}: sweep of {report['designs']:,} designs ({settings['sampling']}"
+    table = Table(title=f"{literal(report['name'])}: sweep of {report['designs']:,} designs ({settings['sampling']}"
                         f"{', with specs' if settings['specs'] else ''})", title_justify="left")
     table.add_column("")
     table.add_column("value")
