@@ -42,10 +42,9 @@ def _finish(result, check_json: bool, expect: int):
     return result
 
 
-@pytest.fixture
-def sspm(monkeypatch):
-    """Run ``sspm ARGS`` in this process through :func:`sspm_cli.cli.main`, with stdout and stderr
-    captured and ``cwd`` the working directory for the call: ``sspm(*args, cwd=None, check_json=False,
+def _in_process(monkeypatch):
+    """``sspm ARGS`` in this process through :func:`sspm_cli.cli.main`, with stdout and stderr
+    captured and ``cwd`` the working directory for the call: ``run(*args, cwd=None, check_json=False,
     expect=0)``."""
     monkeypatch.setenv("COLUMNS", COLUMNS)
 
@@ -57,6 +56,19 @@ def sspm(monkeypatch):
         return _finish(Completed(argv, code, out.getvalue(), err.getvalue()), check_json, expect)
 
     return run
+
+
+@pytest.fixture
+def sspm(monkeypatch):
+    """Run ``sspm ARGS`` in this process (:func:`_in_process`)."""
+    return _in_process(monkeypatch)
+
+
+@pytest.fixture(scope="module")
+def sspm_module():
+    """:func:`sspm` for module-scoped fixtures: one run shared by the tests that only read it."""
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        yield _in_process(monkeypatch)
 
 
 @pytest.fixture
@@ -74,8 +86,8 @@ def sspm_process():
     return run
 
 
-#: The limits of a bounded call: seconds, and megabytes of peak memory (in-process: Python and numpy
-#: allocations as tracemalloc sees them; in a process: its address space, libraries included).
+#: The limits of a bounded call: seconds, and megabytes of peak memory (in-process: the
+#: growth of the resident set during the call; in a process: its address space, libraries included).
 TIME_LIMIT_S = 60
 MEMORY_LIMIT_MB = 500
 PROCESS_MEMORY_LIMIT_MB = 3000
@@ -85,11 +97,32 @@ class OverTime(Exception):
     pass
 
 
+def _resident_peak_reset() -> float | None:
+    """Reset this process's peak resident set (Linux ``clear_refs`` 5) and return the resident set in
+    bytes, or None where the kernel does not offer it."""
+    try:
+        with open("/proc/self/clear_refs", "w") as handle:
+            handle.write("5")
+    except OSError:
+        return None
+    return _status_bytes("VmRSS")
+
+
+def _status_bytes(field: str) -> float:
+    with open("/proc/self/status") as handle:
+        for line in handle:
+            if line.startswith(field + ":"):
+                return float(line.split()[1]) * 1024
+    raise KeyError(field)
+
+
 @pytest.fixture
 def bounded_sspm(sspm):
-    """``sspm`` in this process under a time limit (an alarm interrupts the call) and a memory limit
-    (the tracemalloc peak of the call): ``bounded_sspm(*args, cwd=None, seconds=TIME_LIMIT_S,
-    megabytes=MEMORY_LIMIT_MB)``; the limits are asserted."""
+    """``sspm`` in this process under a time limit (an alarm interrupts the call) and a memory limit:
+    ``bounded_sspm(*args, cwd=None, seconds=TIME_LIMIT_S, megabytes=MEMORY_LIMIT_MB)``; the limits are
+    asserted.  The memory is the growth of the resident set's peak during the call (the kernel's
+    high-water mark, reset before it); where the kernel cannot reset it, the tracemalloc peak, which
+    slows the call about fourfold."""
     import signal
     import tracemalloc
 
@@ -98,15 +131,20 @@ def bounded_sspm(sspm):
             raise OverTime(f"sspm {' '.join(map(str, args))[:200]} took more than {seconds} s")
 
         previous = signal.signal(signal.SIGALRM, alarm)
+        resident = _resident_peak_reset()
+        if resident is None:
+            tracemalloc.start()
         signal.setitimer(signal.ITIMER_REAL, seconds)
-        tracemalloc.start()
         try:
             result = sspm(*args, cwd=cwd)
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
-            peak = tracemalloc.get_traced_memory()[1]
-            tracemalloc.stop()
+            if resident is None:
+                peak = tracemalloc.get_traced_memory()[1]
+                tracemalloc.stop()
+            else:
+                peak = _status_bytes("VmHWM") - resident
         assert peak < megabytes * 2**20, f"peak memory {peak / 2**20:.0f} MB > {megabytes} MB"
         return result
 

@@ -10,6 +10,14 @@ from sspm_cli.config.resolve import design_from_config
 from sspm_cli.model.design import make_design
 
 
+#: ``sspm optimize`` at the smallest budget the config allows (coarse step (c)/(d) maps, a 5-point step
+#: (e) grid, no refinement): for tests of what the command does with its input and output, not of
+#: its answer.
+QUICK_OPTIMIZE = ["--set", "optimize.resolution=11", "--set", "optimize.grid_points=5", "--set",
+                  "optimize.grid_splits=1", "--set", "optimize.full_evaluations=16", "--set",
+                  "optimize.refine_starts=0"]
+
+
 def config_design(name, *overrides):
     return design_from_config(load_config(name, list(overrides)))
 

@@ -4,6 +4,7 @@ stderr naming the problem, no traceback, nothing written."""
 import pytest
 
 from sspm_cli.config.load import bundled_configs
+from helpers import QUICK_OPTIMIZE
 
 CASE_A = bundled_configs()["case_a"].read_text()
 
@@ -14,7 +15,7 @@ COMMANDS = {
     "tolerance": ["tolerance", "{config}", "--samples", "50"],
     "simulate": ["simulate", "{config}", "--duration", "0.1"],
     "export": ["export", "{config}"],
-    "optimize": ["optimize", "{config}", "--set", "optimize.resolution=21"],
+    "optimize": ["optimize", "{config}", *QUICK_OPTIMIZE],
 }
 
 
@@ -275,7 +276,7 @@ SUMMARIES = {
     "tolerance": ["tolerance", "{config}", "--samples", "20", "--out", "{out}"],
     "simulate": ["simulate", "{config}", "--duration", "0.05", "--out", "{out}"],
     "export": ["export", "{config}", "--out", "{out}"],
-    "optimize": ["optimize", "{config}", "--set", "optimize.resolution=21", "--set", "specs={}", "--out", "{out}"],
+    "optimize": ["optimize", "{config}", *QUICK_OPTIMIZE, "--set", "specs={}", "--out", "{out}"],
 }
 #: The file of each command that a config copied into the output folder could be named.
 CLASHES = {"evaluate": "evaluate.json", "map": "map.json", "tolerance": "tolerance.json",
@@ -325,7 +326,7 @@ def test_a_bundled_name_beside_a_folder_of_that_name(bounded_sspm, tmp_path, com
 
 def test_optimize_into_a_folder_named_like_the_config(bounded_sspm, tmp_path):
     """The config is resolved once, at the start: creating --out case_a does not make it a folder config."""
-    result = bounded_sspm("optimize", "case_a", "--set", "optimize.resolution=21", "--set", "specs={}",
+    result = bounded_sspm("optimize", "case_a", *QUICK_OPTIMIZE, "--set", "specs={}",
                           "--out", "case_a", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "case_a" / "optimize.json").exists()

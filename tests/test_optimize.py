@@ -11,7 +11,7 @@ import shutil
 import numpy as np
 import pytest
 
-from helpers import assert_bad_input
+from helpers import QUICK_OPTIMIZE, assert_bad_input
 from sspm_cli.config.load import bundled_configs, load_config, parse_yaml
 from sspm_cli.studies.optimize import NAN_MARGIN, best_split, line_splits, violation
 from sspm_cli.reports.optimize import optimised_config_text
@@ -19,6 +19,9 @@ from sspm_cli.config.resolve import config_specs
 
 FAST = ["--set", "optimize.resolution=61"]
 NO_SPECS = ["--set", "specs={}"]
+#: A smaller step (e) search (an 11-point grid, two refinements) for tests of how the search treats
+#: specs, not of how good its answer is (tests/test_optimize_search.py).
+SMALL_SEARCH = ["--set", "optimize.grid_points=11", "--set", "optimize.refine_starts=2"]
 
 
 def optimize(sspm, tmp_path, *args, expect=0):
@@ -26,6 +29,13 @@ def optimize(sspm, tmp_path, *args, expect=0):
     result = sspm("optimize", *args, "--out", str(out), "--json")
     assert result.returncode == expect, result.stderr
     return json.loads(result.stdout), out, result
+
+
+@pytest.fixture(scope="module")
+def case_b_run(sspm_module, tmp_path_factory):
+    """One ``sspm optimize case_b`` (full step (e) search, every bundled spec) shared by the tests
+    that read its report and files: (report, output folder, completed call)."""
+    return optimize(sspm_module, tmp_path_factory.mktemp("case_b"), "case_b", *FAST)
 
 
 def steps_by_name(report):
@@ -86,11 +96,11 @@ def test_h_free_variant_is_reported_and_not_worse(sspm, direct_theta_deg, tmp_pa
     assert 0 < free["acceptable_fraction"] < 1 and free["acceptable_extent"]["n"][1] == 1.0
 
 
-def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(sspm, direct_theta_deg, tmp_path):
+def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(case_b_run, direct_theta_deg):
     """Case B: theta is constant along the reported line (direct evaluation at its ends), the chosen
     split lies on it, and it has the largest strut clearance of the splits (specs of configs loaded
     from scratch)."""
-    report, _, _ = optimize(sspm, tmp_path, "case_b", *FAST)
+    report, _, _ = case_b_run
     d = steps_by_name(report)["d"]
     line, tie = d["line"], d["tie_break"]
     s = d["alpha_plus_beta"]
@@ -121,7 +131,7 @@ def test_a_failing_spec_is_met_by_the_answer(sspm, tmp_path, minimizer):
     """Case A's step (d) design has condition number 2.02: asking for at most 2.0 makes step (e)
     fail there, and the answer meets it (checked by loading the written config)."""
     report, out, _ = optimize(sspm, tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}",
-                              "--set", f"optimize.minimizer={minimizer}")
+                              "--set", f"optimize.minimizer={minimizer}", *SMALL_SEARCH)
     assert report["settings"]["minimizer"] == minimizer
     steps = steps_by_name(report)
     assert steps["e"]["failing"] == ["condition_number"] and steps["e"]["specs"]["condition_number"]["value"] > 2.0
@@ -135,7 +145,7 @@ def test_a_failing_spec_is_met_by_the_answer(sspm, tmp_path, minimizer):
 
 def test_a_spec_that_cannot_be_met_says_so_and_exits_3(sspm, tmp_path):
     report, out, result = optimize(sspm, tmp_path, "case_a", *FAST, "--set", "specs={workspace_volume: 1000}",
-                                   "--set", "optimize.full_evaluations=100", expect=3)
+                                   "--set", "optimize.full_evaluations=100", *SMALL_SEARCH, expect=3)
     assert not report["specs_ok"]
     assert [f["spec"] for f in report["failing"]] == ["workspace_volume"]
     failing = report["failing"][0]
@@ -153,8 +163,8 @@ def test_a_spec_that_cannot_be_met_says_so_and_exits_3(sspm, tmp_path):
 
 
 @pytest.mark.parametrize("name", ["case_b", "simona"])
-def test_bundled_cases_run_end_to_end(sspm, tmp_path, name):
-    report, out, result = optimize(sspm, tmp_path, name, *FAST)
+def test_bundled_cases_run_end_to_end(sspm, tmp_path, name, case_b_run):
+    report, out, result = case_b_run if name == "case_b" else optimize(sspm, tmp_path, name, *FAST)
     assert {"start", "final", "steps", "search", "at_bounds", "specs_ok", "files"} <= set(report)
     assert [s["step"] for s in report["steps"]] == ["a", "b", "c:h-free", "c:h-held", "d", "e", "e:final"]
     assert report["specs_ok"] and report["final"]["specs_summary"]["passed"]
@@ -173,7 +183,7 @@ def test_bundled_cases_run_end_to_end(sspm, tmp_path, name):
 
 
 def test_tables_and_default_folder(sspm, tmp_path):
-    result = sspm("optimize", "case_b", *FAST, *NO_SPECS, cwd=tmp_path)
+    result = sspm("optimize", "case_b", *QUICK_OPTIMIZE, *NO_SPECS, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     for text in ("Step (a)", "Step (b)", "Step (c), h free", "Step (c), h held", "Step (d)", "before and after",
                  "optimal line"):
@@ -185,7 +195,7 @@ def test_never_overwrites_the_input_config(sspm, tmp_path):
     config = tmp_path / "optimised.yaml"
     shutil.copy(bundled_configs()["case_b"], config)
     before = config.read_bytes()
-    result = sspm("optimize", str(config), *FAST, *NO_SPECS, "--out", str(tmp_path), "--json")
+    result = sspm("optimize", str(config), *QUICK_OPTIMIZE, *NO_SPECS, "--out", str(tmp_path), "--json")
     assert result.returncode == 0, result.stderr
     assert config.read_bytes() == before
     assert (tmp_path / "optimised_optimised.yaml").exists()

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from sspm_cli.render.output import atomic_path, dumps, write_json, write_text
+from helpers import QUICK_OPTIMIZE
 
 
 def test_interrupted_write_leaves_the_previous_file(tmp_path):
@@ -136,7 +137,7 @@ def test_a_map_grid_csv_does_not_outlive_its_run(bounded_sspm, tmp_path):
 
 
 def test_each_command_has_its_own_default_folder(bounded_sspm, tmp_path):
-    assert bounded_sspm("optimize", "case_b", "--set", "optimize.resolution=21", "--set", "specs={}", "-q",
+    assert bounded_sspm("optimize", "case_b", *QUICK_OPTIMIZE, "--set", "specs={}", "-q",
                         cwd=tmp_path).returncode == 0
     assert bounded_sspm("map", "case_b", "--params", "alpha,beta", "--resolution", "11", "-q",
                         cwd=tmp_path).returncode == 0

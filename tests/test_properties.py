@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from sspm_cli.cli.commands import app
+from helpers import QUICK_OPTIMIZE
 from sspm_cli.model.design import horizontal_chord_sq
 
 runner = CliRunner()
@@ -98,7 +99,7 @@ COMMAND_ARGS = {
     "tolerance": ["tolerance", "{path}", "--samples", "30", "--json", "--out", "{out}"],
     "simulate": ["simulate", "{path}", "--duration", "0.05", "--json", "--out", "{out}"],
     "export": ["export", "{path}", "--json", "--out", "{out}"],
-    "optimize": ["optimize", "{path}", "--set", "optimize.resolution=15", "--json", "--out", "{out}"],
+    "optimize": ["optimize", "{path}", *QUICK_OPTIMIZE, "--json", "--out", "{out}"],
 }
 
 
