@@ -36,14 +36,20 @@ def test_dumps_is_strict_json():
     assert json.loads(text) == {"x": None, "y": [2.0, 3], "z": True}
 
 
+def _interruptible(command, **kwargs):
+    """A Python process with Ctrl-C's default meaning: a shell that starts the test run in the
+    background leaves SIGINT ignored, and a child inherits that."""
+    return subprocess.Popen([sys.executable, "-c", command], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs)
+
+
 def test_ctrl_c_exits_130_with_a_message(tmp_path):
     """SIGINT during a command: exit code 130, a one-line note, no traceback."""
-    code = ("import time, sspm_cli.cli.commands as cli\n"
-            "@cli.app.command()\n@cli.user_errors\ndef slow():\n    time.sleep(30)\n"
-            "import sys; sys.argv = ['sspm', 'slow']; sys.exit(cli.main())\n")
-    process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
-    time.sleep(3)
+    code = ("import sys, time, sspm_cli.cli.commands as cli\n"
+            "@cli.app.command()\n@cli.user_errors\ndef slow():\n    print('ready', flush=True)\n    time.sleep(30)\n"
+            "sys.argv = ['sspm', 'slow']; sys.exit(cli.main())\n")
+    process = _interruptible(code, stdout=subprocess.PIPE)
+    assert process.stdout.readline() == "ready\n"  # the command is running
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=30)
     assert process.returncode == 130
@@ -62,18 +68,21 @@ def test_files_get_ordinary_permissions(tmp_path):
 # a folder holds one complete run: the run folder, stale files, interruptions
 
 def test_ctrl_c_at_any_moment_of_start_up_is_one_line(tmp_path):
-    """Ctrl-C while the libraries load or the command line is parsed: exit 130, no traceback."""
-    for delay in (0.05, 0.15, 0.4):
-        process = subprocess.Popen([sys.executable, "-c", "import sys; from sspm_cli.cli import main; "
-                                    "sys.exit(main(['map', '--params', 'n,h', '--resolution', '401']))"],
-                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    """Ctrl-C while the libraries load or the command line is parsed: exit 130, no traceback.  The
+    delays count from the call of ``main`` (the ``sspm`` entry point), whose first act is loading the
+    libraries; before it, the interpreter and the two small modules that define ``main`` load in a
+    few milliseconds that no Python program can guard."""
+    for delay in (0.0, 0.1, 0.3):
+        process = _interruptible("import sys; from sspm_cli.cli import main; print('main', flush=True); "
+                                 "sys.exit(main(['map', '--params', 'n,h', '--resolution', '401']))",
+                                 stdout=subprocess.PIPE, cwd=tmp_path)
+        assert process.stdout.readline() == "main\n"
         time.sleep(delay)
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=60)
-        assert process.returncode in (130, -signal.SIGINT), (delay, err)
-        assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, (delay, err)
-        if err.strip():
-            assert "interrupted" in err and "map_" not in err
+        assert process.returncode == 130, (delay, err)
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, (delay, err)
+        assert "interrupted" in err and "map_" not in err
 
 
 def _consistent(folder):
@@ -96,9 +105,9 @@ def test_an_interrupted_run_leaves_one_complete_run(bounded_sspm, tmp_path, kill
     assert bounded_sspm("tolerance", "--samples", "200", "--out", out, "-q").returncode == 0
     counts = set()
     for delay in (1.5, 4.0):
-        process = subprocess.Popen([sys.executable, "-c", "import sys; from sspm_cli.cli import main; "
-                                    f"sys.exit(main(['tolerance', '--samples', '300000', '--out', '{out}', '-q']))"],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        process = _interruptible("import sys; from sspm_cli.cli import main; "
+                                 f"sys.exit(main(['tolerance', '--samples', '300000', '--out', '{out}', '-q']))",
+                                 stdout=subprocess.DEVNULL)
         time.sleep(delay)
         process.send_signal(kill)
         _, err = process.communicate(timeout=120)
