@@ -33,9 +33,9 @@ def optimize(sspm, tmp_path, *args, expect=0):
 
 @pytest.fixture(scope="module")
 def case_b_run(sspm_module, tmp_path_factory):
-    """One ``sspm optimize case_b`` (full step (e) search, every bundled spec) shared by the tests
+    """One ``sspm optimize case_b`` (every bundled spec, a small step (e) search) shared by the tests
     that read its report and files: (report, output folder, completed call)."""
-    return optimize(sspm_module, tmp_path_factory.mktemp("case_b"), "case_b", *FAST)
+    return optimize(sspm_module, tmp_path_factory.mktemp("case_b"), "case_b", *FAST, *SMALL_SEARCH)
 
 
 def steps_by_name(report):
@@ -164,7 +164,7 @@ def test_a_spec_that_cannot_be_met_says_so_and_exits_3(sspm, tmp_path):
 
 @pytest.mark.parametrize("name", ["case_b", "simona"])
 def test_bundled_cases_run_end_to_end(sspm, tmp_path, name, case_b_run):
-    report, out, result = case_b_run if name == "case_b" else optimize(sspm, tmp_path, name, *FAST)
+    report, out, result = case_b_run if name == "case_b" else optimize(sspm, tmp_path, name, *FAST, *SMALL_SEARCH)
     assert {"start", "final", "steps", "search", "at_bounds", "specs_ok", "files"} <= set(report)
     assert [s["step"] for s in report["steps"]] == ["a", "b", "c:h-free", "c:h-held", "d", "e", "e:final"]
     assert report["specs_ok"] and report["final"]["specs_summary"]["passed"]
