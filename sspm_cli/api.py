@@ -166,14 +166,11 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
         ``theta_deg`` and ``status`` of every sample; ``run.summary(threshold_deg)`` gives the share
         at or below a threshold with its 95 % interval.
     """
-    from .studies.tolerance import DEFAULT_WEIGHT_RANGES, Draws, WeightSampling, run_tolerance
+    from .studies.tolerance import Draws, run_tolerance, weight_sampling
 
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples: an integer from 1 to {MAX_SAMPLES}, got {samples!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed: an integer >= 0, got {seed!r}")
-    if weights not in DEFAULT_WEIGHT_RANGES:
-        raise ValueError(f"weights: one of {', '.join(DEFAULT_WEIGHT_RANGES)}, got {weights!r}")
-    low, high = weight_range if weight_range is not None else DEFAULT_WEIGHT_RANGES[weights]
-    sampling = WeightSampling(weights, float(low), float(high))
-    return run_tolerance(config, sampling, config.tolerance, Draws(int(samples), int(seed)), progress=progress)
+    return run_tolerance(config, weight_sampling(weights, weight_range), config.tolerance,
+                         Draws(int(samples), int(seed)), progress=progress)

@@ -347,6 +347,7 @@ def test_simulate_compare_of_the_same_name_is_labelled_and_the_hint_names_compar
 
     from rich.console import Console
 
+    from sspm_cli.cli.options import error_line
     from sspm_cli.config.load import ConfigError, load_config
     from sspm_cli.render.fit import print_tables
     from sspm_cli.render.tables import simulate_table
@@ -357,10 +358,13 @@ def test_simulate_compare_of_the_same_name_is_labelled_and_the_hint_names_compar
     buffer = io.StringIO()
     print_tables(Console(file=buffer, width=120, color_system=None), [simulate_table(report)])
     assert "Case A (compare)" in buffer.getvalue()
-    with pytest.raises(ConfigError, match="pass --compare-set legs.stiffness="):
+    # the study names the input to give; the command line spells it as the option of that design
+    with pytest.raises(ConfigError, match="pass the override legs.stiffness=") as caught:
         simulate_configs([configs[0], load_config("case_b", [])], 1, None)
-    with pytest.raises(ConfigError, match="pass --set legs.stiffness="):
+    assert "pass --compare-set legs.stiffness=" in error_line(caught.value)
+    with pytest.raises(ConfigError, match="pass the override legs.stiffness=") as caught:
         simulate_configs([load_config("case_b", [])], 1, None)
+    assert "pass --set legs.stiffness=" in error_line(caught.value)
 
 
 def test_simulate_allows_several_decay_times():

@@ -5,6 +5,7 @@ CLI imports typer; tables, figures and writers draw and write, they compute noth
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -79,3 +80,88 @@ def test_the_layer_detector_sees_a_forbidden_import(tmp_path):
     fake = PACKAGE / "model" / "design.py"
     assert "numpy" in imported(fake) and "config" not in imported(fake)
     assert "config" in imported(PACKAGE / "studies" / "maps.py")
+
+
+# ---------------------------------------------------------------------------------------------
+# option names live in the CLI: the other layers raise errors that name a parameter
+
+#: A command-line option word: ``--range``, ``--compare-set`` (not ``---`` rules, not ``a--b``).
+FLAG = re.compile(r"(?<![\w-])--[a-z][a-z-]*")
+#: The layers below the CLI: what they can show (messages, report text) names no option.
+BELOW_THE_CLI = ("model", "config", "studies", "reports")
+
+
+def shown_strings(source: str) -> list[tuple[int, str]]:
+    """(line, text) of each string literal a module can show: every one but the docstrings, which may
+    say which command or option uses a function (they document, they are never shown)."""
+    tree = ast.parse(source)
+    docstrings = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                docstrings.add(id(first.value))
+    return [(node.lineno, node.value) for node in ast.walk(tree)
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings]
+
+
+def option_words(source: str) -> list[str]:
+    return [f"line {line}: {word}" for line, text in shown_strings(source) for word in FLAG.findall(text)]
+
+
+@pytest.mark.parametrize("layer", BELOW_THE_CLI)
+def test_no_option_name_below_the_cli(layer):
+    """Studies raise :class:`~sspm_cli.config.load.InputError` naming a parameter (``ranges``); only the
+    CLI (sspm_cli/cli/options.py) spells it as an option (``--range``)."""
+    found = [f"{path.relative_to(PACKAGE)} {word}" for path in modules(layer)
+             for word in option_words(path.read_text(encoding="utf-8"))]
+    assert not found, found
+
+
+def test_the_option_detector_sees_an_option_and_skips_docstrings():
+    source = ('"""The ``sspm map --json`` object."""\n'
+              'def f():\n    """Parse --range."""\n    raise ValueError(f"--range {x}: bad; a--b and --- are not options")\n')
+    assert option_words(source) == ["line 4: --range"]
+    assert option_words((PACKAGE / "cli" / "options.py").read_text(encoding="utf-8"))
+
+
+#: The exception classes whose first argument is a parameter name.
+INPUT_ERRORS = {"InputError", "MapInputError", "ToleranceError", "PoseInputError"}
+
+
+def _input_names(path: Path) -> set[str]:
+    """The parameter names a module's :class:`InputError` (and subclass) calls and :class:`InputRef` use."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant):
+            function = node.func.id if isinstance(node.func, ast.Name) else getattr(node.func, "attr", "")
+            if function == "InputRef" or function in INPUT_ERRORS:
+                names.add(node.args[0].value)
+    return names - {None}
+
+
+
+def test_every_parameter_a_message_names_has_an_option():
+    """A parameter without an option would show under its Python name on the command line."""
+    from sspm_cli.cli.options import OPTION_FLAGS
+    from sspm_cli.config.load import InputError
+    from sspm_cli.studies import maps, pose, tolerance
+
+    assert all(issubclass(cls, InputError) for cls in (maps.MapInputError, pose.PoseInputError,
+                                                        tolerance.ToleranceError))
+    names = set().union(*(_input_names(path) for layer in BELOW_THE_CLI for path in modules(layer)))
+    # require_leg_stiffness takes the name of the overrides' parameter
+    names |= {"overrides", "compare_overrides"}
+    assert {"params", "ranges", "resolution", "pose", "weight_range"} <= names
+    assert names <= set(OPTION_FLAGS), names - set(OPTION_FLAGS)
+
+
+def test_an_input_error_reads_as_python_or_as_options():
+    from sspm_cli.cli.options import error_line
+    from sspm_cli.config.load import InputError, InputRef
+
+    error = InputError("resolution", ("too many points", " with ", InputRef("parts", "parts=True")), value="9x9")
+    assert str(error) == "resolution 9x9: too many points with parts=True"
+    assert error_line(error) == "--resolution 9x9: too many points with --parts"
+    assert (error.parameter, error.value) == ("resolution", "9x9")
+    assert str(InputError(None, "{no} format: [braces] stay")) == "{no} format: [braces] stay"

@@ -46,10 +46,10 @@ def map_report():
 
 
 def tolerance_report():
-    from sspm_cli.studies.tolerance import Draws, parse_weight_range, run_tolerance_designs, tolerance_report as summary
+    from sspm_cli.studies.tolerance import Draws, run_tolerance_designs, tolerance_report as summary, weight_sampling
 
     configs = [load_config("case_b", ["tolerance.h={uniform: 0.05}"]), load_config("case_a", [])]
-    runs = run_tolerance_designs(configs, ["case_b", "case_a"], parse_weight_range(None, "uniform"), Draws(2000))
+    runs = run_tolerance_designs(configs, ["case_b", "case_a"], weight_sampling("uniform"), Draws(2000))
     return summary(runs, 15.0)
 
 

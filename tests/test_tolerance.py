@@ -11,10 +11,11 @@ from sspm_cli.config.resolve import design_from_config
 from sspm_cli.config.load import load_config
 from sspm_cli.model.limbs import series_weight
 from sspm_cli.model.evaluate import evaluate
+from sspm_cli.cli.options import parse_samples, parse_weight_range
 from sspm_cli.render.samples import CSV_MAX_ROWS, samples_file_name
 from sspm_cli.studies.tolerance import (BLOCK, MAX_SAMPLES, STATUS_NO_GEOMETRY, Draws, WeightSampling,
-                                        evaluate_samples, nominal_values, parse_samples, parse_weight_range,
-                                        run_tolerance, sample_block, theta_statistics, wilson_interval)
+                                        evaluate_samples, nominal_values, run_tolerance, sample_block,
+                                        theta_statistics, weight_sampling, wilson_interval)
 
 TOLERANCES = ["tolerance.r_a={uniform: 0.01}", "tolerance.alpha={normal: 0.02}", "tolerance.h={uniform: 0.1}",
               "tolerance.L={normal: 0.02}", "tolerance.mass={uniform: 0.2, relative: true}",
@@ -316,10 +317,10 @@ def test_bad_input_is_one_line_and_writes_nothing(sspm, tmp_path, args, words):
 
 
 def test_option_parsers():
-    assert parse_samples("1e6") == 1_000_000 and parse_samples("1_000") == 1000
-    assert parse_samples(str(MAX_SAMPLES)) == MAX_SAMPLES
-    assert parse_weight_range(None, "loguniform").low == 0.01
-    assert parse_weight_range("0.1:10", "loguniform").high == 10
+    assert parse_samples("1e6", MAX_SAMPLES) == 1_000_000 and parse_samples("1_000", MAX_SAMPLES) == 1000
+    assert parse_samples(str(MAX_SAMPLES), MAX_SAMPLES) == MAX_SAMPLES
+    assert weight_sampling("loguniform").low == 0.01
+    assert weight_sampling("loguniform", parse_weight_range("0.1:10")).high == 10
 
 
 def test_no_buildable_sample_gives_empty_statistics_not_a_crash(sspm, tmp_path):

@@ -18,10 +18,11 @@ from typer.core import TyperCommand, TyperGroup
 
 from .. import __version__
 from . import EXIT_INTERRUPTED
-from ..config.load import ConfigError, ConfigFile, OverrideError, load_config, open_config
+from ..config.load import ConfigError, ConfigFile, load_config, open_config
 from ..render.output import OutputError, RunFolder, WriteError, dumps, prepare_folder, write_json
 from ..config.text import shorten
 from ..render.text import literal, visible
+from .options import error_line, parse_pose
 
 #: The order of ``sspm --help``'s command list: the main job first, the helpers last.
 COMMAND_ORDER = ("optimize", "evaluate", "map", "tolerance", "simulate", "export", "init", "configs", "schema")
@@ -153,7 +154,7 @@ def user_errors(function):
             print_error(str(exc))
             raise typer.Exit(EXIT_WRITE_FAILED) from None
         except (ConfigError, OutputError) as exc:
-            print_error(f"--set {exc}" if isinstance(exc, OverrideError) else str(exc))
+            print_error(error_line(exc))
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except BrokenPipeError:
             # stdout was closed early (sspm ... | head): the reader has what it wanted; end quietly with 0,
@@ -298,31 +299,6 @@ def report_failed_specs(report: dict, check: bool) -> None:
             raise typer.Exit(EXIT_SPECS_FAILED)
 
 
-def parse_pose(text: str) -> tuple[float, ...]:
-    """``"x=0.1,rz=0.2"`` -> the six pose coordinates (x, y, z, rx, ry, rz), omitted ones 0."""
-    from ..model.workspace import AXES
-    from ..studies.pose import PoseInputError
-
-    values = dict.fromkeys(AXES, 0.0)
-    seen = set()
-    for item in text.split(","):
-        key, sep, value = (part.strip() for part in item.partition("="))
-        if not sep or key not in AXES:
-            raise PoseInputError(f"--pose {text}: expected KEY=VALUE pairs with keys {', '.join(AXES)} "
-                                 "(m, rad), for example --pose x=0.1,rz=0.2")
-        if key in seen:
-            raise PoseInputError(f"--pose {text}: {key} given twice; give each coordinate once")
-        seen.add(key)
-        try:
-            number = float(value)
-        except ValueError:
-            number = float("nan")
-        if not math.isfinite(number):
-            raise PoseInputError(f"--pose {text}: {key}={value} is not a finite number")
-        values[key] = number
-    return tuple(values.values())
-
-
 @command(short_help='Everything about one design: theta, modes, D, damped modes, the step (e) specifications.')
 @user_errors
 def evaluate(
@@ -351,12 +327,14 @@ def evaluate(
     """
     from ..reports.evaluate import evaluate_config, near_singular_warning
     from ..render.tables import evaluate_tables
+    from ..studies.pose import pose_text
 
     config_file = open_config(chosen_config(config_argument, config_option))
     cfg = load_config(config_file, set_)
-    report = evaluate_config(cfg, normalization.value, None if pose is None else parse_pose(pose))
-    if report.get("pose_warning"):
-        say(f"warning: {report['pose_warning']}")
+    moved = None if pose is None else parse_pose(pose)
+    report = evaluate_config(cfg, normalization.value, moved)
+    if moved is not None and report.get("pose_warning"):
+        say(f"warning: --pose {pose_text(moved)}: {report['pose_warning']}")
     warning = near_singular_warning(report)
     if warning:
         say(warning)
@@ -470,14 +448,15 @@ def tolerance(
     Example: sspm tolerance case_b --samples 1e5 --compare case_a
     """
     from ..render.tables import tolerance_tables
-    from ..studies.tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies, design_summaries,
-                                     parse_samples, parse_weight_range, run_tolerance_designs, tolerance_report)
+    from ..studies.tolerance import (MAX_SAMPLES, Draws, check_seed, check_threshold, check_tolerance_applies,
+                                     design_summaries, run_tolerance_designs, tolerance_report, weight_sampling)
     from ..render.tolerance_files import TOLERANCE_SUMMARY, write_tolerance_files
+    from .options import parse_samples, parse_weight_range
 
     config = chosen_config(config_argument, config_option)
-    draws = Draws(parse_samples(samples), check_seed(seed))
+    draws = Draws(parse_samples(samples, MAX_SAMPLES), check_seed(seed))
     threshold = check_threshold(threshold)
-    sampling = parse_weight_range(weight_range, weights.value)
+    sampling = weight_sampling(weights.value, parse_weight_range(weight_range))
     config_file = open_config(config)
     cfg = load_config(config_file, set_)
     sources = [config_file.stem]
@@ -485,7 +464,7 @@ def tolerance(
     if compare is not None:
         others = (open_config(compare),)
         other = load_config(others[0])
-        check_tolerance_applies(cfg.tolerance, other, f"--compare {compare}")
+        check_tolerance_applies(cfg.tolerance, other, compare)
         if other.tolerance.items() and other.tolerance != cfg.tolerance:
             say(f"note: the tolerance section of {compare} is not used; both designs get the "
                 f"perturbations of {config or 'the first config'}")
@@ -622,27 +601,32 @@ def map_(
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from ..studies.maps import (MapInputError, check_params, check_parts, check_points, coupling_map, map_report,
-                                parse_range, parse_resolution, refine_map, resolve_ranges)
+    from ..studies.maps import (check_params, check_parts, check_points, check_resolution, coupling_map, map_report,
+                                refine_map, resolve_ranges)
     from ..render.map_files import MAP_SUMMARY, write_map_files
     from ..render.tables import map_tables
+    from .options import parse_range, parse_resolution
 
     config_file = open_config(chosen_config(config_argument, config_option))
     cfg = load_config(config_file, set_)
-    names = check_params(cfg, [name.strip() for name in params.split(",")])
+    given = [name.strip() for name in params.split(",")]
+    if len(given) > 2:
+        raise ConfigError(f"--params: give two parameter names separated by a comma, e.g. --params n,h "
+                          f"(got {len(given)})")
+    names = check_params(cfg, given)
     if len(names) != 2:
-        raise MapInputError(f"--params {params}: give two parameter names separated by a comma, e.g. --params n,h")
+        raise ConfigError(f"--params {params}: give two parameter names separated by a comma, e.g. --params n,h")
     ranges = {}
     for text in range_:
         name, low, high = parse_range(text)
         if name in ranges:
-            raise MapInputError(f"--range {name}: given twice; give each parameter's range once")
+            raise ConfigError(f"--range {name}: given twice; give each parameter's range once")
         ranges[name] = (low, high)
     resolve_ranges(cfg, names, ranges)
-    shape = check_points(parse_resolution(resolution, 2), parts)
+    shape = check_points(check_resolution(parse_resolution(resolution), 2), parts)
     check_parts(names, parts)
     if not 0 < threshold < 90:
-        raise MapInputError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
+        raise ConfigError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
     folder = run_folder(out, config_file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
 
     prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures

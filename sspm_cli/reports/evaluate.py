@@ -114,8 +114,8 @@ def pose_report(config: Config, pose, normalization: str = "stiffness") -> dict:
     warning = check_pose(config, design, pose)
     modes = pose_modes(design, np.asarray(pose)[None, None, :], normalization)
     if not modes.valid[0, 0]:
-        raise PoseInputError(f"--pose {pose_text(pose)}: the model is undefined there (singular stiffness or a "
-                             "U joint at its gimbal lock); give a pose nearer neutral")
+        raise PoseInputError("pose", "the model is undefined there (singular stiffness or a U joint at its gimbal "
+                             "lock); give a pose nearer neutral", value=pose_text(pose))
     pick = lambda X: X[0, 0]  # noqa: E731
     ixx, iyy, izz = config.payload.inertia
     report = {

@@ -23,16 +23,19 @@ from typing import Any, Callable
 import numpy as np
 
 from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
-from ..config.text import shorten
-from ..config.load import ConfigError
+from ..config.load import InputError, InputRef
 from ..config.resolve import design_from_config
 from ..model.joints import PARTS
 from ..model.evaluate import evaluate
 from .pose import default_pose_range, pose_point_theta
 
 
-class MapInputError(ConfigError):
-    """A bad map request (parameters, ranges, resolution), phrased as the one line the user sees."""
+class MapInputError(InputError):
+    """A bad map request (parameters, ranges, resolution): :class:`~sspm_cli.config.load.InputError`."""
+
+
+#: ``parts=True``, as a map's messages point at it.
+PARTS_INPUT = InputRef("parts", "parts=True")
 
 
 @dataclass(frozen=True)
@@ -122,21 +125,20 @@ def check_params(config: Config, params) -> tuple[str, ...]:
     """Validate the mapped parameter names (one or two, distinct, allowed for this config)."""
     params = tuple(params)
     if not 1 <= len(params) <= 2:
-        raise MapInputError(f"--params: give two parameter names separated by a comma, e.g. --params n,h "
-                            f"(got {len(params)})")
+        raise MapInputError("params", f"give one or two parameter names, e.g. ('n', 'h') (got {len(params)})")
     for name in params:
         if name not in PARAMETERS:
-            raise MapInputError(f"--params: unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
+            raise MapInputError("params", f"unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
     if len(set(params)) != len(params):
-        raise MapInputError(f"--params: {params[0]} twice; give two different parameters")
+        raise MapInputError("params", f"{params[0]} twice; give two different parameters")
     held = config.held
     for name in params:
         if name in ("H", "L") and name != held:
             value = config_point(config)[name]
-            raise MapInputError(
-                f"--params {name}: {config.display_name} is a {config.geometry.constraint} design (it holds "
-                f"{held}, {name} follows from it); to map {name}, make it the held length with "
-                f"--set geometry.{name}={value:.6g}")
+            raise MapInputError("params", (
+                f"{config.display_name} is a {config.geometry.constraint} design (it holds {held}, {name} "
+                f"follows from it); to map {name}, make it the held length with ",
+                InputRef("overrides", "the override"), f" geometry.{name}={value:.6g}"), value=name)
     return params
 
 
@@ -177,38 +179,25 @@ def default_range(config: Config, name: str) -> tuple[float, float]:
 
 
 def check_range(config: Config, name: str, low: float, high: float) -> tuple[float, float]:
-    """Validate one range; the error names the ``--range`` option and what is allowed."""
-    option = f"--range {name}={low:g}:{high:g}"
+    """Validate one range; the error (parameter ``ranges``) shows the range and says what is allowed."""
+    given = f"{name}={low:g}:{high:g}"
     if not (math.isfinite(low) and math.isfinite(high)) or not low < high:
-        raise MapInputError(f"{option}: give finite numbers lo:hi with lo < hi")
+        raise MapInputError("ranges", "give finite numbers lo:hi with lo < hi", value=given)
     if name in ("alpha", "beta"):
         top = math.pi / config.p
         if low < 0 or high >= top:
-            raise MapInputError(f"{option}: {name} must lie in [0, pi/p) = [0, {top:.6g}) so that joint "
-                                f"pairs do not overlap")
+            raise MapInputError("ranges", f"{name} must lie in [0, pi/p) = [0, {top:.6g}) so that joint pairs do "
+                                "not overlap", value=given)
     elif name != "h" and name not in POSE_PARAMETERS and low <= 0:
-        raise MapInputError(f"{option}: {name} must be > 0")
+        raise MapInputError("ranges", f"{name} must be > 0", value=given)
     # as in a config (README "Limits"): a moment of inertia at most MAX_INERTIA_RATIO mass r_b^2
     inertia = MAX_INERTIA_RATIO * config.payload.mass * config.geometry.r_b**2
     bound = {"n": MAX_LENGTH_RATIO, "mass": MAX_MASS, "Ixx": inertia, "Iyy": inertia, "Izz": inertia}.get(
         name, MAX_LENGTH if PARAMETERS[name].unit == "m" else math.inf)
     if max(abs(low), abs(high)) > bound:
-        raise MapInputError(f"{option}: {name} must lie within +-{bound:g} {PARAMETERS[name].plain_unit}".rstrip()
-                            + ", the bound of a config's values")
+        raise MapInputError("ranges", f"{name} must lie within +-{bound:g} {PARAMETERS[name].plain_unit}".rstrip()
+                            + ", the bound of a config's values", value=given)
     return float(low), float(high)
-
-
-def parse_range(text: str) -> tuple[str, float, float]:
-    """``"P=lo:hi"`` -> (P, lo, hi)."""
-    name, sep, span = text.partition("=")
-    low, sep2, high = span.partition(":")
-    try:
-        if not (sep and sep2):
-            raise ValueError
-        return name.strip(), float(low), float(high)
-    except ValueError:
-        raise MapInputError(f"--range {shorten(text, 80)}: expected P=lo:hi, for example --range n=0.2:1 "
-                            f"or --range h=-0.8:0.8") from None
 
 
 def resolve_ranges(config: Config, params, ranges=None) -> tuple[tuple[float, float], ...]:
@@ -216,28 +205,18 @@ def resolve_ranges(config: Config, params, ranges=None) -> tuple[tuple[float, fl
     ranges = dict(ranges or {})
     for name in ranges:
         if name not in params:
-            raise MapInputError(f"--range {name}: {name} is not a mapped parameter ({', '.join(params)})")
+            raise MapInputError("ranges", f"{name} is not a mapped parameter ({', '.join(params)})", value=name)
     return tuple(check_range(config, name, *ranges[name]) if name in ranges else default_range(config, name)
                  for name in params)
 
 
-def parse_resolution(text, dims: int = 2) -> tuple[int, ...]:
-    """``"201"`` or ``"301x101"`` (or an int, or a tuple) -> points along each axis (each >= 2)."""
-    if isinstance(text, (int, np.integer)):
-        counts = (int(text),) * dims
-    elif isinstance(text, (tuple, list)):
-        counts = tuple(int(c) for c in text)
-    else:
-        parts = str(text).lower().split("x")
-        try:
-            counts = tuple(int(p) for p in parts)
-        except ValueError:
-            raise MapInputError(f"--resolution {text}: expected N or N1xN2, for example 201 or 401x201") from None
-        if len(counts) == 1:
-            counts = counts * dims
-    if len(counts) != dims or any(c < 2 for c in counts):
-        raise MapInputError(f"--resolution {text}: give {'N or N1xN2' if dims == 2 else 'N'} with every N >= 2")
-    return counts
+def check_resolution(resolution: int | tuple[int, ...], dims: int = 2) -> tuple[int, ...]:
+    """Points along each of ``dims`` axes: one count for every axis, or one count per axis (each >= 2)."""
+    counts = (resolution,) * dims if isinstance(resolution, (int, np.integer)) else tuple(resolution)
+    if len(counts) != dims or any(isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 2
+                                  for c in counts):
+        raise MapInputError("resolution", f"give one whole number or {dims} of them, each >= 2 (got {resolution!r})")
+    return tuple(int(c) for c in counts)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -282,10 +261,10 @@ def evaluate_points(config: Config, params, columns, parts: bool = False) -> Poi
 
 
 def check_parts(params, parts: bool) -> None:
-    """``--parts`` (each joint part alone) is a neutral-pose map: not with pose coordinates."""
+    """``parts`` (each joint part alone) is a neutral-pose map: not with pose coordinates."""
     if parts and set(params) & set(POSE_PARAMETERS):
-        raise MapInputError("--parts: each joint part alone is a neutral-pose map; map pose coordinates "
-                            "without --parts")
+        raise MapInputError("parts", ("each joint part alone is a neutral-pose map; map pose coordinates without ",
+                                      PARTS_INPUT))
 
 
 def evaluate_pose_points(config: Config, params, columns, parts: bool = False) -> PointValues:
@@ -392,9 +371,9 @@ def check_points(shape, parts: bool = False) -> tuple[int, ...]:
     total = math.prod(shape)
     limit = MAX_POINTS_PARTS if parts else MAX_POINTS
     if total > limit:
-        raise MapInputError(f"--resolution {'x'.join(map(str, shape))}: {total:,} points is more than the "
-                            f"{limit:,} this command holds in memory{' with --parts' if parts else ''}; "
-                            f"lower the resolution")
+        raise MapInputError("resolution", (f"{total:,} points is more than the {limit:,} this command holds in memory",
+                                           *((" with ", PARTS_INPUT) if parts else ()), "; lower the resolution"),
+                            value="x".join(map(str, shape)))
     return tuple(shape)
 
 
@@ -424,13 +403,13 @@ def coupling_map(config: Config, params, ranges=None, resolution=201, parts: boo
     """theta (deg) of ``config`` over a grid of ``params`` (one or two names of :data:`PARAMETERS`).
 
     ``ranges``: ``{name: (low, high)}`` overriding the defaults (:func:`default_range`);
-    ``resolution``: points per axis (an int, a tuple or ``"N1xN2"``); ``parts``: also theta of each
+    ``resolution``: points per axis (an int, or a tuple of one per axis); ``parts``: also theta of each
     joint part alone (the paper's Figs. 3, 4).  The grid is evaluated in batches of ``chunk`` designs;
     ``progress(done, total)`` is called after each.
     """
     params = check_params(config, params)
     ranges = resolve_ranges(config, params, ranges)
-    shape = check_points(parse_resolution(resolution, len(params)), parts)
+    shape = check_points(check_resolution(resolution, len(params)), parts)
     total = math.prod(shape)
     axes = grid_axes(ranges, shape)
     theta = np.empty(total)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config.load import ConfigError
+from ..config.load import InputError
 from ..config.resolve import design_from_config
 from ..config.schema import Config
 from ..model.design import Design
@@ -22,8 +22,8 @@ UNLIMITED_HALF_RANGE = {"x": 0.2, "y": 0.2, "z": 0.2, "rx": 0.3, "ry": 0.3, "rz"
 MARGIN = 1.1
 
 
-class PoseInputError(ConfigError):
-    """A bad pose (outside the limits, or not a pose), phrased as the one line the user sees."""
+class PoseInputError(InputError):
+    """A bad pose (outside the limits, or where the model is undefined): parameter ``pose``."""
 
 
 def pose_text(pose) -> str:
@@ -41,18 +41,17 @@ def config_limits(config: Config, design: Design):
 
 def check_pose(config: Config, design: Design, pose) -> str | None:
     """Raise :class:`PoseInputError` naming the limit when ``pose`` is outside the config's stroke or
-    joint-angle limits; return a warning when the config gives no limits (``None`` when inside)."""
+    joint-angle limits; return a warning (about the pose) when the config gives no limits (``None`` when
+    inside)."""
     limits = config_limits(config, design)
     if limits is None:
-        return (f"--pose {pose_text(pose)}: the config gives no limits.stroke, so the pose is not checked "
-                "against the stroke or joint limits")
+        return "the config gives no limits.stroke, so the pose is not checked against the stroke or joint limits"
     c, R = pose_from_vector(np.asarray(pose, dtype=float))
     slack = limit_slack(design, limits, c, R)[0]                     # (2p, 4)
     strut, kind = np.unravel_index(np.argmin(slack), slack.shape)
     if slack[strut, kind] < 0:
-        raise PoseInputError(f"--pose {pose_text(pose)}: outside the limits, strut {strut} passes its "
-                             f"{LIMIT_KINDS[kind]}; give a pose inside the workspace (see the excursions "
-                             "in `sspm evaluate`)")
+        raise PoseInputError("pose", f"outside the limits, strut {strut} passes its {LIMIT_KINDS[kind]}; give a pose "
+                             "inside the workspace (see the excursions in `sspm evaluate`)", value=pose_text(pose))
     return None
 
 

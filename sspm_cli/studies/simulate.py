@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..config.schema import Config
-from ..config.load import ConfigError
+from ..config.load import ConfigError, InputError, InputRef
 from ..config.resolve import design_from_config
 from ..model.dynamics import DampedModeAnalysis, ModalResponse, damped_modes, modal_free_response
 from ..model.modal import MODE_LABELS
@@ -82,18 +82,19 @@ def response_report(name: str, evaluation: Evaluation, leg_stiffness: float, res
     }
 
 
-def require_leg_stiffness(config: Config, command: str, option: str = "--set") -> float:
-    """The config's ``legs.stiffness``, or a :class:`ConfigError` saying how to give it (with
-    ``option``, the override option of that config: ``--compare-set`` for simulate's second design)."""
+def require_leg_stiffness(config: Config, command: str, overrides: str = "overrides") -> float:
+    """The config's ``legs.stiffness``, or an :class:`~sspm_cli.config.load.InputError` saying how to give
+    it (``overrides``: the parameter that holds that config's overrides, ``compare_overrides`` for
+    simulate's second design)."""
     if config.legs.stiffness is None:
-        raise ConfigError(f"{config.display_name}: legs.stiffness is not set; sspm {command} needs the axial leg "
-                          f"stiffness k in N/m: add 'legs: {{stiffness: 2.0e6}}' to the config or pass "
-                          f"{option} legs.stiffness=2e6")
+        raise InputError(None, (f"{config.display_name}: legs.stiffness is not set; sspm {command} needs the axial "
+                                "leg stiffness k in N/m: add 'legs: {stiffness: 2.0e6}' to the config or pass ",
+                                InputRef(overrides, "the override"), " legs.stiffness=2e6"))
     return float(config.legs.stiffness)
 
 
 def parse_mode(text: str) -> int:
-    """``--mode``: 1..6 in the paper's order or a mode label; returns the column 0..5."""
+    """The excited mode: 1..6 in the paper's order or a mode label; returns the column 0..5."""
     value = str(text).strip()
     if value.isdigit() and 1 <= int(value) <= len(MODE_LABELS):
         return int(value) - 1
@@ -101,8 +102,8 @@ def parse_mode(text: str) -> int:
     key = value.replace(" ", "").replace("_", "").lower()
     if key in labels:
         return labels[key]
-    raise ConfigError(f"--mode {text}: give a mode number 1..6 or its label "
-                      f"({', '.join(f'{i + 1} {label}' for i, label in enumerate(MODE_LABELS))})")
+    raise InputError("mode", "give a mode number 1..6 or its label "
+                     f"({', '.join(f'{i + 1} {label}' for i, label in enumerate(MODE_LABELS))})", value=str(text))
 
 
 def time_grid(frequencies_hz, excited: int, duration: float | None):
@@ -112,12 +113,13 @@ def time_grid(frequencies_hz, excited: int, duration: float | None):
     if duration is None:
         duration = DEFAULT_PERIODS / float(frequencies_hz[:, excited].min())
     elif not (math.isfinite(duration) and duration > 0):
-        raise ConfigError(f"--duration {duration}: give a simulated time in seconds > 0")
+        raise InputError("duration", "give a simulated time in seconds > 0", value=str(duration))
     samples = math.ceil(duration * float(frequencies_hz.max()) * SAMPLES_PER_FASTEST_PERIOD) + 1
     if samples > MAX_SAMPLES:
         longest = (MAX_SAMPLES - 1) / (float(frequencies_hz.max()) * SAMPLES_PER_FASTEST_PERIOD)
-        raise ConfigError(f"--duration {duration:g}: needs {samples} samples to resolve the fastest mode "
-                          f"({float(frequencies_hz.max()):.4g} Hz); give at most {longest:.4g} s")
+        raise InputError("duration", f"needs {samples} samples to resolve the fastest mode "
+                                     f"({float(frequencies_hz.max()):.4g} Hz); give at most {longest:.4g} s",
+                         value=f"{duration:g}")
     return np.linspace(0.0, duration, max(samples, MIN_SAMPLES))
 
 
@@ -126,7 +128,7 @@ def simulate_configs(configs: list[Config], mode: int, duration: float | None):
 
     Returns the report (``designs``: one :func:`response_report` each), the times and the responses.
     """
-    stiffness = [require_leg_stiffness(config, "simulate", "--compare-set" if k else "--set")
+    stiffness = [require_leg_stiffness(config, "simulate", "compare_overrides" if k else "overrides")
                  for k, config in enumerate(configs)]
     evaluations = [evaluate(design_from_config(config)) for config in configs]
     for config, evaluation in zip(configs, evaluations):

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.special import ndtri
 
 from ..config.schema import Config, Perturbation, Tolerance
-from ..config.load import ConfigError
+from ..config.load import InputError, InputRef
 from ..config.resolve import design_from_config
 from ..model.limbs import FREE_WEIGHTS, effective_weights, free_from_weights
 from ..model.evaluate import evaluate
@@ -67,8 +67,8 @@ STATUS_MODEL_UNDEFINED = 6
 WILSON_Z = 1.959963984540054  # the 97.5 % quantile of the standard normal: a 95 % interval
 
 
-class ToleranceError(ConfigError):
-    """A bad ``sspm tolerance`` option, phrased as the one line the user sees."""
+class ToleranceError(InputError):
+    """A bad argument of a tolerance run: :class:`~sspm_cli.config.load.InputError`."""
 
 
 def tolerance_parameters(key: str) -> tuple[str, ...]:
@@ -89,16 +89,16 @@ class WeightSampling:
 
     def __post_init__(self):
         if self.distribution not in WEIGHT_DISTRIBUTIONS:
-            raise ToleranceError(f"--weights {self.distribution}: use one of {', '.join(WEIGHT_DISTRIBUTIONS)}")
-        where = f"--weight-range {self.low:g}:{self.high:g}"
+            raise ToleranceError("weights", f"use one of {', '.join(WEIGHT_DISTRIBUTIONS)}", value=self.distribution)
+        given = f"{self.low:g}:{self.high:g}"
         if not (math.isfinite(self.low) and math.isfinite(self.high)):
-            raise ToleranceError(f"{where}: both ends must be finite numbers")
+            raise ToleranceError("weight_range", "both ends must be finite numbers", value=given)
         if self.low < 0:
-            raise ToleranceError(f"{where}: weights are damping coefficients, give lo >= 0")
+            raise ToleranceError("weight_range", "weights are damping coefficients, give lo >= 0", value=given)
         if self.low >= self.high:
-            raise ToleranceError(f"{where}: give lo < hi, for example 0:1")
+            raise ToleranceError("weight_range", "give lo < hi, for example 0:1", value=given)
         if self.distribution == "loguniform" and self.low <= 0:
-            raise ToleranceError(f"{where}: a log-uniform range needs lo > 0, for example 0.01:1")
+            raise ToleranceError("weight_range", "a log-uniform range needs lo > 0, for example 0.01:1", value=given)
 
     def transform(self, unit):
         """Weights from unit-uniform numbers in [0, 1)."""
@@ -110,56 +110,35 @@ class WeightSampling:
         return f"{self.distribution} on [{self.low:g}, {self.high:g}]"
 
 
-def parse_weight_range(text: str | None, distribution: str) -> WeightSampling:
-    """``lo:hi`` (or the distribution's default range) as a validated :class:`WeightSampling`."""
-    if text is None:
-        if distribution not in DEFAULT_WEIGHT_RANGES:
-            raise ToleranceError(f"--weights {distribution}: use one of {', '.join(WEIGHT_DISTRIBUTIONS)}")
-        return WeightSampling(distribution, *DEFAULT_WEIGHT_RANGES[distribution])
-    parts = text.split(":")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        low, high = (float(part) for part in parts)
-    except ValueError:
-        raise ToleranceError(f"--weight-range {text}: expected lo:hi, two numbers, for example 0:1") from None
-    return WeightSampling(distribution, low, high)
-
-
-def parse_samples(text: str) -> int:
-    """A sample count from ``1000``, ``1_000_000`` or ``1e6``, between 1 and :data:`MAX_SAMPLES`."""
-    try:
-        value = float(text.replace("_", "")) if any(c in text.lower() for c in ".e") else int(text.replace("_", ""))
-    except ValueError:
-        raise ToleranceError(f"--samples {text}: expected a whole number, for example 1000 or 1e6") from None
-    if not (math.isfinite(value) and value == int(value)):
-        raise ToleranceError(f"--samples {text}: expected a whole number, for example 1000 or 1e6")
-    if not 1 <= value <= MAX_SAMPLES:
-        raise ToleranceError(f"--samples {text}: give 1 to {MAX_SAMPLES:,} samples".replace(",", "_"))
-    return int(value)
+def weight_sampling(distribution: str = "uniform", weight_range: tuple[float, float] | None = None) -> WeightSampling:
+    """The validated :class:`WeightSampling` of ``distribution`` on ``weight_range`` (``(low, high)``;
+    default: :data:`DEFAULT_WEIGHT_RANGES` of the distribution)."""
+    low, high = weight_range if weight_range is not None else DEFAULT_WEIGHT_RANGES.get(distribution, (0.0, 1.0))
+    return WeightSampling(distribution, float(low), float(high))
 
 
 def check_seed(seed: int) -> int:
     if seed < 0:
-        raise ToleranceError(f"--seed {seed}: give a whole number >= 0")
+        raise ToleranceError("seed", "give a whole number >= 0", value=str(seed))
     return seed
 
 
 def check_threshold(threshold_deg: float) -> float:
     if not (math.isfinite(threshold_deg) and 0 < threshold_deg < 90):
-        raise ToleranceError(f"--threshold {threshold_deg:g}: theta lies in [0, 90) deg, give 0 < DEG < 90")
+        raise ToleranceError("threshold", "theta lies in [0, 90) deg, give 0 < DEG < 90", value=f"{threshold_deg:g}")
     return threshold_deg
 
 
-def check_tolerance_applies(tolerance: Tolerance, config: Config, where: str) -> None:
+def check_tolerance_applies(tolerance: Tolerance, config: Config, compare: str) -> None:
     """A ``tolerance:`` section perturbs H or L, whichever the design holds (the config check, for a
-    second design that gets another config's section)."""
+    second design, ``compare`` as its name was given, that gets the first config's section)."""
     held = config.held
     other = "L" if held == "H" else "H"
     if getattr(tolerance, other) is not None:
-        raise ToleranceError(f"{where}: this design is {config.geometry.constraint}, but the tolerance "
-                             f"section of --config perturbs {other}; perturb {held} there instead, or compare "
-                             f"designs with the same constraint")
+        raise ToleranceError("compare", (
+            f"this design is {config.geometry.constraint}, but the tolerance section of ",
+            InputRef("config", "the first config"), f" perturbs {other}; perturb {held} there instead, or compare "
+            "designs with the same constraint"), value=compare)
 
 
 # ---------------------------------------------------------------------------------------------
