@@ -1,5 +1,6 @@
-"""Names every layer shares: the task-space axes, the modes and the joint parts. Data only (no
-imports), so that the model, the reports and the tables all use one definition of each."""
+"""Names every layer shares: the task-space axes, the modes, the joint parts and the units of the
+design parameters. Data only (no imports), so that the model, the reports and the tables all use one
+definition of each."""
 
 #: Task-space (twist and pose) components, in the order of every 6-vector and 6 x 6 matrix.
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -16,3 +17,9 @@ PART_NAMES = {
     "cu2": "upper U, axis 2",
     "cr": "strut spin",
 }
+
+#: The unit of each design parameter and pose coordinate, as plain text ("" for a dimensionless one);
+#: ``inertia`` is each of Ixx, Iyy, Izz (a ``tolerance:`` key).
+UNITS = {"n": "", "r_a": "m", "r_b": "m", "alpha": "rad", "beta": "rad", "h": "m", "H": "m", "L": "m",
+         "mass": "kg", "inertia": "kg m^2", "Ixx": "kg m^2", "Iyy": "kg m^2", "Izz": "kg m^2",
+         "x": "m", "y": "m", "z": "m", "rx": "rad", "ry": "rad", "rz": "rad"}

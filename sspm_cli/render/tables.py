@@ -5,7 +5,7 @@ from __future__ import annotations
 from rich.markup import escape
 from rich.table import Table
 
-from ..labels import AXES, MODE_LABELS, PART_NAMES
+from ..labels import AXES, MODE_LABELS, PART_NAMES, UNITS
 from .text import literal
 
 
@@ -21,12 +21,11 @@ def design_table(report: dict) -> Table:
     table.add_column("parameter")
     table.add_column("value", justify="right")
     table.add_column("unit")
-    units = {"r_a": "m", "r_b": "m", "n": "", "alpha": "rad", "beta": "rad", "h": "m", "H": "m", "L": "m"}
-    for key, unit in units.items():
-        table.add_row(key, _number(report["design"][key]), unit)
-    table.add_row("mass", _number(report["payload"]["mass"]), "kg")
+    for key in ("r_a", "r_b", "n", "alpha", "beta", "h", "H", "L"):
+        table.add_row(key, _number(report["design"][key]), UNITS[key])
+    table.add_row("mass", _number(report["payload"]["mass"]), UNITS["mass"])
     for name, value in zip(("Ixx", "Iyy", "Izz"), report["payload"]["inertia"]):
-        table.add_row(name, _number(value), "kg m^2")
+        table.add_row(name, _number(value), UNITS[name])
     table.add_row("weights w1..w5", ", ".join(_number(w, 4) for w in report["weights"]), "N m s/rad")
     if report.get("leg_stiffness"):
         table.add_row("leg stiffness k", _number(report["leg_stiffness"]), "N/m")
@@ -89,10 +88,6 @@ def configs_table(report: dict) -> Table:
 # ---------------------------------------------------------------------------------------------
 # sspm tolerance
 
-_TOLERANCE_UNITS = {"r_a": "m", "r_b": "m", "alpha": "rad", "beta": "rad", "h": "m", "H": "m", "L": "m",
-                    "mass": "kg", "inertia": "kg m^2", "Ixx": "kg m^2", "Iyy": "kg m^2", "Izz": "kg m^2"}
-
-
 def _tolerance_designs(report: dict) -> list[dict]:
     return [report] + ([report["compare"]] if report.get("compare") else [])
 
@@ -121,7 +116,7 @@ def tolerance_setup_table(report: dict) -> Table:
     for design in _tolerance_designs(report):
         table.add_row(f"free weights, {literal(design['name'])}", f"{design['limb']}: {', '.join(design['free_weights'])}")
     for key, spec in report["tolerance"].items():
-        unit = "of nominal" if spec["relative"] else _TOLERANCE_UNITS[key]
+        unit = "of nominal" if spec["relative"] else UNITS[key]
         amount = f"{100 * spec['amount']:g} %" if spec["relative"] else f"{spec['amount']:g} {unit}"
         shape = f"uniform +- {amount}" if spec["distribution"] == "uniform" else f"normal, sd {amount}"
         table.add_row(f"tolerance {key}", shape + (" (Ixx, Iyy, Izz each)" if key == "inertia" else ""))
@@ -174,7 +169,7 @@ def tolerance_worst_table(report: dict) -> Table:
                 cells.append(f"{_number(d['worst']['values'][parameter], 6)} ({d['worst']['offsets'][parameter]:+.3g})")
             else:
                 cells.append("-")
-        table.add_row(f"{parameter} ({_TOLERANCE_UNITS[parameter]})", *cells)
+        table.add_row(f"{parameter} ({UNITS[parameter]})", *cells)
     if parameters:
         table.caption = "perturbed values with their offsets from the nominal in brackets"
     return table
@@ -375,11 +370,12 @@ def map_tables(report: dict) -> list[Table]:
 # ---------------------------------------------------------------------------------------------
 # sspm optimize
 
-_OPTIMIZE_UNITS = {"n": "", "r_a": "m", "r_b": "m", "alpha": "rad", "beta": "rad", "h": "m", "H": "m", "L": "m"}
+#: The design parameters of optimize's before-and-after table, in its order.
+_OPTIMIZE_KEYS = ("n", "r_a", "r_b", "alpha", "beta", "h", "H", "L")
 
 
 def _optimize_point(params: dict, names=("n", "h", "alpha", "beta")) -> str:
-    return ", ".join(f"{name} = {params[name]:.6g}" + (f" {_OPTIMIZE_UNITS[name]}" if _OPTIMIZE_UNITS[name] else "")
+    return ", ".join(f"{name} = {params[name]:.6g}" + (f" {UNITS[name]}" if UNITS[name] else "")
                      for name in names)
 
 
@@ -520,9 +516,9 @@ def optimize_before_after_table(report: dict) -> Table:
     table = Table(title=f"{literal(report['name'])}: before and after", title_justify="left")
     for column in ("", "start", "final", "change"):
         table.add_column(column, justify="left" if column == "" else "right")
-    for key, unit in _OPTIMIZE_UNITS.items():
+    for key in _OPTIMIZE_KEYS:
         a, b = start["design"][key], final["design"][key]
-        table.add_row(key + (f" ({unit})" if unit else ""), f"{a:.6g}", f"{b:.6g}", f"{b - a:+.4g}")
+        table.add_row(key + (f" ({UNITS[key]})" if UNITS[key] else ""), f"{a:.6g}", f"{b:.6g}", f"{b - a:+.4g}")
     table.add_row("theta (eq. 17)", _optimize_theta(start["theta_deg"]), _optimize_theta(final["theta_deg"]),
                   f"{final['theta_deg'] - start['theta_deg']:+.4g} deg")
     table.add_row("delta (eq. 4)", f"{start['delta']:.6g}", f"{final['delta']:.6g}",

@@ -25,6 +25,7 @@ import numpy as np
 from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
 from ..config.load import InputError, InputRef
 from ..config.resolve import design_from_config
+from ..labels import UNITS
 from ..model.joints import PARTS
 from ..model.evaluate import evaluate
 from .pose import default_pose_range, pose_point_theta
@@ -44,43 +45,47 @@ class Parameter:
 
     name: str
     symbol: str       # for axis labels (matplotlib mathtext)
-    unit: str         # "" when dimensionless
     description: str
     default: str      # the default range, as stated in --help
+
+    @property
+    def plain_unit(self) -> str:
+        """The unit as plain text (:data:`sspm_cli.labels.UNITS`; "" when dimensionless)."""
+        return UNITS[self.name]
+
+    @property
+    def unit(self) -> str:
+        """The unit in matplotlib mathtext (``kg m$^2$``)."""
+        return self.plain_unit.replace("^2", "$^2$")
 
     @property
     def axis_label(self) -> str:
         return f"{self.symbol} ({self.unit})" if self.unit else self.symbol
 
-    @property
-    def plain_unit(self) -> str:
-        """The unit as plain text (no matplotlib mathtext)."""
-        return self.unit.replace("$^2$", "^2")
-
 
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    Parameter("n", r"$n = r_a / r_b$", "", "radius ratio (r_b held, r_a = n r_b)", "[0.2, 1]"),
-    Parameter("h", r"$h$", "m", "payload COG height above the upper joint plane", "[-|H|/2, +|H|/2]"),
-    Parameter("alpha", r"$\alpha$", "rad", "half central angle of the upper joint pairs",
+    Parameter("n", r"$n = r_a / r_b$", "radius ratio (r_b held, r_a = n r_b)", "[0.2, 1]"),
+    Parameter("h", r"$h$", "payload COG height above the upper joint plane", "[-|H|/2, +|H|/2]"),
+    Parameter("alpha", r"$\alpha$", "half central angle of the upper joint pairs",
               "[0, 0.5] (below pi/p)"),
-    Parameter("beta", r"$\beta$", "rad", "half central angle of the lower joint pairs",
+    Parameter("beta", r"$\beta$", "half central angle of the lower joint pairs",
               "[0, 0.5] (below pi/p)"),
-    Parameter("r_a", r"$r_a$", "m", "upper joint circle radius", "[0.2, 1] x r_b"),
-    Parameter("r_b", r"$r_b$", "m", "lower joint circle radius", "[0.5, 1.5] x config"),
-    Parameter("H", r"$H$", "m", "joint-plane height (fixed_H designs)", "[0.5, 1.5] x config"),
-    Parameter("L", r"$L$", "m", "strut length (fixed_L designs)", "[0.5, 1.5] x config"),
-    Parameter("mass", r"$m$", "kg", "payload mass", "[0.5, 2] x config"),
-    Parameter("Ixx", r"$I_{xx}$", "kg m$^2$", "payload moment of inertia about x", "[0.5, 2] x config"),
-    Parameter("Iyy", r"$I_{yy}$", "kg m$^2$", "payload moment of inertia about y", "[0.5, 2] x config"),
-    Parameter("Izz", r"$I_{zz}$", "kg m$^2$", "payload moment of inertia about z", "[0.5, 2] x config"),
+    Parameter("r_a", r"$r_a$", "upper joint circle radius", "[0.2, 1] x r_b"),
+    Parameter("r_b", r"$r_b$", "lower joint circle radius", "[0.5, 1.5] x config"),
+    Parameter("H", r"$H$", "joint-plane height (fixed_H designs)", "[0.5, 1.5] x config"),
+    Parameter("L", r"$L$", "strut length (fixed_L designs)", "[0.5, 1.5] x config"),
+    Parameter("mass", r"$m$", "payload mass", "[0.5, 2] x config"),
+    Parameter("Ixx", r"$I_{xx}$", "payload moment of inertia about x", "[0.5, 2] x config"),
+    Parameter("Iyy", r"$I_{yy}$", "payload moment of inertia about y", "[0.5, 2] x config"),
+    Parameter("Izz", r"$I_{zz}$", "payload moment of inertia about z", "[0.5, 2] x config"),
 )}
 
 #: Pose coordinates a map can vary (theta on the model at a moved pose, :mod:`sspm_cli.studies.pose`):
 #: any two, or one with one design parameter.
 POSE_PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    *(Parameter(axis, f"${axis}$", "m", f"COG displacement along {axis} (pose)",
+    *(Parameter(axis, f"${axis}$", f"COG displacement along {axis} (pose)",
                 "+-1.1 x the excursion (limits), else +-0.2") for axis in ("x", "y", "z")),
-    *(Parameter(f"r{axis}", f"$r_{axis}$", "rad", f"rotation vector, {axis} component (pose)",
+    *(Parameter(f"r{axis}", f"$r_{axis}$", f"rotation vector, {axis} component (pose)",
                 "+-1.1 x the excursion (limits), else +-0.3") for axis in ("x", "y", "z")),
 )}
 PARAMETERS |= POSE_PARAMETERS
