@@ -70,6 +70,15 @@ def test_only_the_cli_imports_typer():
     assert users and all(name.startswith("cli/") for name in users), users
 
 
+#: The modules beside the layers that every layer may import: standard library only.
+SHARED = {"labels.py": set(), "plain_data.py": {"__future__", "math"}}
+
+
+@pytest.mark.parametrize("name", sorted(SHARED))
+def test_shared_modules_import_only_the_standard_library(name):
+    assert imported(PACKAGE / name) <= SHARED[name], imported(PACKAGE / name)
+
+
 def test_known_exceptions_are_still_needed():
     """An exception that no longer applies is removed from KNOWN, so the rule holds again."""
     for name, bad in KNOWN:

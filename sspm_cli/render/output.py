@@ -10,7 +10,6 @@ that this run does not write removed, and never over the input config.
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import signal
@@ -20,6 +19,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+
+from ..plain_data import finite_or_none
 
 
 class OutputError(OSError):
@@ -82,8 +83,7 @@ def to_jsonable(value):
     if isinstance(value, np.ndarray):
         return to_jsonable(value.tolist())
     if isinstance(value, (np.floating, float)):
-        value = float(value)
-        return value if math.isfinite(value) else None
+        return finite_or_none(value)
     if isinstance(value, np.integer):
         return int(value)
     if isinstance(value, np.bool_):

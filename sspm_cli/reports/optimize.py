@@ -8,7 +8,6 @@ bit-identical numbers; the ``final`` report is computed from that very text, par
 from __future__ import annotations
 
 import copy
-import math
 
 import yaml
 
@@ -65,10 +64,6 @@ def optimised_config(run: OptimizeRun, raw: dict, source: str, yaml_path) -> tup
               f"Check it with: sspm evaluate {visible(yaml_path)}"]
     text = optimised_config_text(data, header)
     return text, load_optimised(text, str(yaml_path))
-
-
-def _number(value):
-    return value if value is None or math.isfinite(value) else None
 
 
 def spec_shortfalls(specs: dict) -> list[dict]:

@@ -6,16 +6,10 @@ No rendering library here, so that tables and JSON show the same numbers.
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..config.schema import Config
 from ..config.resolve import config_specs
 from ..model.specs import QUANTITIES, SpecEvaluation
-
-
-def _number(value):
-    value = float(value)
-    return value if np.isfinite(value) else None
+from ..plain_data import finite_or_none
 
 
 def specs_report(config: Config, evaluation: SpecEvaluation | None = None, index: int = 0) -> dict:
@@ -29,7 +23,7 @@ def specs_report(config: Config, evaluation: SpecEvaluation | None = None, index
     specs = {}
     for q in QUANTITIES:
         required = e.required.get(q.name)
-        entry = {"value": _number(e.values[q.name][index]), "required": required,
+        entry = {"value": finite_or_none(e.values[q.name][index]), "required": required,
                  "ok": bool(e.ok(q.name)[index]) if required is not None else None,
                  "sense": q.sense, "unit": q.unit}
         if q.name in e.missing:
@@ -40,7 +34,7 @@ def specs_report(config: Config, evaluation: SpecEvaluation | None = None, index
             entry["pose"] = [float(x) for x in pose]
             entry["limited_by"] = e.describe(q.name, index)
             if "mean_deg" in e.causes.get(q.name, {}):  # coupling over the workspace: its mean too
-                entry["mean"] = _number(e.causes[q.name]["mean_deg"][index])
+                entry["mean"] = finite_or_none(e.causes[q.name]["mean_deg"][index])
         specs[q.name] = entry
     limits = e.limits
     workspace = {

@@ -56,6 +56,7 @@ from ..model.joints import PARTS
 from ..model.limbs import FREE_WEIGHTS
 from ..model.specs import AT_LEAST, QUANTITY, evaluate_specs, strut_distances
 from ..model.workspace import MotionLimits
+from ..plain_data import finite_or_none
 from .maps import acceptable_region, config_point, coupling_map, refine_map
 
 #: Points of the optimal line alpha + beta = s* at which the tie-break quantity is evaluated.
@@ -471,7 +472,7 @@ class GridSearch:
 
 
 def _best_record(pool: Pool, index: int | None) -> dict | None:
-    return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index])}
+    return None if index is None else {"point": pool.point(index), "theta_deg": finite_or_none(pool.theta_deg[index])}
 
 
 def grid_axes(settings: Settings, h_held: float) -> dict:
@@ -851,11 +852,11 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
         evaluations += visited.size
         result = found[k - 1]
         found_index = evaluate_into(pool, space, {name: [result[name]] for name in ORDER}, f"refinement {k}")[0]
-        records.append({"start": begin, "start_theta_deg": _finite(pool.theta_deg[index]),
+        records.append({"start": begin, "start_theta_deg": finite_or_none(pool.theta_deg[index]),
                         "start_violation": float(pool.violation()[index]), "result": result,
-                        "result_theta_deg": _finite(pool.theta_deg[found_index]),
+                        "result_theta_deg": finite_or_none(pool.theta_deg[found_index]),
                         "result_violation": float(pool.violation()[found_index]),
-                        "best_visited_theta_deg": _finite(pool.theta_deg[pool.best(visited)]) if visited.size
+                        "best_visited_theta_deg": finite_or_none(pool.theta_deg[pool.best(visited)]) if visited.size
                         and pool.feasible()[visited].any() else None,
                         "evaluations": int(visited.size)})
     return Refinement(starts=records, evaluations=evaluations, seconds=time.perf_counter() - clock)
@@ -911,7 +912,7 @@ def specs_entry(space: DesignSpace, point: dict) -> dict:
     for name, need in space.required.items():
         value = float(space.spec_value(name, design, evaluation)[0])
         margin = float(margins[name][0])
-        out[name] = {"value": _finite(value), "required": need, "margin": _finite(margin),
+        out[name] = {"value": finite_or_none(value), "required": need, "margin": finite_or_none(margin),
                      "ok": bool(math.isfinite(margin) and margin >= 0)}
     return out
 
@@ -1034,9 +1035,9 @@ def _step_d(config: Config, space: DesignSpace, settings: Settings, carried: dic
         choice = "the line's only point inside the bounds"
     tie_break = {"quantity": tie, "sense": OPTIMIZE_TIE_BREAKS[tie], "note": tie_note, "applied": not corner,
                  "choice": choice,
-                 "splits": [{"alpha": float(a), "beta": float(b), "value": _finite(v)}
+                 "splits": [{"alpha": float(a), "beta": float(b), "value": finite_or_none(v)}
                             for a, b, v in zip(alpha, beta, pool.tie_value[indices])],
-                 "chosen": {"alpha": point["alpha"], "beta": point["beta"], "value": _finite(pool.tie_value[chosen])}}
+                 "chosen": {"alpha": point["alpha"], "beta": point["beta"], "value": finite_or_none(pool.tie_value[chosen])}}
     step = _step("d", "theta over (alpha, beta): the optimal line alpha + beta = s*, split by the tie-break",
                  space, point, line=best["line"], alpha_plus_beta=s_star, line_theta_deg=best["theta_deg"],
                  tie_break=tie_break, ranges={k: list(v) for k, v in ranges.items()},
@@ -1161,7 +1162,7 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     families = special_family(space, final)
 
     def best_of(index):
-        return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index]),
+        return None if index is None else {"point": pool.point(index), "theta_deg": finite_or_none(pool.theta_deg[index]),
                                            "violation": float(pool.violation()[index]), "origin": pool.origin[index]}
 
     search = {"method": settings.search, "coordinates": list(settings.coordinates),
@@ -1182,7 +1183,3 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
                        drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},
                        seconds=time.perf_counter() - clock)
 
-
-def _finite(value):
-    value = float(value)
-    return value if math.isfinite(value) else None
