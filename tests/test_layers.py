@@ -174,3 +174,24 @@ def test_an_input_error_reads_as_python_or_as_options():
     assert error_line(error) == "--resolution 9x9: too many points with --parts"
     assert (error.parameter, error.value) == ("resolution", "9x9")
     assert str(InputError(None, "{no} format: [braces] stay")) == "{no} format: [braces] stay"
+
+
+def test_the_shared_names_are_defined_once():
+    """The axes, modes, parts and units are written out in labels.py only; every other module imports them."""
+    from sspm_cli import labels
+
+    shared = {name: getattr(labels, name) for name in ("AXES", "MODE_LABELS", "PARTS", "UNITS")}
+    copies = []
+    for path in PACKAGE.rglob("*.py"):
+        if path.name == "labels.py" and path.parent == PACKAGE:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.Tuple, ast.List, ast.Dict)):
+                try:
+                    value = ast.literal_eval(node)
+                except ValueError:
+                    continue
+                found = [name for name, known in shared.items()
+                         if value == known or (isinstance(known, tuple) and value == list(known))]
+                copies += [f"{path.relative_to(PACKAGE)}:{node.lineno} {name}" for name in found]
+    assert not copies, copies

@@ -46,7 +46,8 @@ from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
 from .pose_coupling import workspace_coupling
 from .segments import segment_candidates, segment_distance, segment_distance_squared
-from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
+from ..labels import AXES
+from .workspace import (LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
                         binding_limit, design_ray_limits, excursions, neutral_within, pose_from_vector,
                         radial_rule, sphere_rule, translation_workspace)
 

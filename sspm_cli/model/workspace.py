@@ -39,8 +39,6 @@ from .design import Design
 from .geometry import joint_points
 from .kinematics import joint_deflections, neutral_frames, rotation_matrix, strut_lengths
 
-#: Single-axis motions of a data sheet, in pose-coordinate order.
-AXES = ("x", "y", "z", "rx", "ry", "rz")
 #: The limits a pose can reach, in the order of the last axis of :func:`limit_slack`.
 LIMIT_KINDS = ("max stroke", "min stroke", "lower joint angle", "upper joint angle")
 #: Rotational excursions are searched up to this angle (a rotation vector of length pi).

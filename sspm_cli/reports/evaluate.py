@@ -15,7 +15,7 @@ from ..model.matrices import mass_matrix
 from ..model.modal import MODE_LABELS
 from ..model.evaluate import Evaluation, damping_ratios, evaluate, natural_frequencies_hz
 from ..model.pose_coupling import pose_modes
-from ..model.workspace import AXES
+from ..labels import AXES
 from ..studies.pose import PoseInputError, check_pose, pose_text
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
 from ..config.load import InputError, InputRef
 from ..config.resolve import design_from_config
-from ..labels import UNITS
+from ..labels import AXES, UNITS
 from ..model.joints import PARTS
 from ..model.evaluate import evaluate
 from .pose import default_pose_range, pose_point_theta
@@ -84,9 +84,9 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
 #: any two, or one with one design parameter.
 POSE_PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     *(Parameter(axis, f"${axis}$", f"COG displacement along {axis} (pose)",
-                "+-1.1 x the excursion (limits), else +-0.2") for axis in ("x", "y", "z")),
+                "+-1.1 x the excursion (limits), else +-0.2") for axis in AXES[:3]),
     *(Parameter(f"r{axis}", f"$r_{axis}$", f"rotation vector, {axis} component (pose)",
-                "+-1.1 x the excursion (limits), else +-0.3") for axis in ("x", "y", "z")),
+                "+-1.1 x the excursion (limits), else +-0.3") for axis in AXES[:3]),
 )}
 PARAMETERS |= POSE_PARAMETERS
 

@@ -14,7 +14,8 @@ from ..config.resolve import design_from_config
 from ..config.schema import Config
 from ..model.design import Design
 from ..model.pose_coupling import pose_coupling
-from ..model.workspace import AXES, LIMIT_KINDS, excursions, limit_slack, motion_limits, pose_from_vector
+from ..labels import AXES
+from ..model.workspace import LIMIT_KINDS, excursions, limit_slack, motion_limits, pose_from_vector
 
 #: Default half-range of a pose coordinate on a map without limits (m, rad).
 UNLIMITED_HALF_RANGE = {"x": 0.2, "y": 0.2, "z": 0.2, "rx": 0.3, "ry": 0.3, "rz": 0.3}
