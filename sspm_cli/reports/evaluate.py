@@ -30,7 +30,7 @@ def design_parameters_of(d, index: int = 0) -> dict:
         "n": float(d.n[index])} | {key: float(getattr(d, key)[index]) for key in ("alpha", "beta", "h", "H", "L")}
 
 
-def mode_table(evaluation: Evaluation, leg_stiffness: float | None, index: int = 0) -> list[dict]:
+def mode_rows(evaluation: Evaluation, leg_stiffness: float | None, index: int = 0) -> list[dict]:
     """Per mode: label, eigenvalue lambda of K/k u = lambda M u, and with ``k`` given the natural
     frequency (Hz) and damping ratio ``D_ii / (2 omega_i)``."""
     lam = evaluation.eigenvalues[index]
@@ -67,7 +67,7 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
         "B": e.B.dense()[index],
         "U": e.basis.U[index],
         "D": e.D.dense()[index],
-        "modes": mode_table(e, config.legs.stiffness, index),
+        "modes": mode_rows(e, config.legs.stiffness, index),
         **dynamics_keys(e, config.legs.stiffness, index),  # damped_modes, commutator
     }
 
