@@ -449,7 +449,7 @@ def tolerance(
     """
     from ..render.tables import tolerance_tables
     from ..studies.tolerance import (MAX_SAMPLES, Draws, check_seed, check_threshold, check_tolerance_applies,
-                                     design_summaries, run_tolerance_designs, tolerance_report, weight_sampling)
+                                     run_summaries, run_tolerance_designs, tolerance_report, weight_sampling)
     from ..render.tolerance_files import TOLERANCE_SUMMARY, write_tolerance_files
     from .options import parse_samples, parse_weight_range
 
@@ -473,7 +473,7 @@ def tolerance(
 
     runs = run_tolerance_designs(configs, sources, sampling, draws, progress=say)
     report = tolerance_report(runs, threshold)
-    for summary in design_summaries(report):
+    for summary in run_summaries(report):
         if not summary["evaluated"]:
             say(f"warning: no sample of {summary['name']} is a buildable machine, so there are no "
                 f"statistics; reduce the tolerances")

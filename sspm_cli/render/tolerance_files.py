@@ -11,7 +11,7 @@ from pathlib import Path
 from .output import RunFolder, write_json
 from .text import figure_text
 from .samples import samples_file_name, write_table
-from ..studies.tolerance import ToleranceRun, design_summaries, sample_column, sample_columns
+from ..studies.tolerance import ToleranceRun, run_summaries, sample_column, sample_columns
 
 #: The samples file of each design: the config's, then the --compare one's.
 SAMPLE_STEMS = ("samples", "samples_compare")
@@ -49,7 +49,7 @@ def write_tolerance_figure(path: Path, runs: list[ToleranceRun], report: dict) -
 
     series = [{"label": figure_text(s["name"]), "theta_deg": run.theta_deg, "fraction_below": s["fraction_below"],
                "ci": s["fraction_below_ci95"], "not_buildable": s["not_buildable"]["count"]}
-              for s, run in zip(design_summaries(report), runs)]
+              for s, run in zip(run_summaries(report), runs)]
     tolerance_figure(path, series, report["threshold_deg"], figure_title(runs))
     return path
 

@@ -285,7 +285,7 @@ class ToleranceRun:
     def summary(self, threshold_deg: float = DEFAULT_THRESHOLD_DEG) -> dict:
         """The share of samples with theta <= ``threshold_deg`` (with its 95 % interval), theta's
         statistics and the worst sample: this design's entry of the ``sspm tolerance`` report."""
-        return design_summary(self, threshold_deg)
+        return run_summary(self, threshold_deg)
 
 
 def run_tolerance(config: Config, weights: WeightSampling, tolerance: Tolerance, draws: Draws,
@@ -368,7 +368,7 @@ def worst_sample(run: ToleranceRun) -> dict | None:
             "values": {key: float(nominal[key] + value[row]) for key, value in block.offsets.items()}}
 
 
-def design_summary(run: ToleranceRun, threshold_deg: float) -> dict:
+def run_summary(run: ToleranceRun, threshold_deg: float) -> dict:
     """The statistics of one design's run (the per-design part of the ``--json`` report)."""
     valid = run.valid
     theta = run.theta_deg[valid]
@@ -409,14 +409,14 @@ def tolerance_report(runs: list[ToleranceRun], threshold_deg: float) -> dict:
         "ci_method": "Wilson score interval, 95 %",
         "percentile_method": "linear interpolation between order statistics (numpy default)",
     }
-    report.update(design_summary(first, threshold_deg))
-    report["compare"] = design_summary(runs[1], threshold_deg) if len(runs) > 1 else None
+    report.update(run_summary(first, threshold_deg))
+    report["compare"] = run_summary(runs[1], threshold_deg) if len(runs) > 1 else None
     if report["compare"] is not None and report["compare"]["name"] == report["name"]:
         report["compare"]["name"] += " (compare)"  # two columns, two curves: keep them apart
     return report
 
 
-def design_summaries(report: dict) -> list[dict]:
+def run_summaries(report: dict) -> list[dict]:
     """The per-design summaries of a :func:`tolerance_report`: the first design's, then the compared one's."""
     return [report] + ([report["compare"]] if report["compare"] else [])
 
