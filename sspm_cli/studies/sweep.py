@@ -328,7 +328,7 @@ def column_names(plan: SweepPlan) -> list[str]:
     return names
 
 
-def evaluate_points(plan: SweepPlan, values: np.ndarray, first: int = 0) -> dict[str, np.ndarray]:
+def evaluate_rows(plan: SweepPlan, values: np.ndarray, first: int = 0) -> dict[str, np.ndarray]:
     """The rows of the designs with the swept keys at ``values`` (N, keys), numbered from ``first``."""
     from ..config.resolve import config_specs
 
@@ -390,7 +390,7 @@ def evaluate_chunk(manifest: dict, chunk: int) -> tuple[dict[str, np.ndarray], d
     started, cpu = time.perf_counter(), time.thread_time()
     plan = SweepPlan.from_manifest(manifest)
     start, stop = plan.chunk_range(chunk)
-    rows = evaluate_points(plan, plan.values(start, stop), first=start)
+    rows = evaluate_rows(plan, plan.values(start, stop), first=start)
     return rows, {"seconds": time.perf_counter() - started, "cpu_seconds": time.thread_time() - cpu}
 
 
@@ -398,7 +398,7 @@ def config_row(plan: SweepPlan) -> dict:
     """The row of the base config's own design, its key columns at the config's values (``geometry.n``
     of an ``r_a`` config, ``geometry.H`` of a fixed_L one: the resolved value)."""
     alone = SweepPlan(config=plan.config, keys=(), samples=None, seed=0, chunk_size=1, specs=plan.specs)
-    rows = evaluate_points(alone, np.zeros((1, 0)))
+    rows = evaluate_rows(alone, np.zeros((1, 0)))
     design = design_from_config(Config.model_validate(plan.config))
     resolved = {"geometry.n": design.n[0], "geometry.r_a": design.r_a[0], "geometry.H": design.H[0],
                 "geometry.L": design.L[0]}
