@@ -74,11 +74,11 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
     -------
     ConfigEvaluation
     """
-    from .reports.evaluate import config_evaluation
+    from .reports.evaluate import evaluation_and_report
 
     if normalization not in ("stiffness", "mass"):
         raise ValueError(f"normalization: 'stiffness' or 'mass', got {normalization!r}")
-    evaluation, report = config_evaluation(config, normalization)
+    evaluation, report = evaluation_and_report(config, normalization)
     return ConfigEvaluation(
         config=config, theta_deg=report["theta_deg"], delta=report["delta"],
         theta_parts_deg=report["theta_parts_deg"], M=report["M"], K_unit=report["K_unit"], B=report["B"],

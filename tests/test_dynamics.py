@@ -380,13 +380,13 @@ def test_simulate_allows_several_decay_times():
 
 def test_near_singular_designs_get_a_warning_and_the_bundled_ones_do_not():
     from sspm_cli.config.load import load_config
-    from sspm_cli.reports.evaluate import NEAR_SINGULAR_SPREAD, evaluate_config, near_singular_warning
+    from sspm_cli.reports.evaluate import NEAR_SINGULAR_SPREAD, evaluate_report, near_singular_warning
 
-    near = evaluate_config(load_config("case_a", ["geometry.r_a=1.2", "geometry.alpha=0", "geometry.beta=1.0471"]))
+    near = evaluate_report(load_config("case_a", ["geometry.r_a=1.2", "geometry.alpha=0", "geometry.beta=1.0471"]))
     text = near_singular_warning(near)
     lambdas = np.array([m["lambda"] for m in near["modes"]])
     assert np.sqrt(lambdas.max() / lambdas.min()) > NEAR_SINGULAR_SPREAD  # the criterion, from the modes
     assert text is not None and "close to a singular design" in text and "overdamped" in text
     assert any(row["damping_ratio"] > 1 for row in near["damped_modes"])
     for name in ("case_a", "case_b", "simona"):
-        assert near_singular_warning(evaluate_config(load_config(name, ["legs.stiffness=2e6"]))) is None
+        assert near_singular_warning(evaluate_report(load_config(name, ["legs.stiffness=2e6"]))) is None

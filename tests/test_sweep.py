@@ -24,7 +24,7 @@ from sspm_cli.cli.commands import app  # noqa: E402
 from sspm_cli.config.load import ConfigError, load_config  # noqa: E402
 from sspm_cli.model.specs import AT_LEAST, QUANTITIES, QUANTITY  # noqa: E402
 from sspm_cli.render.sweep_files import DATASET, SweepFolder, sweep_into  # noqa: E402
-from sspm_cli.reports.evaluate import evaluate_config  # noqa: E402
+from sspm_cli.reports.evaluate import evaluate_report  # noqa: E402
 from sspm_cli.studies import sweep_dask  # noqa: E402
 from sspm_cli.studies.sweep import (SweepError, SweepKey, evaluate_chunk, non_dominated, objective,  # noqa: E402
                                     plan_sweep)
@@ -110,7 +110,7 @@ def test_rows_agree_with_evaluate_at_the_same_keys():
             assert rows["reason"][i] and rows["reason"][i] in str(exc)
             assert math.isnan(rows["theta_deg"][i])
             continue
-        report = evaluate_config(config)
+        report = evaluate_report(config)
         assert rows["valid"][i], sets
         assert rows["theta_deg"][i] == pytest.approx(report["theta_deg"], rel=1e-12, abs=1e-12), sets
         assert rows["delta"][i] == pytest.approx(report["delta"], rel=1e-12, abs=1e-14), sets
@@ -141,7 +141,7 @@ def test_config_data_of_a_design_is_the_base_with_the_keys_set():
         config = load_config("case_a", [f"geometry.H={rows['geometry.H'][i].item()!r}",
                                         f"payload.inertia.2={rows['payload.inertia.2'][i].item()!r}"])
         assert config.geometry.constraint == "fixed_H"
-        assert rows["theta_deg"][i] == pytest.approx(evaluate_config(config)["theta_deg"], rel=1e-12)
+        assert rows["theta_deg"][i] == pytest.approx(evaluate_report(config)["theta_deg"], rel=1e-12)
 
 
 # ---------------------------------------------------------------------------------------------

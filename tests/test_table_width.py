@@ -28,9 +28,9 @@ def numbers(text: str) -> set[str]:
 
 
 def evaluate_report(name, *overrides):
-    from sspm_cli.reports.evaluate import evaluate_config
+    from sspm_cli.reports.evaluate import evaluate_report as summary
 
-    return evaluate_config(load_config(name, list(overrides)))
+    return summary(load_config(name, list(overrides)))
 
 
 def map_report():

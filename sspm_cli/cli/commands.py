@@ -325,14 +325,14 @@ def evaluate(
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """
-    from ..reports.evaluate import evaluate_config, near_singular_warning
+    from ..reports.evaluate import evaluate_report, near_singular_warning
     from ..render.tables import evaluate_tables
     from ..studies.pose import pose_text
 
     config_file = open_config(chosen_config(config_argument, config_option))
     cfg = load_config(config_file, set_)
     moved = None if pose is None else parse_pose(pose)
-    report = evaluate_config(cfg, normalization.value, moved)
+    report = evaluate_report(cfg, normalization.value, moved)
     if moved is not None and report.get("pose_warning"):
         say(f"warning: --pose {pose_text(moved)}: {report['pose_warning']}")
     warning = near_singular_warning(report)
@@ -675,7 +675,7 @@ def optimize(
     from ..studies.optimize import run_optimize
     from ..render.optimize_files import OPTIMIZE_SUMMARY, optimised_config_path, write_optimize_files
     from ..reports.optimize import optimised_config, optimize_report
-    from ..reports.evaluate import evaluate_config
+    from ..reports.evaluate import evaluate_report
     from ..render.tables import optimize_tables
 
     config_file = open_config(chosen_config(config_argument, config_option))
@@ -686,7 +686,7 @@ def optimize(
     run = run_optimize(cfg, progress=say)
 
     text, final = optimised_config(run, raw, config_file.source, optimised_config_path(folder))
-    report = optimize_report(run, evaluate_config(cfg), final)
+    report = optimize_report(run, evaluate_report(cfg), final)
     with folder:
         details = write_optimize_files(folder, run, report, text)
     say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "

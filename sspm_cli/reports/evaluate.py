@@ -45,8 +45,9 @@ def mode_rows(evaluation: Evaluation, leg_stiffness: float | None, index: int = 
     return rows
 
 
-def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) -> dict:
-    """The ``sspm evaluate --json`` object for member ``index`` of an evaluation of ``config``."""
+def model_report(config: Config, evaluation: Evaluation, index: int = 0) -> dict:
+    """The model's keys of the ``sspm evaluate --json`` object (all but the step (e) ``specs``) for
+    member ``index`` of an evaluation of ``config``."""
     e = evaluation
     ixx, iyy, izz = (float(getattr(e.design, k)[index]) for k in ("Ixx", "Iyy", "Izz"))
     return {
@@ -72,7 +73,7 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
     }
 
 
-def config_evaluation(config: Config, normalization: str = "stiffness") -> tuple[Evaluation, dict]:
+def evaluation_and_report(config: Config, normalization: str = "stiffness") -> tuple[Evaluation, dict]:
     """The model's evaluation of a config (a batch of one) and its report, with step (e): ``specs``,
     ``specs_summary``."""
     from ..config.resolve import config_specs
@@ -80,15 +81,15 @@ def config_evaluation(config: Config, normalization: str = "stiffness") -> tuple
 
     design = design_from_config(config)
     evaluation = evaluate(design, normalization)
-    return evaluation, evaluation_report(config, evaluation) | specs_report(config, config_specs(config, design))
+    return evaluation, model_report(config, evaluation) | specs_report(config, config_specs(config, design))
 
 
-def evaluate_config(config: Config, normalization: str = "stiffness", pose=None) -> dict:
+def evaluate_report(config: Config, normalization: str = "stiffness", pose=None) -> dict:
     """The report of a config (the ``sspm evaluate --json`` object), with step (e); with ``pose`` (six
     floats x, y, z, rx, ry, rz) the report at that pose (:func:`pose_report`)."""
     if pose is not None:
         return pose_report(config, pose, normalization)
-    return config_evaluation(config, normalization)[1]
+    return evaluation_and_report(config, normalization)[1]
 
 
 def pose_mode_rows(eigenvalues, D, leg_stiffness: float | None) -> list[dict]:

@@ -16,7 +16,7 @@ from ..config.load import parse_yaml, validate_config
 from ..config.text import visible
 from ..model.design import FIXED_H
 from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeRun
-from .evaluate import evaluate_config
+from .evaluate import evaluate_report
 
 NEUTRAL_IN_STROKE_LABEL = "neutral strut length within limits.stroke"
 
@@ -76,7 +76,7 @@ def spec_shortfalls(specs: dict) -> list[dict]:
 def optimize_report(run: OptimizeRun, start_report: dict, final_config: Config) -> dict:
     """The ``sspm optimize --json`` object (``files`` added by the caller)."""
     s = run.settings
-    final_report = evaluate_config(final_config)
+    final_report = evaluate_report(final_config)
     last_specs = next((step["specs"] for step in reversed(run.steps) if "specs" in step), {})
     binding = [name for name, entry in last_specs.items()
                if entry["ok"] and entry["margin"] is not None and entry["margin"] < 1e-3]
