@@ -57,7 +57,7 @@ def test_pose_map_masks_outside_the_limits(tmp_path):
     from sspm_cli.config.load import load_config
     from sspm_cli.model.workspace import within_limits, pose_from_vector
     from sspm_cli.studies.maps import coupling_map, map_report
-    from sspm_cli.studies.pose import config_limits
+    from sspm_cli.config.resolve import config_limits
 
     config = load_config("case_a", [])
     result = coupling_map(config, ("x", "rz"), {"x": (-0.8, 0.8), "rz": (-1.2, 1.2)}, (21, 17))

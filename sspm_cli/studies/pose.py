@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..config.load import InputError
-from ..config.resolve import design_from_config
+from ..config.resolve import config_limits, design_from_config
 from ..config.schema import Config
 from ..model.design import Design
 from ..model.pose_coupling import pose_coupling
 from ..labels import AXES
-from ..model.workspace import LIMIT_KINDS, excursions, limit_slack, motion_limits, pose_from_vector
+from ..model.workspace import LIMIT_KINDS, excursions, limit_slack, pose_from_vector
 
 #: Default half-range of a pose coordinate on a map without limits (m, rad).
 UNLIMITED_HALF_RANGE = {"x": 0.2, "y": 0.2, "z": 0.2, "rx": 0.3, "ry": 0.3, "rz": 0.3}
@@ -31,13 +31,6 @@ def pose_text(pose) -> str:
     """``x=0.1,rz=0.2`` for the non-zero coordinates (``neutral`` for none)."""
     parts = [f"{axis}={value:g}" for axis, value in zip(AXES, pose) if value != 0]
     return ",".join(parts) if parts else "neutral"
-
-
-def config_limits(config: Config, design: Design):
-    """The config's motion limits for ``design`` (``None`` without a stroke)."""
-    if config.limits.stroke is None:
-        return None
-    return motion_limits(design, config.limits.stroke, config.limits.joint_angle)
 
 
 def check_pose(config: Config, design: Design, pose) -> str | None:
