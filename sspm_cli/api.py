@@ -66,7 +66,7 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
     Parameters
     ----------
     config : Config
-        From :func:`load_config` (or :meth:`Config.replace`).
+        From :func:`~sspm_cli.load_config` (or :meth:`Config.replace`).
     normalization : {"stiffness", "mass"}
         How the modes are normalised (``U^T K U = k I`` or ``U^T M U = I``); theta does not depend on it.
 

@@ -42,8 +42,8 @@ def generating_strut(design: Design):
     """Upper joint ``a_1`` (N, 3), unit strut vector ``n_1`` (N, 3) and length ``L`` (N,) of strut 0.
 
     Every other strut is a C_p rotation or the mirror image of this one, which is what lets the
-    matrices be built from it alone (:func:`sspm_cli.model.matrices.symmetrise`).  ``n`` points from the
-    lower to the upper joint, so ``J`` maps the twist to strut extension rates.
+    matrices be built from it alone (:meth:`sspm_cli.model.matrices.SymmetricTaskMatrix.from_row`).
+    ``n`` points from the lower to the upper joint, so ``J`` maps the twist to strut extension rates.
     """
     p = design.p
     a_x = design.r_a * np.cos(design.alpha)

@@ -91,7 +91,7 @@ def joint_rate_rows(a, n, length, upper_normal=Z_AXIS):
     inv_length = 1.0 / np.asarray(length, dtype=float)
     shape = np.broadcast_shapes(*(np.shape(c) for c in a + n), np.shape(inv_length))
     # Component-major memory (each of the 30 entries contiguous over the batch), filled in place:
-    # the consumer (:meth:`SymmetricTaskMatrix.from_row`) reads one component at a time.
+    # the consumer (:meth:`~sspm_cli.model.matrices.SymmetricTaskMatrix.from_row`) reads one component at a time.
     out = np.empty((6, 5) + shape)  # out[j, i]: component j of the row of joint i
     r1, r2 = _u_joint_axes(n, _xyz(Z_AXIS))
     _strut_rate_row(r1, a, n, inv_length, out[:, 0])

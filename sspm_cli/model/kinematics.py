@@ -1,7 +1,7 @@
 """Explicit inverse kinematics of a symmetric 2p-strut mechanism at an arbitrary platform pose.
 
 Everything here is built from the geometry alone (joint points and rotations), not from the
-Jacobians or joint-rate rows of :mod:`sspm_cli.matrices` and :mod:`sspm_cli.joints`, so that
+Jacobians or joint-rate rows of :mod:`sspm_cli.model.matrices` and :mod:`sspm_cli.model.joints`, so that
 differentiating it (e.g. by finite differences) is an independent check of those.
 
 Conventions (docs/model.md, "Frame and parameters"): z up, origin at the payload COG at the neutral pose; a pose is a

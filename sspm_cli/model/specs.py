@@ -11,7 +11,7 @@ interference and dynamic isotropy" without defining them; sspm defines them here
   ``1 / sigma_6`` (the largest singular value of ``J_h^+``: pose error per unit strut error).
 - **Global conditioning index**: the volume mean of ``1 / cond`` over the translational workspace.
 - **Strut clearance**: the smallest segment-to-segment distance between two strut centre lines
-  (:mod:`sspm_cli.segments`) minus the strut diameter.
+  (:mod:`sspm_cli.model.segments`) minus the strut diameter.
 - **Frequency spread** (dynamic isotropy): ``omega_max / omega_min = sqrt(lambda_max / lambda_min)``
   of ``K u = lambda M u`` (eq. 12), independent of the leg stiffness ``k``.
 - Workspace volume and single-axis excursions: :mod:`sspm_cli.model.workspace`.

@@ -439,7 +439,7 @@ def translation_workspace(design: Design, limits: MotionLimits, polar: int = VOL
 # ---------------------------------------------------------------------------------------------
 # single-axis excursions
 
-#: The twelve single-axis directions: (axis, sign) for sign +1 then -1 of each of :data:`AXES`.
+#: The twelve single-axis directions: (axis, sign) for sign +1 then -1 of each of :data:`sspm_cli.labels.AXES`.
 EXCURSION_DIRECTIONS = np.concatenate([np.eye(6), -np.eye(6)])  # (12, 6) unit pose vectors
 
 

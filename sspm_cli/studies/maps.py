@@ -7,10 +7,13 @@ per-point Python loop, bounded memory).  Grid points whose geometry does not exi
 counted by reason, never given a value.
 
 theta has sharp V-shaped minima where an off-diagonal term of ``D`` crosses zero (the ``|D_ij|`` of
-eq. 17), so the best grid point is only a start: :func:`refine_optimum` polishes it with bracketed
-1-D searches (SciPy's bounded Brent) and, for two parameters, a zoom-and-polish search that does
-not assume smoothness.  On an (alpha, beta) map theta depends on alpha + beta only (docs/model.md, "The
-alpha + beta theorem"): the optimum is the line ``alpha + beta = s*``, which is what is reported.
+eq. 17), so the best grid point is only a start: :func:`refine_map` refines the grid's lowest local
+minima (:func:`refine_optimum`), each by a batched zoom search (a moving, shrinking window of points
+that assumes no smoothness) and then an exact polish: eq. 17 is ``|G_1| + |G_2|`` of two smooth
+functions, whose epigraph form SciPy's SLSQP minimises to full precision at the V.  On an
+(alpha, beta) map theta depends on alpha + beta only (docs/model.md, "The alpha + beta theorem"):
+the optimum is the line ``alpha + beta = s*``, found by a 1-D search over the sum, and that line is
+what is reported.
 """
 
 from __future__ import annotations
