@@ -29,6 +29,7 @@ import types
 import typing
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel
@@ -37,7 +38,6 @@ from .. import __version__
 from ..config.load import ConfigError, apply_overrides, validate_config
 from ..config.resolve import design_from_config
 from ..config.schema import Config
-from ..model.design import FIXED_H
 from ..model.evaluate import evaluate
 from ..model.specs import AT_LEAST, AT_MOST, QUANTITIES, QUANTITY
 from .maps import MASK_DESCRIPTIONS, MASK_REASONS, mask_codes
@@ -80,7 +80,9 @@ def key_kind(key: str) -> type:
     """``float`` or ``int``: the type of the numeric config key ``key`` (a ``.``-path, list entries by
     0-based index).  Raises :class:`SweepError` for a key that is not in the schema or not a number."""
     parts = key.split(".")
-    model, annotation = Config, None
+    # where the path has got to: a section (a pydantic model), a list (of its element annotation) or a number
+    model: type[BaseModel] | list | None = Config
+    annotation: Any = None
     for depth, part in enumerate(parts):
         if model is None:
             raise SweepError(f"{key}: {'.'.join(parts[:depth])} is a number, not a section")
@@ -131,15 +133,16 @@ def _check_key(item: SweepKey, sobol: bool) -> SweepKey:
             raise SweepError(f"{item.key}: a Sobol design draws its points; give lo:hi without a count")
         if kind is int:
             raise SweepError(f"{item.key}: a whole-number key; sweep it on a grid lo:hi:N, not in a Sobol design")
-    else:
-        if item.count is None or int(item.count) != item.count or item.count < 2:
-            raise SweepError(f"{item.key}: a grid needs a count N >= 2 (lo:hi:N), got {item.count}")
-        if kind is int:
-            axis = np.linspace(low, high, int(item.count))
-            if not np.all(axis == np.round(axis)):
-                raise SweepError(f"{item.key}: a whole-number key, but lo:hi:N = {low:g}:{high:g}:{item.count} "
-                                 f"gives fractions; choose N so that the step is whole (e.g. 6:12:4)")
-    return SweepKey(item.key, low, high, None if sobol else int(item.count))
+        return SweepKey(item.key, low, high, None)
+    count = item.count
+    if count is None or int(count) != count or count < 2:
+        raise SweepError(f"{item.key}: a grid needs a count N >= 2 (lo:hi:N), got {count}")
+    if kind is int:
+        axis = np.linspace(low, high, int(count))
+        if not np.all(axis == np.round(axis)):
+            raise SweepError(f"{item.key}: a whole-number key, but lo:hi:N = {low:g}:{high:g}:{count} "
+                             f"gives fractions; choose N so that the step is whole (e.g. 6:12:4)")
+    return SweepKey(item.key, low, high, int(count))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -164,7 +167,14 @@ class SweepPlan:
     def designs(self) -> int:
         if self.samples is not None:
             return self.samples
-        return math.prod(k.count for k in self.keys)
+        return math.prod(self.grid_shape())
+
+    def grid_shape(self) -> tuple[int, ...]:
+        """The grid's point count along each key (a grid only: every key has a count)."""
+        shape = tuple(k.count for k in self.keys if k.count is not None)
+        if len(shape) != len(self.keys):
+            raise ValueError("a Sobol design has no grid")
+        return shape
 
     @property
     def chunks(self) -> int:
@@ -177,12 +187,12 @@ class SweepPlan:
 
     def axes(self) -> list[np.ndarray]:
         """The grid's values along each key (a grid only)."""
-        return [np.linspace(k.low, k.high, k.count) for k in self.keys]
+        return [np.linspace(k.low, k.high, count) for k, count in zip(self.keys, self.grid_shape())]
 
     def values(self, start: int, stop: int) -> np.ndarray:
         """(stop - start, keys) swept values of designs ``[start, stop)``."""
         if self.samples is None:
-            index = np.unravel_index(np.arange(start, stop), [k.count for k in self.keys])
+            index = np.unravel_index(np.arange(start, stop), self.grid_shape())
             return np.stack([axis[i] for axis, i in zip(self.axes(), index)], axis=-1)
         from scipy.stats import qmc
 
@@ -222,7 +232,7 @@ def plan_sweep(config: Config, keys, samples: int | None = None, seed: int = 0, 
         if names.count(name) > 1:
             raise SweepError(f"{name}: given twice; sweep each key once")
     sobol = samples is not None
-    if sobol and not (1 <= samples <= MAX_SAMPLES) or (sobol and int(samples) != samples):
+    if samples is not None and not (1 <= samples <= MAX_SAMPLES and int(samples) == samples):
         raise SweepError(f"samples: give a whole number from 1 to {MAX_SAMPLES:,} (2**30), got {samples}")
     if not sobol and any(k.count is None for k in keys):
         missing = next(k.key for k in keys if k.count is None)
@@ -238,7 +248,7 @@ def plan_sweep(config: Config, keys, samples: int | None = None, seed: int = 0, 
     if int(size) != size or not 1 <= size <= limit:
         raise SweepError(f"chunk size: give a whole number from 1 to {limit:,}{' with specs' if specs else ''}, "
                          f"got {size}")
-    plan = SweepPlan(config=config.model_dump(mode="json"), keys=keys, samples=int(samples) if sobol else None,
+    plan = SweepPlan(config=config.model_dump(mode="json"), keys=keys, samples=None if samples is None else int(samples),
                      seed=int(seed) if sobol else 0, chunk_size=int(size), specs=bool(specs))
     if not sobol and plan.designs > MAX_GRID_DESIGNS:
         raise SweepError(f"{' x '.join(str(k.count) for k in keys)} = {plan.designs:,} designs is more than "
@@ -307,8 +317,7 @@ class _DesignBuilder:
 
 def _design_arrays(configs: list[Config]) -> dict:
     """``design_from_config`` keyword arrays of configs that share everything but these values."""
-    g0 = configs[0].geometry
-    held = "H" if g0.constraint == FIXED_H else "L"
+    held = configs[0].held
     values = {"r_a": [c.geometry.radius_a for c in configs], "r_b": [c.geometry.r_b for c in configs],
               "alpha": [c.geometry.alpha for c in configs], "beta": [c.geometry.beta for c in configs],
               "h": [c.geometry.h for c in configs], held: [getattr(c.geometry, held) for c in configs],
@@ -364,8 +373,8 @@ def evaluate_rows(plan: SweepPlan, values: np.ndarray, first: int = 0) -> dict[s
         delta[index] = np.where(ok, result.delta, np.nan)
         valid[index] = ok
         passes = ok.copy()
-        for j in np.flatnonzero(~ok):
-            reason[index[j]] = MASK_DESCRIPTIONS[MASK_REASONS[codes[j] - 1]]
+        for member in np.flatnonzero(~ok):
+            reason[index[member]] = MASK_DESCRIPTIONS[MASK_REASONS[codes[member] - 1]]
         if plan.specs:
             evaluation = config_specs(config, design)
             for q in QUANTITIES:
@@ -374,8 +383,8 @@ def evaluate_rows(plan: SweepPlan, values: np.ndarray, first: int = 0) -> dict[s
                 margins[name][index] = np.where(ok, margin, np.nan)
             met = {name: evaluation.ok(name) for name in evaluation.required}
             passes &= evaluation.passed
-            for j in np.flatnonzero(ok & ~evaluation.passed):
-                reason[index[j]] = "fails " + ", ".join(name for name, flag in met.items() if not flag[j])
+            for member in np.flatnonzero(ok & ~evaluation.passed):
+                reason[index[member]] = "fails " + ", ".join(name for name, flag in met.items() if not flag[member])
         feasible[index] = passes
     rows |= {"valid": valid, "feasible": feasible, "reason": reason, "theta_deg": theta, "delta": delta}
     rows |= quantities
@@ -404,7 +413,7 @@ def config_row(plan: SweepPlan) -> dict:
                 "geometry.L": design.L[0]}
     row = {}
     for key in plan.names:
-        node = plan.config
+        node: Any = plan.config
         for part in key.split("."):
             node = node[int(part)] if isinstance(node, list) else node.get(part) if isinstance(node, dict) else None
         row[key] = float(resolved.get(key, np.nan) if node is None else node)
@@ -434,6 +443,7 @@ def objective(plan: SweepPlan, name: str, sense: str | None = None) -> Objective
     if sense not in (None, "min", "max"):
         raise SweepError(f"{name}: the sense of an objective is min or max, got {sense!r}")
     column = {"theta": "theta_deg"}.get(name, name)
+    natural: str | None
     if column in ("theta_deg", "delta"):
         natural = "min"
     elif column in QUANTITY:
