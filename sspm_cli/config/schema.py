@@ -399,7 +399,7 @@ class Config(BaseModel):
         """Dimensionless ratios within the bounds that keep M, K and B well enough conditioned."""
         g, r_b = self.geometry, self.geometry.r_b
         ratios = [("geometry.r_a" if g.r_a is not None else "geometry.n", "r_a / r_b", g.radius_a / r_b, True)]
-        held = "H" if g.constraint == FIXED_H else "L"
+        held = g.held
         ratios.append((f"geometry.{held}", f"{held} / r_b", getattr(g, held) / r_b, True))
         ratios.append(("geometry.h", "|h| / r_b", abs(g.h) / r_b, False))
         for key, label, ratio, two_sided in ratios:

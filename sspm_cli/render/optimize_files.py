@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..config.schema import Config
+from ..labels import UNITS
 from ..studies.maps import MASK_DESCRIPTIONS, PARAMETERS
 from .map_files import SYMBOLS
 from ..studies.optimize import OptimizeRun
@@ -32,10 +33,8 @@ def _mask_label(result) -> str:
 
 
 def _fixed_text(config: Config, params: dict, mapped) -> str:
-    held = "H" if config.geometry.constraint == "fixed_H" else "L"
-    parts = [f"{SYMBOLS.get(name, name)} = {params[name]:.4g}" + (" rad" if name in ("alpha", "beta") else
-                                                                  "" if name == "n" else " m")
-             for name in ("n", "alpha", "beta", "h", held) if name not in mapped]
+    parts = [f"{SYMBOLS.get(name, name)} = {params[name]:.4g}" + (f" {UNITS[name]}" if UNITS[name] else "")
+             for name in ("n", "alpha", "beta", "h", config.held) if name not in mapped]
     return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(parts)
 
 
