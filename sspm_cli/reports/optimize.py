@@ -8,7 +8,6 @@ bit-identical numbers; the ``final`` report is computed from that very text, par
 from __future__ import annotations
 
 import copy
-import math
 
 import yaml
 
@@ -17,7 +16,7 @@ from ..config.load import parse_yaml, validate_config
 from ..config.text import visible
 from ..model.design import FIXED_H
 from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeRun
-from .evaluate import evaluate_config
+from .evaluate import evaluate_report
 
 NEUTRAL_IN_STROKE_LABEL = "neutral strut length within limits.stroke"
 
@@ -67,10 +66,6 @@ def optimised_config(run: OptimizeRun, raw: dict, source: str, yaml_path) -> tup
     return text, load_optimised(text, str(yaml_path))
 
 
-def _number(value):
-    return value if value is None or math.isfinite(value) else None
-
-
 def spec_shortfalls(specs: dict) -> list[dict]:
     """The failing specs of a step's ``specs`` entry: name, value, required, relative margin."""
     return [{"spec": name, "label": NEUTRAL_IN_STROKE_LABEL if name == NEUTRAL_IN_STROKE else name,
@@ -81,7 +76,7 @@ def spec_shortfalls(specs: dict) -> list[dict]:
 def optimize_report(run: OptimizeRun, start_report: dict, final_config: Config) -> dict:
     """The ``sspm optimize --json`` object (``files`` added by the caller)."""
     s = run.settings
-    final_report = evaluate_config(final_config)
+    final_report = evaluate_report(final_config)
     last_specs = next((step["specs"] for step in reversed(run.steps) if "specs" in step), {})
     binding = [name for name, entry in last_specs.items()
                if entry["ok"] and entry["margin"] is not None and entry["margin"] < 1e-3]
