@@ -138,6 +138,7 @@ def test_a_share_short_of_100_percent_never_prints_as_100():
 
 
 def test_a_round_off_zero_reads_as_zero_on_a_figure():
-    from sspm_cli.render.map_plot import _degrees
+    from sspm_cli.render.numbers import degrees, theta_label
 
-    assert _degrees(2.2e-15) == "≈ 0°" and _degrees(0.0) == "0°" and _degrees(0.1508) == "0.1508°"
+    assert degrees(2.2e-15) == "≈ 0°" and degrees(0.0) == "0°" and degrees(0.1508) == "0.1508°"
+    assert theta_label(-3e-16) == "θ ≈ 0°" and theta_label(45.3476) == "θ = 45.35°"  # never "θ = ≈ 0°"

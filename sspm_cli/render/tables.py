@@ -6,6 +6,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..labels import AXES, MODE_LABELS, PART_NAMES
+from .numbers import share as _share
 from .text import literal
 
 
@@ -71,7 +72,8 @@ def matrix_table(title: str, matrix, rows=MODE_LABELS, columns=MODE_LABELS) -> T
 def evaluate_tables(report: dict) -> list[Table]:
     labels = [row["label"] for row in report["modes"]]  # at a pose: mode 1..6, ascending
     return [design_table(report), coupling_table(report), mode_table(report),
-            matrix_table("Modal damping matrix D (eq. 16)", report["D"], labels, labels)] + (
+            matrix_table(f"Modal damping matrix D (eq. 16, {report['normalization']}-normalised modes)",
+                         report["D"], labels, labels)] + (
         [damped_mode_table(report)] if report.get("damped_modes") else []) + (
         [specs_table(report)] if report.get("specs") else [])
 
@@ -99,16 +101,6 @@ def _tolerance_designs(report: dict) -> list[dict]:
 
 def _percent(value) -> str:
     return "-" if value is None else f"{_share(value)} %"
-
-
-def _share(fraction: float) -> str:
-    """A fraction in percent to 4 significant digits, with more where rounding would print 0 or 100
-    for a share that is not exactly that (0.99998 is 99.998 %, not 100 %)."""
-    for digits in range(4, 12):
-        text = f"{100 * fraction:.{digits}g}"
-        if (float(text) != 100 or fraction == 1) and (float(text) != 0 or fraction == 0):
-            return text
-    return text
 
 
 def tolerance_setup_table(report: dict) -> Table:
