@@ -87,22 +87,19 @@ def test_case_b_config_point_is_on_its_default_n_h_map():
     assert report["ranges"]["n"] == [0.2, 1.0]  # unchanged where the config's value was inside
 
 
-def test_a_legend_lists_only_the_markers_drawn(tmp_path, monkeypatch):
-    seen = []
-    original = map_plot._legend_handles
+def legend_texts(figure):
+    return [text.get_text() for legend in figure.legends for text in legend.get_texts()]
 
-    def spy(threshold_deg, masked, mask_label, line, config, optimum):
-        seen.append((config, optimum))
-        return original(threshold_deg, masked, mask_label, line, config, optimum)
 
-    monkeypatch.setattr(map_plot, "_legend_handles", spy)
+def test_a_legend_lists_only_the_markers_drawn(tmp_path):
     x, y = np.linspace(0, 1, 5), np.linspace(0, 1, 4)
     theta = np.ones((5, 4))
     outside = map_plot.Marker(2.0, 0.5, 1.0, "config")
-    inside = map_plot.Marker(0.5, 0.5, 0.5, "refined optimum")
-    map_plot.map_figure(tmp_path / "a.png", x, y, theta, theta == 0, xlabel="x", ylabel="y", title="t", subtitle="s",
-                        threshold_deg=10, config=outside, optimum=inside)
-    panels = [{"title": "p", "theta_deg": theta, "config": outside, "optimum": inside} for _ in range(6)]
-    map_plot.parts_figure(tmp_path / "b.png", x, y, panels, xlabel="x", ylabel="y", title="t", threshold_deg=10,
-                          mask=theta == 0)
-    assert seen == [(None, inside), (None, inside)]
+    inside = map_plot.Marker(0.5, 0.5, 0.5, "refined optimum", "optimum")
+    heat = map_plot.map_figure(tmp_path / "a.png", x, y, theta, theta == 0, xlabel="x", ylabel="y", title="t",
+                               subtitle="s", threshold_deg=10, markers=[outside, inside])
+    panels = [{"title": "p", "theta_deg": theta, "markers": [outside, inside]} for _ in range(6)]
+    parts = map_plot.parts_figure(tmp_path / "b.png", x, y, panels, xlabel="x", ylabel="y", title="t",
+                                  threshold_deg=10, mask=theta == 0)
+    # theta = 1 everywhere: no threshold contour either, so the optimum is all the legend lists
+    assert legend_texts(heat) == legend_texts(parts) == ["refined optimum"]

@@ -66,18 +66,22 @@ def _subtitle(result: MapResult) -> str:
     return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(fixed)
 
 
-def _markers(report: dict, result: MapResult, best_label="refined optimum"):
+def _markers(report: dict, result: MapResult):
+    """The config's design and the refined optimum as markers (:class:`~sspm_cli.render.map_plot.Marker`)
+    (named as the summary table names them; None for a map without an optimum)."""
     from .map_plot import Marker
 
     p1, p2 = result.params
     point = report["config_point"]
-    config = Marker(point[p1], point[p2], report["theta_at_config_deg"], "config")
+    config = Marker(point[p1], point[p2], report["theta_at_config_deg"], "config", "config")
     best = report["best"]
-    edges = [] if best is None else best.get("at_edge", [])
+    if best is None:
+        return config, None
+    label = "refined optimum"
+    edges = best.get("at_edge", [])
     if edges:
-        best_label += f" (at the edge of {' and '.join(SYMBOLS.get(name, name) for name in edges)})"
-    optimum = None if best is None else Marker(best[p1], best[p2], best["theta_deg"], best_label)
-    return config, optimum
+        label += f" (at the edge of {' and '.join(SYMBOLS.get(name, name) for name in edges)})"
+    return config, Marker(best[p1], best[p2], best["theta_deg"], label, "optimum")
 
 
 def edge_note(report: dict) -> str | None:
@@ -128,10 +132,11 @@ def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool
         (edge_note(report), edge_note(report) is not None))
         if applies]
     note = "\n".join(notes) or None
-    plots_map.map_figure(figure("map", "map.png"), x, y, result.theta_deg, mask, title=title,
-                         subtitle=_subtitle(result), threshold_deg=report["threshold_deg"], config=config_marker,
-                         optimum=optimum_marker, line=line, line_label=line_label, mask_label=mask_label,
-                         note=note, **labels)
+    markers = [marker for marker in (config_marker, optimum_marker) if marker is not None]
+    subtitle = _subtitle(result)
+    plots_map.map_figure(figure("map", "map.png"), x, y, result.theta_deg, mask, title=title, subtitle=subtitle,
+                         threshold_deg=report["threshold_deg"], markers=markers, line=line, line_label=line_label,
+                         mask_label=mask_label, note=note, **labels)
     if parts and result.theta_parts_deg is not None:
         weights = ", ".join(f"{w:g}" for w in result.config.effective_weights())
         panels = []
@@ -139,16 +144,15 @@ def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool
             value = report["theta_parts_at_config_deg"][part]
             panels.append({"title": f"$C_{{{part}}}$ alone: {PART_NAMES[part]}",
                            "theta_deg": result.theta_parts_deg[..., k],
-                           "config": plots_map.Marker(config_marker.x, config_marker.y, value, "config")})
+                           "markers": [plots_map.Marker(config_marker.x, config_marker.y, value, "config")]})
         panels.append({"title": f"weighted sum $B_t$ (w = {weights})", "theta_deg": result.theta_deg,
-                       "config": config_marker, "optimum": optimum_marker})
+                       "markers": markers})
         plots_map.parts_figure(figure("parts", "map-parts.png"), x, y, panels, threshold_deg=report["threshold_deg"],
                                mask=mask, mask_label=mask_label, title=f"{figure_text(result.config.display_name)}: θ of each passive-joint part alone "
-                                                f"and of their sum (Figs. 3, 4)", **labels)
+                                                f"and of their sum (Figs. 3, 4)\n{subtitle}", **labels)
     if surface:
         plots_map.surface_figure(figure("surface", "map-surface.png"), x, y, result.theta_deg, title=title,
-                                 threshold_deg=report["threshold_deg"], config=config_marker,
-                                 optimum=optimum_marker, **labels)
+                                 subtitle=subtitle, threshold_deg=report["threshold_deg"], markers=markers, **labels)
     if result.points <= CSV_MAX_POINTS:
         write_text(out.file("map-grid.csv"), grid_csv_text(result))
         files.append({"path": str(out.final("map-grid.csv")), "kind": "grid data (CSV)"})

@@ -1,23 +1,18 @@
 """Drawing of mechanisms at the neutral pose: top view and side view, several designs side by side.
 
 Plotting only: the joint points come from :func:`sspm_cli.model.geometry.joint_points` (the caller).
-Saved through :func:`sspm_cli.render.output.atomic_path`.
+Made and saved through :mod:`sspm_cli.render.canvas`.
 """
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.patches
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")
+from . import canvas
 
-import matplotlib.patches  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-
-from .output import atomic_path  # noqa: E402
-
-DPI = 150
 UPPER = "#1f5fa8"
 LOWER = "#7a4f1d"
 STRUT = "#444444"
@@ -27,7 +22,7 @@ GHOST = "#b0b0b0"
 
 def _cog(ax, x, y, size):
     """The payload COG as the usual quartered circle."""
-    ax.add_patch(plt.Circle((x, y), size, fc="white", ec="black", lw=1.0, zorder=6))
+    ax.add_patch(matplotlib.patches.Circle((x, y), size, fc="white", ec="black", lw=1.0, zorder=6))
     ax.add_patch(matplotlib.patches.Wedge((x, y), size, 0, 90, fc="black", zorder=7))
     ax.add_patch(matplotlib.patches.Wedge((x, y), size, 180, 270, fc="black", zorder=7))
 
@@ -44,8 +39,10 @@ def _top(ax, design: dict, reach: float, ghost: dict | None = None):
     ax.plot(design["r_a"] * np.cos(circle), design["r_a"] * np.sin(circle), color=UPPER, lw=1.0, ls="--")
     for i in range(a.shape[0]):
         ax.plot([b[i, 0], a[i, 0]], [b[i, 1], a[i, 1]], color=STRUT, lw=2.2, solid_capstyle="round", zorder=3)
-        ax.annotate(str(i), (0.5 * (a[i, 0] + b[i, 0]), 0.5 * (a[i, 1] + b[i, 1])), fontsize=7, color="#666666",
-                    xytext=(3, 3), textcoords="offset points")
+        # the strut's number at its middle, in a white disc that reads over the struts and circles
+        ax.text(0.5 * (a[i, 0] + b[i, 0]), 0.5 * (a[i, 1] + b[i, 1]), str(i), fontsize=10, fontweight="bold",
+                color=STRUT, ha="center", va="center", zorder=8,
+                bbox={"boxstyle": "circle,pad=0.22", "fc": "white", "ec": STRUT, "lw": 0.9})
     # the upper platform: the polygon through its joints in azimuth order
     ring = a[np.argsort(np.arctan2(a[:, 1], a[:, 0])), :2]
     ax.fill(ring[:, 0], ring[:, 1], color=UPPER, alpha=0.12, zorder=1)
@@ -58,7 +55,7 @@ def _top(ax, design: dict, reach: float, ghost: dict | None = None):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("top view", fontsize=10, loc="left")
-    ax.grid(alpha=0.25)
+    ax.grid(True)
 
 
 def _side(ax, design: dict, reach: float, z_range, ghost: dict | None = None):
@@ -82,33 +79,34 @@ def _side(ax, design: dict, reach: float, z_range, ghost: dict | None = None):
     ax.annotate("", (1.02 * reach * 0.9, z_up), (1.02 * reach * 0.9, z_low),
                 arrowprops={"arrowstyle": "<->", "color": "#555555", "lw": 0.9})
     ax.text(0.85 * reach, 0.5 * (z_up + z_low), f"H = {design['H']:.4g} m", rotation=90, ha="center", va="center",
-            fontsize=8, color="#555555", bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1.0})
+            fontsize=9, color="#555555", bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1.0})
     if abs(z_up) > 0.02 * span:
         ax.annotate("", (-0.92 * reach, 0.0), (-0.92 * reach, z_up),
                     arrowprops={"arrowstyle": "<->", "color": COG, "lw": 0.9})
-    ax.text(-0.88 * reach, 0.5 * z_up, f"h = {design['h']:.4g} m", ha="left", va="center", fontsize=8, color=COG)
+    ax.text(-0.88 * reach, 0.5 * z_up, f"h = {design['h']:.4g} m", ha="left", va="center", fontsize=9, color=COG)
     ax.set_xlim(-reach, reach)
     ax.set_ylim(*z_range)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
     ax.set_title("side view (struts projected on the xz-plane)", fontsize=10, loc="left")
-    ax.grid(alpha=0.25)
+    ax.grid(True)
 
 
-def mechanism_figure(path, designs: list[dict], title: str) -> None:
+@canvas.styled
+def mechanism_figure(path, designs: list[dict], title: str) -> Figure:
     """One row per design: its top view and its side view, all on one scale; every row after the
     first also shows the first design faintly (dashed grey) so the change can be seen.
 
     Each entry of ``designs``: ``label``, ``subtitle``, ``a``, ``b`` (2p, 3) joint points relative to
-    the payload COG (z up), ``r_a``, ``r_b``, ``h``, ``H``.
+    the payload COG (z up), ``r_a``, ``r_b``, ``h``, ``H``.  Returns the saved figure.
     """
     reach = 1.12 * max(max(d["r_a"], d["r_b"]) for d in designs)
     z_low = min(float(np.min(d["b"][:, 2])) for d in designs)
     z_high = max(0.0, max(float(np.max(d["a"][:, 2])) for d in designs))
     pad = 0.12 * (z_high - z_low)
     z_range = (z_low - pad, z_high + pad)
-    figure = plt.figure(figsize=(12.0, 5.4 * len(designs) + 0.6), layout="constrained")
+    figure = canvas.new_figure((12.0, 5.4 * len(designs) + 0.6))
     rows = figure.subfigures(len(designs), 1, squeeze=False)[:, 0]
     for k, (row, design) in enumerate(zip(rows, designs)):
         ghost = designs[0] if k else None
@@ -121,9 +119,7 @@ def mechanism_figure(path, designs: list[dict], title: str) -> None:
                Line2D([], [], color=STRUT, lw=2.2, label="struts (numbered as in docs/model.md)"),
                Line2D([], [], marker="o", ls="none", mfc="white", mec="black", ms=9, label="payload COG (origin)")]
     if len(designs) > 1:
-        handles.append(Line2D([], [], color=GHOST, lw=1.4, ls="--", label=f"struts {designs[0]['label']}"))
+        handles.append(Line2D([], [], color=GHOST, lw=1.4, ls="--", label=f"struts of the {designs[0]['label']} design"))
     figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=9, frameon=False)
     figure.suptitle(title, fontsize=12)
-    with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=DPI, format="png")
-    plt.close(figure)
+    return canvas.save_png(figure, path)

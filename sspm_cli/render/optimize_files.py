@@ -1,17 +1,19 @@
 """The files of ``sspm optimize``: the optimised config (YAML), the (n, h) and (alpha, beta) maps
-(Figs. 5-7), the before/after drawing of the mechanism and the summary JSON.
+(Figs. 5-7), the drawing of the start and final designs and the summary JSON.
 
 Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (one complete run).
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ..config.schema import Config
 from ..studies.maps import MASK_DESCRIPTIONS, PARAMETERS
 from .map_files import SYMBOLS
 from ..studies.optimize import OptimizeRun
+from .numbers import share, theta_label
 from .output import RunFolder, write_summary, write_text
 from .text import figure_text
 
@@ -39,7 +41,7 @@ def _fixed_text(config: Config, params: dict, mapped) -> str:
     return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(parts)
 
 
-def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, white, red, note: str,
+def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, markers, note: str,
              **line) -> Path:
     """One map of the run (``run.maps[key]``) through :func:`sspm_cli.render.map_plot.map_figure`."""
     from .map_plot import map_figure
@@ -50,41 +52,63 @@ def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, w
     map_figure(path, x, y, result.theta_deg, result.reason != 0, xlabel=PARAMETERS[p1].axis_label,
                ylabel=PARAMETERS[p2].axis_label, title=f"{figure_text(run.config.display_name)}, {title}",
                subtitle=_fixed_text(run.config, design, result.params), threshold_deg=run.settings.threshold,
-               config=white, optimum=red, mask_label=_mask_label(result), note=note, **line)
+               markers=markers, mask_label=_mask_label(result), note=note, **line)
     return path
 
 
+def _final_marker(final: dict, mapped, plane: dict):
+    """The run's final design on a map of ``mapped`` drawn in the plane ``plane`` (the values of the
+    other parameters); labelled with the values where it lies off that plane, since its theta is
+    then not the map's value under it."""
+    from .map_plot import Marker
+
+    params = final["params"]
+    off = [name for name in ("n", "h", "alpha", "beta")
+           if name not in mapped and not math.isclose(params[name], plane[name], rel_tol=1e-9, abs_tol=1e-12)]
+    values = [f"{SYMBOLS.get(name, name)} = {params[name]:.4g}" + (" m" if name == "h" else "") for name in off]
+    if {"alpha", "beta"} & set(off):
+        values[-1] += " rad"
+    label = "final" + (f" (at {', '.join(values)})" if off else "")
+    return Marker(params[mapped[0]], params[mapped[1]], final["theta_deg"], label, "final")
+
+
 def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[str]:
-    """map-n-h.png (step c, white: the start's (n, h), red: the carried optimum) and
-    map-alpha-beta.png (step d, white: the start's (alpha, beta), red: the chosen split, dashed: the
-    optimal line)."""
+    """map-n-h.png (step c: the start's (n, h), both refined optima, the final design) and
+    map-alpha-beta.png (step d: the start's (alpha, beta), the chosen split, the optimal line, the
+    final design); the points are named as the tables name them."""
     from .map_plot import Marker
 
     start, settings = run.start, run.settings
     steps = {step["step"]: step for step in run.steps}
     alpha0, beta0 = settings.alpha_beta
     carried = steps[f"c:h-{settings.h}"]
-    other = steps["c:h-free" if settings.h == "held" else "c:h-held"]
+    other_h = "free" if settings.h == "held" else "held"
+    other = steps[f"c:h-{other_h}"]
+    final = steps["e:final"]
+    c_plane = {"n": math.nan, "h": math.nan, "alpha": alpha0, "beta": beta0}
     _map_png(
-        out.file("map-n-h.png"), run, "n_h", carried["params"],
-        f"step (c): θ over (n, h) at α = {alpha0:g}, β = {beta0:g} rad (Figs. 5, 6)",
-        Marker(start["n"], start["h"], carried["theta_at_start_deg"], "start"),
-        Marker(carried["params"]["n"], carried["params"]["h"], carried["theta_deg"], f"step (c), h {settings.h}"),
-        f"h {'free' if settings.h == 'held' else 'held'}: n = {other['params']['n']:.6g}, "
-        f"h = {other['params']['h']:.4g} m, θ = {other['theta_deg']:.3g}°; acceptable "
-        f"(θ ≤ {settings.threshold:g}°): {100 * steps['c:h-free']['acceptable_fraction']:.3g} % of the map")
+        out.file("map-n-h.png"), run, "n_h", carried["params"], "step (c): θ over (n, h) (Figs. 5, 6)",
+        [Marker(start["n"], start["h"], carried["theta_at_start_deg"], "start on this map", "config"),
+         Marker(other["params"]["n"], other["params"]["h"], other["theta_deg"], f"refined optimum, h {other_h}",
+                "other"),
+         Marker(carried["params"]["n"], carried["params"]["h"], carried["theta_deg"],
+                f"refined optimum, h {settings.h}", "optimum"),
+         _final_marker(final, ("n", "h"), c_plane)],
+        f"acceptable (θ ≤ {settings.threshold:g}°): {share(steps['c:h-free']['acceptable_fraction'])} % of the map; "
+        f"the h-{settings.h} optimum carries on to (d)")
 
     d = steps["d"]
     line, quantity = d["line"], d["tie_break"]["quantity"].replace("_", " ")
+    d_plane = {"n": carried["params"]["n"], "h": carried["params"]["h"], "alpha": math.nan, "beta": math.nan}
     _map_png(
         out.file("map-alpha-beta.png"), run, "alpha_beta", carried["params"],
         "step (d): θ over (α, β) at the step (c) design (Fig. 7)",
-        Marker(start["alpha"], start["beta"], d["theta_at_start_deg"], "start α, β"),
-        Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"],
-               f"step (d): best {quantity}" if d["tie_break"]["applied"] else "step (d): the line's only point"),
-        "θ depends on α + β only: the optimum is a line; " + (f"red: its best split by {quantity}"
+        [Marker(start["alpha"], start["beta"], d["theta_at_start_deg"], "start on this map", "config"),
+         Marker(d["params"]["alpha"], d["params"]["beta"], d["theta_deg"], "chosen split", "optimum"),
+         _final_marker(final, ("alpha", "beta"), d_plane)],
+        "θ depends on α + β only: the optimum is a line; " + (f"chosen split: its best {quantity}"
                                                                if d["tie_break"]["applied"] else
-                                                               "it meets the bounds in one point"),
+                                                               "it meets the bounds in one point, the chosen split"),
         line=((line["from"]["alpha"], line["from"]["beta"]), (line["to"]["alpha"], line["to"]["beta"])),
         line_label=f"α + β = {d['alpha_plus_beta']:.6g} rad")
     return [str(out.final("map-n-h.png")), str(out.final("map-alpha-beta.png"))]
@@ -92,8 +116,8 @@ def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[st
 
 def _drawn(drawing: dict, label: str, theta_deg: float) -> dict:
     g = drawing
-    subtitle = (f"θ = {theta_deg:.4g}°; n = {g['r_a'] / g['r_b']:.4g}, r_a = {g['r_a']:.4g} m, α = {g['alpha']:.4g}, "
-                f"β = {g['beta']:.4g} rad, L = {g['L']:.4g} m")
+    subtitle = (f"{theta_label(theta_deg)}; n = {g['r_a'] / g['r_b']:.4g}, r_a = {g['r_a']:.4g} m, "
+                f"α = {g['alpha']:.4g}, β = {g['beta']:.4g} rad, L = {g['L']:.4g} m")
     return {"label": label, "subtitle": subtitle} | g
 
 
@@ -101,9 +125,9 @@ def write_mechanism_figure(out: RunFolder, run: OptimizeRun, report: dict) -> st
     from .mechanism_plot import mechanism_figure
 
     path = out.file("mechanism.png")
-    mechanism_figure(path, [_drawn(run.drawings["before"], "before", report["theta_start_deg"]),
-                            _drawn(run.drawings["after"], "after", report["theta_final_deg"])],
-                     f"{figure_text(run.config.display_name)}: the mechanism before and after sspm optimize "
+    mechanism_figure(path, [_drawn(run.drawings["before"], "start", report["theta_start_deg"]),
+                            _drawn(run.drawings["after"], "final", report["theta_final_deg"])],
+                     f"{figure_text(run.config.display_name)}: the start and final designs of sspm optimize "
                      f"(neutral pose)")
     return str(out.final("mechanism.png"))
 
@@ -118,7 +142,7 @@ def write_optimize_files(out: RunFolder, run: OptimizeRun, report: dict,
     files.append({"path": str(n_h), "kind": "step (c) map over (n, h) (PNG)"})
     files.append({"path": str(alpha_beta), "kind": "step (d) map over (alpha, beta) (PNG)"})
     mechanism = write_mechanism_figure(out, run, report)
-    files.append({"path": str(mechanism), "kind": "before/after drawing, top and side view (PNG)"})
+    files.append({"path": str(mechanism), "kind": "start and final design, top and side view (PNG)"})
     files.append({"path": str(out.final(OPTIMIZE_SUMMARY)), "kind": "summary (JSON)"})
     write_summary(out.file(OPTIMIZE_SUMMARY), report, files)
     return files

@@ -1,28 +1,19 @@
-"""Report-quality figures (PNG).  Plotting only: every number shown is computed elsewhere.
+"""Report-quality figures (PNG) of ``sspm tolerance`` and ``sspm simulate``.  Plotting only: every
+number shown is computed elsewhere.
 
-Each function takes plain arrays and labels and saves through :func:`sspm_cli.render.output.atomic_path`.
+Each function takes plain arrays and labels, makes and saves its figure through
+:mod:`sspm_cli.render.canvas` and returns it.
 """
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.lines
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-
-import matplotlib.lines  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .output import atomic_path  # noqa: E402
-
-DPI = 160
-COLORS = ("#1f5fa8", "#d9730d", "#2e8b57", "#8e44ad")
-
-
-def _save(figure, path) -> None:
-    with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=DPI, format="png", bbox_inches="tight")
-    plt.close(figure)
+from . import canvas
+from .canvas import COLORS
+from .numbers import percent
 
 
 # ---------------------------------------------------------------------------------------------
@@ -32,19 +23,16 @@ def _save(figure, path) -> None:
 TOLERANCE_SCATTER_MAX = 2000
 
 
-def _percent(value) -> str:
-    return "-" if value is None or not np.isfinite(value) else f"{100 * value:.3g} %"
-
-
-def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str) -> None:
+@canvas.styled
+def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str) -> Figure:
     """The spirit of the paper's Fig. 9: theta per sample with the threshold, its histogram and its
     empirical CDF, one colour per design.
 
     Each entry of ``series``: ``label``, ``theta_deg`` (every sample, NaN where not evaluated),
     ``fraction_below``, ``ci`` (low, high) and ``not_buildable`` (a count).
     """
-    figure, (ax_samples, ax_histogram, ax_cdf) = plt.subplots(
-        1, 3, figsize=(14.5, 4.6), gridspec_kw={"width_ratios": [1.35, 1, 1]})
+    figure = canvas.new_figure((14.5, 4.6), layout=None)
+    ax_samples, ax_histogram, ax_cdf = figure.subplots(1, 3, gridspec_kw={"width_ratios": [1.35, 1, 1]})
     evaluated = [s["theta_deg"][np.isfinite(s["theta_deg"])] for s in series]
     top = max([float(t.max()) for t in evaluated if t.size] + [threshold_deg])
     upper = min(90.0, 1.08 * top)
@@ -68,8 +56,8 @@ def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str)
             picks = np.unique(np.linspace(0, ordered.size - 1, min(ordered.size, 4000)).astype(int))
             ax_cdf.step(ordered[picks], (picks + 1) / ordered.size, where="post", color=color, linewidth=1.6)
             ax_cdf.plot([threshold_deg], [entry["fraction_below"]], "o", color=color, markersize=5, zorder=5)
-        label = (f"{entry['label']}: {_percent(entry['fraction_below'])} at or below {threshold_deg:g} deg "
-                 f"(95 % CI {_percent(entry['ci'][0])} to {_percent(entry['ci'][1])})")
+        label = (f"{entry['label']}: {percent(entry['fraction_below'])} at or below {threshold_deg:g} deg "
+                 f"(95 % CI {percent(entry['ci'][0])} to {percent(entry['ci'][1])})")
         if entry["not_buildable"]:
             label += f", {entry['not_buildable']:,} samples not buildable (excluded)"
         handles.append(matplotlib.lines.Line2D([], [], color=color, marker="o", linewidth=1.6, label=label))
@@ -96,19 +84,19 @@ def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str)
     ax_cdf.set_title("(c) empirical CDF", loc="left")
 
     for axis in (ax_samples, ax_histogram, ax_cdf):
-        axis.grid(True, color="#dddddd", linewidth=0.6)
-        axis.set_axisbelow(True)
+        axis.grid(True)
     figure.suptitle(title, fontsize=11, x=0.01, ha="left")
     figure.tight_layout(rect=(0, 0.09 + 0.035 * (len(handles) - 2), 1, 1))
     figure.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.01, 0.0), fontsize=9, frameon=False,
                   ncol=1)
-    _save(figure, path)
+    return canvas.save_png(figure, path, tight=True)
 
 
 # ---------------------------------------------------------------------------------------------
 # sspm simulate
 
-def modal_response_figure(path, times, responses: list[dict], excited: int, mode_labels, title: str) -> None:
+@canvas.styled
+def modal_response_figure(path, times, responses: list[dict], excited: int, mode_labels, title: str) -> Figure:
     """The modal coordinates against time, one column per design, one row per mode that moves.
 
     Each entry of ``responses``: ``label`` (the column heading), ``q`` (T, 6) the modal coordinates
@@ -121,8 +109,8 @@ def modal_response_figure(path, times, responses: list[dict], excited: int, mode
     shown = [row for row in range(len(mode_labels)) if peaks[row].max() > 0]
     still = [mode_labels[row] for row in range(len(mode_labels)) if row not in shown]
     rows, columns = len(shown), len(responses)
-    figure, axes = plt.subplots(rows, columns, figsize=(6.4 * columns + 1.0, 1.3 + 1.75 * rows),
-                                sharex=True, squeeze=False)
+    figure = canvas.new_figure((6.4 * columns + 1.0, 1.3 + 1.75 * rows), layout=None)
+    axes = figure.subplots(rows, columns, sharex=True, squeeze=False)
     for place, row in enumerate(shown):
         limit = 1.12 * peaks[row].max()
         for column, response in enumerate(responses):
@@ -134,8 +122,7 @@ def modal_response_figure(path, times, responses: list[dict], excited: int, mode
             axis.yaxis.get_offset_text().set_fontsize(8)
             axis.set_title(f"peak {peaks[row, column]:.3g}", loc="right", fontsize=8, pad=2)
             axis.tick_params(labelsize=8)
-            axis.grid(True, color="#e3e3e3", linewidth=0.6)
-            axis.set_axisbelow(True)
+            axis.grid(True)
             if column == 0:
                 excited_note = " (excited)" if row == excited else ""
                 axis.set_ylabel(f"$q$ {mode_labels[row]}{excited_note}\n/ $q_0$ (1)", fontsize=9)
@@ -148,4 +135,4 @@ def modal_response_figure(path, times, responses: list[dict], excited: int, mode
             f"excited mode); $q_0$ = the excited coordinate's initial value" if still else "")
     figure.suptitle(title + note, fontsize=11, x=0.01, ha="left")
     figure.tight_layout(rect=(0.0, 0.0, 1.0, 0.97 if still else 0.985))  # room for the suptitle
-    _save(figure, path)
+    return canvas.save_png(figure, path, tight=True)

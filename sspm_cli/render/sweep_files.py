@@ -184,18 +184,25 @@ def pareto_csv_text(plan: SweepPlan, pareto: list[dict]) -> str:
 
 
 def _axis_label(objective) -> str:
-    return f"{objective.name} ({'maximised' if objective.maximise else 'minimised'})"
+    unit = "deg, " if objective.column.endswith("_deg") else ""
+    return f"{objective.name} ({unit}{'maximised' if objective.maximise else 'minimised'})"
 
 
-def pareto_figure(path: Path, plan: SweepPlan, objectives, summary: dict, config_row: dict, title: str) -> None:
-    """The first two objectives: thinned feasible and infeasible designs, the front, the config's design."""
-    import matplotlib
+def pareto_figure(path: Path, plan: SweepPlan, objectives, summary: dict, config_row: dict, title: str):
+    """The first two objectives: thinned feasible and infeasible designs, the front, the config's
+    design.  Returns the saved figure."""
+    from . import canvas
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    with canvas.style():
+        return _pareto_figure(path, objectives, summary, config_row, title)
+
+
+def _pareto_figure(path: Path, objectives, summary: dict, config_row: dict, title: str):
+    from . import canvas
 
     sign = np.array([-1.0 if o.maximise else 1.0 for o in objectives[:2]])
-    fig, ax = plt.subplots(figsize=(8, 6), dpi=100)
+    fig = canvas.new_figure((8, 6), layout=None)
+    ax = fig.subplots()
     thinned = f" (every {summary['sample_stride']}th)" if summary["sample_stride"] > 1 else ""
     for kind, colour, size in (("infeasible", "0.75", 4), ("feasible", "tab:blue", 6)):
         points = summary["sample"][kind][:, :2] * sign
@@ -210,16 +217,14 @@ def pareto_figure(path: Path, plan: SweepPlan, objectives, summary: dict, config
                 label=f"Pareto front ({len(front)} designs)")
     x, y = (config_row.get(o.column, np.nan) for o in objectives[:2])
     if np.isfinite(x) and np.isfinite(y):
-        ax.plot([x], [y], marker="*", ms=14, color="black", ls="none", label="config's design")
+        ax.plot([x], [y], marker="*", ms=14, color="black", ls="none", label="the config's design")
     ax.set_xlabel(_axis_label(objectives[0]))
     ax.set_ylabel(_axis_label(objectives[1]))
     ax.set_title(title, fontsize=10)
-    ax.grid(alpha=0.3)
+    ax.grid(True)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    with atomic_path(path) as temporary:
-        fig.savefig(temporary, format="png")
-    plt.close(fig)
+    return canvas.save_png(fig, path)
 
 
 def write_sweep_files(folder: SweepFolder, report: dict, objectives, summary: dict, config_row: dict) -> list[dict]:

@@ -1,0 +1,156 @@
+"""What the figures say, read from the matplotlib Figure objects the commands save (no pixels): titles,
+legends, the labels beside marked points, axis labels; one vocabulary with the tables and the JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sspm_cli.render import canvas, plots
+from sspm_cli.render.numbers import theta_label
+
+
+@pytest.fixture
+def figures(monkeypatch):
+    """Every figure saved during the test, by file name (the last one saved under that name)."""
+    saved = {}
+    original = canvas.save_png
+
+    def record(figure, path, tight=False):
+        saved[Path(path).name] = figure
+        return original(figure, path, tight)
+
+    monkeypatch.setattr(canvas, "save_png", record)
+    return saved
+
+
+def named(figures, name):
+    assert name in figures, sorted(figures)
+    return figures[name]
+
+
+def legend_texts(figure):
+    return [text.get_text() for legend in figure.legends + [ax.get_legend() for ax in figure.axes if ax.get_legend()]
+            for text in legend.get_texts()]
+
+
+def point_labels(figure):
+    """The text boxes beside marked points: {name: the theta line}."""
+    labels = {}
+    for ax in figure.axes:
+        for text in ax.texts:
+            if text.get_text().count("\n") == 1 and "θ" in text.get_text():
+                name, value = text.get_text().split("\n")
+                labels[name] = value
+    return labels
+
+
+def titles(figure):
+    return [ax.get_title() for ax in figure.axes if ax.get_title()]
+
+
+def test_map_figures_name_their_points_as_the_table_does_and_read_round_off_as_zero(sspm, figures, tmp_path):
+    table = sspm("map", "--params", "n,h", "--set", "geometry.alpha=0", "--set", "geometry.beta=0",
+                 "--resolution", "31", "--parts", "--surface", "--out", tmp_path / "m").stdout
+    report = json.loads((tmp_path / "m" / "map.json").read_text())
+    best = report["best"]
+    assert best["at_edge"] == ["n"]  # Case A at alpha = beta = 0: theta -> 0 at n = 1, the top of the range
+    optimum = "refined optimum (at the edge of n)"
+    heat = named(figures, "map.png")
+    labels = point_labels(heat)
+    assert labels == {"config": theta_label(report["theta_at_config_deg"]), optimum: theta_label(best["theta_deg"])}
+    assert abs(best["theta_deg"]) < 1e-9 and labels[optimum] == "θ ≈ 0°"  # round-off of an exact zero
+    assert legend_texts(heat)[1:] == ["config", optimum]
+    assert legend_texts(heat)[0].startswith("θ = 10°")  # the threshold contour, drawn: theta crosses 10 deg
+    # the table calls the two points the same
+    assert "the config (white)" in table and "refined optimum (red)" in table
+
+    parts = named(figures, "map-parts.png")
+    assert set(legend_texts(parts)[1:]) == {"config", optimum}
+    assert "α = 0 rad, β = 0 rad" in parts._suptitle.get_text()  # the values held fixed, as on the map
+
+    surface = named(figures, "map-surface.png")
+    ax = surface.axes[0]
+    assert ax.zaxis.label.get_text() == "θ (deg)" and ax.zaxis.label.get_rotation() == 90  # never mirrored
+    assert "α = 0 rad, β = 0 rad" in ax.get_title()
+    assert legend_texts(surface) == [f"config: {theta_label(report['theta_at_config_deg'])}", f"{optimum}: θ ≈ 0°"]
+
+
+def test_the_surface_z_label_reads_upwards_from_every_side(figures, tmp_path):
+    from sspm_cli.render.map_plot import surface_figure
+
+    x, y = np.linspace(0, 1, 9), np.linspace(0, 2, 7)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    views = set()
+    for corner, theta in enumerate([X + Y, 3 - X - Y, X - Y + 2, Y - X + 1]):  # lowest ground at each corner
+        figure = surface_figure(tmp_path / f"s{corner}.png", x, y, 10 * theta, xlabel="x", ylabel="y", title="t",
+                                subtitle="s", threshold_deg=10)
+        ax = figure.axes[0]
+        views.add(ax.azim)
+        assert ax.zaxis.label.get_rotation() == 90, ax.azim
+    assert len(views) == 4  # seen from each corner
+
+
+def test_a_map_that_never_crosses_the_threshold_lists_no_contour_and_a_point_line_no_line(sspm, figures, tmp_path):
+    _, report = sspm("map", "--params", "alpha,beta", "--resolution", "21", "--out", tmp_path / "m", "--json",
+                     check_json=True)
+    line = report["alpha_plus_beta_line"]
+    assert line["from"] == line["to"]  # Case A: the best alpha + beta is 0, a single point of the box
+    legend = legend_texts(named(figures, "map.png"))
+    assert legend == ["config", "refined optimum"]  # theta > 10 deg everywhere: no contour drawn or listed
+
+
+def test_optimize_maps_mark_start_optima_and_final_design_in_the_tables_words(sspm, figures, tmp_path):
+    tables = sspm("optimize", "case_a", "--set", "optimize.resolution=41", "--out", tmp_path / "o").stdout
+    report = json.loads((tmp_path / "o" / "optimize.json").read_text())
+    steps = {step["step"]: step for step in report["steps"]}
+    final = steps["e:final"]["params"]
+    n_h = named(figures, "map-n-h.png")
+    title = n_h.axes[0].get_title()
+    assert title.count("α = 0") == 1 and title.count("β = 0") == 1  # said once, in the fixed values line
+    labels = point_labels(n_h)
+    assert labels == {
+        "start on this map": theta_label(steps["c:h-held"]["theta_at_start_deg"]),
+        "refined optimum, h free": theta_label(steps["c:h-free"]["theta_deg"]),
+        "refined optimum, h held": theta_label(steps["c:h-held"]["theta_deg"]),
+        f"final (at α = {final['alpha']:.4g}, β = {final['beta']:.4g} rad)": theta_label(report["theta_final_deg"]),
+    }
+    assert sorted(legend_texts(n_h)[1:]) == sorted(labels)  # the legend uses the same words
+    # the final design is drawn where it is: its (n, h)
+    final_points = [line.get_xydata()[0] for line in n_h.axes[0].lines if line.get_marker() == "D"]
+    assert np.allclose(final_points, [[final["n"], final["h"]]])
+
+    alpha_beta = named(figures, "map-alpha-beta.png")
+    labels = point_labels(alpha_beta)
+    assert set(labels) == {"start on this map", "chosen split", f"final (at n = {final['n']:.4g})"}
+    legend = legend_texts(alpha_beta)
+    assert legend[0].startswith("θ = 10°") and sorted(legend[1:]) == sorted(labels)
+    assert steps["d"]["line"]["from"] == steps["d"]["line"]["to"]  # alpha + beta = 0: the line is a point
+    assert not any("optimal line" in text for text in legend)
+
+    for words in ("start on this map", "refined optimum", "chosen split", "start", "final"):
+        assert words in tables
+
+    mechanism = named(figures, "mechanism.png")
+    rows = [sub._suptitle.get_text() for sub in mechanism.subfigs]
+    assert rows[0].startswith("start: θ = ") and rows[1].startswith("final: θ = ")
+    numbers = [t for ax in mechanism.axes for t in ax.texts if t.get_text().isdigit()]
+    assert len(numbers) == 2 * 6  # every strut of both designs numbered
+    # legible at the saved size: at least 9 pt, about 19 pixels at the figures' density
+    assert min(t.get_fontsize() for t in numbers) * canvas.DPI / 72 >= 18
+
+
+def test_tolerance_figure_prints_shares_as_the_table_does(figures, tmp_path):
+    series = [{"label": "A", "theta_deg": np.linspace(1, 20, 50), "fraction_below": 0.99998,
+               "ci": (0.9999, 0.999995), "not_buildable": 0}]
+    figure = plots.tolerance_figure(tmp_path / "t.png", series, 15.0, "t")
+    text = legend_texts(figure)[0]
+    assert "99.998 %" in text and "99.99 %" in text and "100 %" not in text
+
+
+def test_d_table_names_the_normalisation(sspm):
+    assert "D (eq. 16, mass-normalised modes)" in sspm("evaluate", "case_b", "--normalization", "mass").stdout
+    assert "D (eq. 16, stiffness-normalised modes)" in sspm("evaluate", "case_b").stdout
