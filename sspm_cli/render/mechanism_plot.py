@@ -9,7 +9,9 @@ from __future__ import annotations
 import matplotlib.patches
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.legend_handler import HandlerTuple
 from matplotlib.lines import Line2D
+from matplotlib.path import Path
 
 from . import canvas
 
@@ -117,9 +119,14 @@ def mechanism_figure(path, designs: list[dict], title: str) -> Figure:
     handles = [Line2D([], [], marker="o", ls="--", color=UPPER, label="upper joints, circle $r_a$"),
                Line2D([], [], marker="s", ls="--", color=LOWER, label="lower joints, circle $r_b$"),
                Line2D([], [], color=STRUT, lw=2.2, label="struts (numbered as in docs/model.md)"),
-               Line2D([], [], marker="o", ls="none", mfc="white", mec="black", ms=9, label="payload COG (origin)")]
+               (Line2D([], [], marker="o", ls="none", mfc="white", mec="black", ms=9),  # the quartered disc
+                Line2D([], [], marker=Path.make_compound_path(Path.wedge(0, 90), Path.wedge(180, 270)), ls="none",
+                       mfc="black", mec="none", ms=9))]
+    labels = [handle.get_label() for handle in handles[:-1]] + ["payload COG (origin)"]
     if len(designs) > 1:
-        handles.append(Line2D([], [], color=GHOST, lw=1.4, ls="--", label=f"struts of the {designs[0]['label']} design"))
-    figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=9, frameon=False)
+        handles.append(Line2D([], [], color=GHOST, lw=1.4, ls="--"))
+        labels.append(f"struts of the {designs[0]['label']} design")
+    figure.legend(handles, labels, loc="outside lower center", ncols=len(handles), fontsize=9, frameon=False,
+                  handler_map={tuple: HandlerTuple(ndivide=1)})
     figure.suptitle(title, fontsize=12)
     return canvas.save_png(figure, path)
