@@ -682,8 +682,8 @@ def optimize(
     h free and h held, refined; (d) the optimal line alpha + beta = s*, split by a step (e) criterion;
     (e) the specifications, and while one fails, theta minimised with the failing ones as constraints.
     Settings in the config's optimize: section (README). Writes the optimised design as a config that
-    sspm evaluate loads, the two maps, a before/after drawing and a JSON summary. Exit code 3 when no
-    design meets every specification.
+    sspm evaluate loads, the two maps, a drawing of the start and final designs and a JSON summary.
+    Exit code 3 when no design meets every specification.
 
     Example: sspm optimize case_a --set optimize.h=free --out my_run/
     """
