@@ -139,7 +139,7 @@ def optimize(config: Config, progress: Callable[[str], None] | None = None) -> O
     return run_optimize(config, progress=progress)
 
 
-def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, weights: str = "uniform",
+def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, weights: str | None = None,
               weight_range: tuple[float, float] | None = None,
               progress: Callable[[int, int], None] | None = None) -> ToleranceRun:
     """theta for random joint weights and, with a ``tolerance`` section, random build and payload
@@ -153,8 +153,9 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
         Number of random samples, 1 to 20 000 000.
     seed : int
         Random seed (>= 0); the same seed gives the same samples.
-    weights : {"uniform", "loguniform"}
-        How each free joint weight is drawn.
+    weights : {"uniform", "loguniform"}, optional
+        How each free joint weight is drawn.  Without ``weights`` and ``weight_range``: the config's
+        ``tolerance.weights``, else uniform on (0, 1).
     weight_range : (float, float), optional
         Range of the weights; default (0, 1) for uniform, (0.01, 1) for loguniform.
     progress : callable, optional
@@ -166,14 +167,18 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
         ``theta_deg`` and ``status`` of every sample; ``run.summary(threshold_deg)`` gives the share
         at or below a threshold with its 95 % interval.
     """
-    from .studies.tolerance import DEFAULT_WEIGHT_RANGES, Draws, WeightSampling, run_tolerance
+    from .studies.tolerance import DEFAULT_WEIGHT_RANGES, Draws, WeightSampling, config_weight_sampling, run_tolerance
 
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples: an integer from 1 to {MAX_SAMPLES}, got {samples!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed: an integer >= 0, got {seed!r}")
-    if weights not in DEFAULT_WEIGHT_RANGES:
-        raise ValueError(f"weights: one of {', '.join(DEFAULT_WEIGHT_RANGES)}, got {weights!r}")
-    low, high = weight_range if weight_range is not None else DEFAULT_WEIGHT_RANGES[weights]
-    sampling = WeightSampling(weights, float(low), float(high))
+    if weights is None and weight_range is None:
+        sampling = config_weight_sampling(config.tolerance.weights)
+    else:
+        weights = "uniform" if weights is None else weights
+        if weights not in DEFAULT_WEIGHT_RANGES:
+            raise ValueError(f"weights: one of {', '.join(DEFAULT_WEIGHT_RANGES)}, got {weights!r}")
+        low, high = weight_range if weight_range is not None else DEFAULT_WEIGHT_RANGES[weights]
+        sampling = WeightSampling(weights, float(low), float(high))
     return run_tolerance(config, sampling, config.tolerance, Draws(int(samples), int(seed)), progress=progress)

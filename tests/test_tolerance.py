@@ -238,6 +238,23 @@ def test_json_report_files_and_repeatability(sspm, tmp_path):
     assert not np.any(first[:, 1:6] == second[:, 1:6])
 
 
+def test_the_configs_weight_distribution_is_the_default_and_the_flags_override_it(sspm, tmp_path):
+    """tolerance.weights: {distribution: loguniform, range: [0.05, 2]} draws as --weights loguniform
+    --weight-range 0.05:2 does; either flag replaces the section."""
+    def run(name, *args):
+        return sspm("tolerance", "case_b", "--samples", "100", "--json", "--out", str(tmp_path / name), *args,
+                    check_json=True)[1]
+
+    section = ("--set", "tolerance.weights={distribution: loguniform, range: [0.05, 2]}")
+    from_config = run("config", *section)
+    from_flags = run("flags", "--weights", "loguniform", "--weight-range", "0.05:2")
+    assert from_config["weights"] == {"distribution": "loguniform", "range": [0.05, 2.0]}
+    assert from_config["stats"] == from_flags["stats"] and from_config["worst"] == from_flags["worst"]
+    overridden = run("override", *section, "--weight-range", "0:1")
+    assert overridden["weights"] == {"distribution": "uniform", "range": [0.0, 1.0]}
+    assert overridden["stats"] == run("default")["stats"]
+
+
 def test_table_output(sspm, tmp_path):
     result = sspm("tolerance", "case_b", "--samples", "200", "--set", "tolerance.h={uniform: 0.05}",
                       cwd=tmp_path)

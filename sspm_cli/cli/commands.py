@@ -446,9 +446,10 @@ def tolerance(
         "1000", "--samples", metavar="N",
         help="Number of random samples, 1 to 20_000_000 (1000, 1_000_000 or 1e6 all work)."),
     seed: int = typer.Option(0, "--seed", metavar="S", help="Random seed; the same seed gives the same samples."),
-    weights: WeightDistribution = typer.Option(
-        WeightDistribution.uniform, "--weights",
-        help="How each free joint weight is drawn: uniform or loguniform on --weight-range."),
+    weights: Optional[WeightDistribution] = typer.Option(
+        None, "--weights",
+        help="How each free joint weight is drawn: uniform or loguniform on --weight-range. Without --weights "
+             "and --weight-range: the config's tolerance.weights, else uniform on 0:1."),
     weight_range: Optional[str] = typer.Option(
         None, "--weight-range", metavar="LO:HI",
         help="Range of the random weights. Default 0:1 (uniform), 0.01:1 (loguniform, needs LO > 0). theta does "
@@ -470,16 +471,17 @@ def tolerance(
     Example: sspm tolerance case_b --samples 1e5 --compare case_a
     """
     from ..render.tables import tolerance_tables
-    from ..studies.tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies, design_summaries,
-                                     parse_samples, parse_weight_range, run_tolerance_designs, tolerance_report)
+    from ..studies.tolerance import (Draws, check_seed, check_threshold, check_tolerance_applies,
+                                     chosen_weight_sampling, design_summaries, parse_samples, run_tolerance_designs,
+                                     tolerance_report)
     from ..render.tolerance_files import TOLERANCE_SUMMARY, write_tolerance_files
 
     config = chosen_config(config_argument, config_option)
     draws = Draws(parse_samples(samples), check_seed(seed))
     threshold = check_threshold(threshold)
-    sampling = parse_weight_range(weight_range, weights.value)
     config_file = open_config(config)
     cfg = load_config(config_file, set_)
+    sampling = chosen_weight_sampling(cfg, weights.value if weights is not None else None, weight_range)
     sources = [config_file.stem]
     configs, others = [cfg], ()
     if compare is not None:

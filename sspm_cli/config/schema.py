@@ -153,9 +153,45 @@ class Perturbation(BaseModel):
 ABSOLUTE_ONLY_TOLERANCES = ("alpha", "beta", "h")
 
 
-class Tolerance(BaseModel):
-    """Random perturbations of a design for ``sspm tolerance`` (absolute amounts in m, rad, kg, kg m^2)."""
+#: How ``tolerance.weights`` (and ``sspm tolerance --weights``) draws each free joint weight, and the
+#: default range of each distribution, N m s/rad.
+WEIGHT_DISTRIBUTIONS = {"uniform": (0.0, 1.0), "loguniform": (0.01, 1.0)}
+
+
+class WeightTolerance(BaseModel):
+    """How unknown the joint weights are: each free weight independently uniform or log-uniform on a
+    range (the paper's Fig. 9: uniform on [0, 1]); the draws replace ``damping.weights``."""
     model_config = _FIELD
+    distribution: Literal[tuple(WEIGHT_DISTRIBUTIONS)] = Field(
+        "uniform", description="uniform or loguniform on range")
+    range: list[float] | None = Field(None, description="[lo, hi], N m s/rad, 0 <= lo < hi (loguniform: lo > 0); "
+                                                        "default [0, 1] (uniform), [0.01, 1] (loguniform)")
+
+    @model_validator(mode="after")
+    def _range(self):
+        if self.range is None:
+            return self
+        value = self.range
+        if len(value) != 2 or not all(math.isfinite(v) for v in value) or not 0 <= value[0] < value[1]:
+            raise _KeyError("tolerance.weights.range", f"give [lo, hi] weights with 0 <= lo < hi, for example "
+                            f"[0, 1], got {shorten(value, 40)}")
+        if self.distribution == "loguniform" and value[0] <= 0:
+            raise _KeyError("tolerance.weights.range", f"a loguniform range needs lo > 0, for example [0.01, 1], "
+                            f"got {shorten(value, 40)}")
+        return self
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """(lo, hi): the range given, or the distribution's default."""
+        low, high = self.range if self.range is not None else WEIGHT_DISTRIBUTIONS[self.distribution]
+        return float(low), float(high)
+
+
+class Tolerance(BaseModel):
+    """Random perturbations of a design for ``sspm tolerance`` (absolute amounts in m, rad, kg, kg m^2)
+    and how unknown its joint weights are."""
+    model_config = _FIELD
+    weights: WeightTolerance | None = Field(None, description="the joint weights' distribution (sspm tolerance)")
     r_a: Perturbation | None = Field(None, description="upper joint circle radius, m")
     r_b: Perturbation | None = Field(None, description="lower joint circle radius, m")
     alpha: Perturbation | None = Field(None, description="half central angle of the upper joint pairs, rad")
@@ -176,8 +212,9 @@ class Tolerance(BaseModel):
         return self
 
     def items(self) -> list[tuple[str, Perturbation]]:
-        """The perturbations that are given, in the order of the fields."""
-        return [(key, getattr(self, key)) for key in type(self).model_fields if getattr(self, key) is not None]
+        """The perturbations of design parameters that are given, in the order of the fields."""
+        return [(key, getattr(self, key)) for key in type(self).model_fields
+                if key != "weights" and getattr(self, key) is not None]
 
 
 class Limits(BaseModel):

@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtri
 
-from ..config.schema import Config, Perturbation, Tolerance
+from ..config.schema import WEIGHT_DISTRIBUTIONS as DEFAULT_WEIGHT_RANGES
+from ..config.schema import Config, Perturbation, Tolerance, WeightTolerance
 from ..config.load import ConfigError
 from ..config.resolve import design_from_config
 from ..model.limbs import FREE_WEIGHTS, effective_weights, free_from_weights
@@ -45,8 +46,7 @@ MAX_SAMPLES = 20_000_000
 DEFAULT_SAMPLES = 1000
 DEFAULT_THRESHOLD_DEG = 15.0  # the paper's "proportional damping in engineering" (section 6)
 
-WEIGHT_DISTRIBUTIONS = ("uniform", "loguniform")
-DEFAULT_WEIGHT_RANGES = {"uniform": (0.0, 1.0), "loguniform": (0.01, 1.0)}
+WEIGHT_DISTRIBUTIONS = tuple(DEFAULT_WEIGHT_RANGES)
 
 #: Parameters a ``tolerance:`` section can perturb (``inertia`` perturbs Ixx, Iyy, Izz independently).
 PERTURBED_PARAMETERS = ("r_a", "r_b", "alpha", "beta", "h", "H", "L", "mass", "Ixx", "Iyy", "Izz")
@@ -124,6 +124,21 @@ def parse_weight_range(text: str | None, distribution: str) -> WeightSampling:
     except ValueError:
         raise ToleranceError(f"--weight-range {text}: expected lo:hi, two numbers, for example 0:1") from None
     return WeightSampling(distribution, low, high)
+
+
+def config_weight_sampling(weights: WeightTolerance | None) -> WeightSampling:
+    """The weight distribution of a config's ``tolerance.weights`` (absent: uniform on [0, 1], Fig. 9)."""
+    if weights is None:
+        return WeightSampling("uniform", *DEFAULT_WEIGHT_RANGES["uniform"])
+    return WeightSampling(weights.distribution, *weights.bounds)
+
+
+def chosen_weight_sampling(config: Config, distribution: str | None, text: str | None) -> WeightSampling:
+    """``--weights`` and ``--weight-range`` when either is given (the other at its default), else the
+    config's ``tolerance.weights``."""
+    if distribution is None and text is None:
+        return config_weight_sampling(config.tolerance.weights)
+    return parse_weight_range(text, distribution or "uniform")
 
 
 def parse_samples(text: str) -> int:
