@@ -11,7 +11,7 @@ from sspm_cli.model.design import make_design
 from sspm_cli.model.geometry import joint_points, strut_vectors
 from sspm_cli.model.joints import joint_rate_rows
 from sspm_cli.model.matrices import leg_jacobian, mass_matrix
-from sspm_cli.model.evaluate import evaluate
+from sspm_cli.model.evaluate import evaluate, theta_for_weights
 
 
 def explicit_sums(design, order=None):
@@ -141,6 +141,18 @@ def test_theta_depends_on_alpha_plus_beta_only(rng):
         e0, e1 = evaluate(design), evaluate(other)
         np.testing.assert_allclose(e1.theta, e0.theta, rtol=1e-11)
         np.testing.assert_allclose(e1.B.dense(), e0.B.dense(), rtol=1e-11, atol=1e-13)
+
+
+@pytest.mark.parametrize("limb", ["UCU", "UPS", "SPU", "SPS"])
+def test_theta_for_weight_rows_equals_one_evaluation_per_row(rng, limb):
+    """theta_for_weights (the parts' modal damping combined per weight row) against evaluate of every
+    design with every weight row as its own weights."""
+    design = random_designs(rng, 6).with_values(limb=limb)
+    weights = rng.uniform(0, 1, (7, 5))
+    combined = theta_for_weights(evaluate(design), weights)
+    direct = np.array([[evaluate(design.take([i]).with_values(weights=w[None]), parts=False).theta[0]
+                        for w in weights] for i in range(design.size)])
+    np.testing.assert_allclose(combined, direct, rtol=1e-12, atol=1e-15)
 
 
 def test_relabelling_struts_changes_nothing(rng):

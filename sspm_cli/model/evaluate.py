@@ -61,6 +61,23 @@ def evaluate(design: Design, normalization: str = "stiffness", parts: bool = Tru
         valid=valid)
 
 
+def theta_for_weights(evaluation: Evaluation, weights) -> np.ndarray:
+    """theta (rad, eq. 17) of every design of ``evaluation`` (evaluated with ``parts``) for every row of
+    effective weights ``weights`` (S, 5): (N, S), NaN where the design is not valid.
+
+    ``B = sum_j w_j C_j`` (eq. 23) and ``D`` is linear in ``B`` for fixed modes (eq. 15), so
+    ``D(w) = sum_j w_j D(C_j)``: the modes and the parts' modal damping are computed once per design
+    and only combined per weight row (the modes do not depend on the weights)."""
+    assert evaluation.parts is not None, "evaluate(design, parts=True) keeps the parts"
+    weights = np.asarray(weights, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        parts = modal_damping(evaluation.basis, evaluation.parts)       # entries (N, 5, 6) and (N, 5, 4)
+        diagonal = np.einsum("njk,sj->nsk", parts.diagonal, weights)
+        coupling = np.einsum("njk,sj->nsk", parts.coupling, weights)
+        theta = coupling_angle(ModalDamping(diagonal=diagonal, coupling=coupling))
+    return np.where(evaluation.valid[:, None], theta, np.nan)
+
+
 def natural_frequencies_hz(eigenvalues, leg_stiffness):
     """Undamped natural frequencies ``sqrt(k lambda) / 2 pi`` in Hz (eq. 13)."""
     return np.sqrt(leg_stiffness * np.asarray(eigenvalues)) / (2.0 * np.pi)
