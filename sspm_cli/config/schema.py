@@ -191,7 +191,8 @@ class Tolerance(BaseModel):
     """Random perturbations of a design for ``sspm tolerance`` (absolute amounts in m, rad, kg, kg m^2)
     and how unknown its joint weights are."""
     model_config = _FIELD
-    weights: WeightTolerance | None = Field(None, description="the joint weights' distribution (sspm tolerance)")
+    weights: WeightTolerance | None = Field(None, description="the joint weights' distribution (sspm tolerance "
+                                                              "and optimize.objective: weights_p90)")
     r_a: Perturbation | None = Field(None, description="upper joint circle radius, m")
     r_b: Perturbation | None = Field(None, description="lower joint circle radius, m")
     alpha: Perturbation | None = Field(None, description="half central angle of the upper joint pairs, rad")
@@ -306,6 +307,10 @@ class Specs(BaseModel):
         return out
 
 
+#: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs.
+OPTIMIZE_OBJECTIVES = {"neutral": None, "workspace_max": "limits.stroke", "workspace_mean": "limits.stroke",
+                       "weights_p90": "tolerance.weights"}
+
 #: Step (e) quantities ``sspm optimize`` can split an alpha + beta line by, and whether more is better.
 OPTIMIZE_TIE_BREAKS = {"strut_clearance": "max", "condition_number": "min", "global_conditioning": "max",
                        "singularity_margin": "max", "workspace_volume": "max"}
@@ -358,7 +363,13 @@ class Optimize(BaseModel):
         "grid", description="step (e) global search: the grid in increasing theta order (the best grid design "
                             "meeting every spec), or scipy.optimize.differential_evolution with every spec a "
                             "constraint (stochastic, seeded; full_evaluations designs at most)")
-    seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of search: differential_evolution")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of search: differential_evolution and of the "
+                                                          "weight draws of objective: weights_p90")
+    objective: Literal[tuple(OPTIMIZE_OBJECTIVES)] = Field(
+        "neutral", description="what step (e) minimises: theta at the neutral pose, its largest or mean over "
+                               "the workspace samples, or its 90th percentile over tolerance.weights")
+    weight_samples: int = Field(1000, ge=10, le=100_000, description="objective weights_p90: draws of the joint "
+                                                                      "weights, the same for every design")
     minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
                                                                          "local refinement")
 
@@ -479,6 +490,18 @@ class Config(BaseModel):
             low = getattr(self.optimize.bounds, key)[0]
             if low >= 0.99 * top:
                 raise _KeyError(f"optimize.bounds.{key}", f"lo = {low:g} must be < 0.99 pi/p = {0.99 * top:.6g} rad")
+        return self
+
+    @model_validator(mode="after")
+    def _objective_has_what_it_needs(self):
+        objective = self.optimize.objective
+        needs = OPTIMIZE_OBJECTIVES[objective]
+        section, key = needs.split(".") if needs else (None, None)
+        if needs and getattr(getattr(self, section), key) is None:
+            example = ("tolerance.weights: {distribution: uniform, range: [0, 1]} (the paper's Fig. 9)"
+                       if key == "weights" else "limits.stroke: 0.3 (L +- 0.3 m)")
+            raise _KeyError("optimize.objective", f"{objective} needs {needs}: give it, for example {example}, "
+                            f"or choose another objective (neutral needs nothing)")
         return self
 
     @model_validator(mode="after")

@@ -466,6 +466,9 @@ def optimize_step_tables(report: dict) -> list[Table]:
             if key == "e:final":
                 tables.append(optimize_search_table(report))
                 rows = [("design", _optimize_point(step["params"])), theta,
+                        *((("minimised", f"{report['objective']}: {report['objective_label']} = "
+                                         f"{_optimize_theta(report['objective_value_deg'])}"),)
+                          if report["objective"] != "neutral" else ()),
                         ("found by", step["origin"]),
                         ("on a bound", "; ".join(step["at_bounds"]) or "no"),
                         *((f"family {f['family']}", f"{f['note']} (residual {f['residual']:.2g})")
@@ -500,6 +503,8 @@ def optimize_search_table(report: dict) -> Table:
                                            f"{evolution['budget']:,}, seed {evolution['seed']})"),
                 ("stopped", evolution["message"])]
         stage_label = "best feasible design of the evolution"
+    rows.insert(0, ("minimised", f"{report['objective']}: {report['objective_label']}"
+                                 + (f" ({report['objective_about']})" if report["objective_about"] else "")))
     rows += [("refinement", f"{len(search['refinement']['starts'])} starts, {search['refinement']['evaluations']:,} "
                             f"designs ({search['refinement']['minimizer']})"),
              ("designs evaluated", f"{search['designs_evaluated']:,}")]
@@ -510,7 +515,9 @@ def optimize_search_table(report: dict) -> Table:
             rows.append((label, "-"))
             continue
         verdict = "every spec met" if best["violation"] == 0 else f"violation {best['violation']:.3g}"
-        rows.append((label, f"{_optimize_theta(best['theta_deg'])} ({verdict}); {_optimize_point(best['point'])}"))
+        value = _optimize_theta(best["theta_deg"]) if report["objective"] == "neutral" else (
+            f"{report['objective']} {_optimize_theta(best['objective_deg'])}, theta {_optimize_theta(best['theta_deg'])}")
+        rows.append((label, f"{value} ({verdict}); {_optimize_point(best['point'])}"))
     return _optimize_step_table("Step (e): global search", rows)
 
 
@@ -529,6 +536,12 @@ def optimize_before_after_table(report: dict) -> Table:
                   f"{final['delta'] - start['delta']:+.4g}")
     for part, value in start["theta_parts_deg"].items():
         table.add_row(f"theta, {part} alone", _optimize_theta(value), _optimize_theta(final["theta_parts_deg"][part]), "")
+    for name, measure in report["measures"].items():
+        if name == "neutral":
+            continue
+        a, b = measure["start_deg"], measure["final_deg"]
+        table.add_row(f"{name}{' (minimised)' if name == report['objective'] else ''}", _optimize_theta(a),
+                      _optimize_theta(b), "" if a is None or b is None else f"{b - a:+.4g} deg")
     for name, entry in start["specs"].items():
         if entry["required"] is None:
             continue

@@ -31,6 +31,18 @@ search that makes the answer the best design on a stated grid that meets every s
      every point the minimiser visited): every spec met and the least theta, else the least total
      violation; re-split along its own line by the tie-break among the splits that do no worse.
 
+  ``optimize.objective`` (:mod:`sspm_cli.studies.objective`) replaces theta by another measure
+  everywhere above (the grid's order, the minimiser's objective, the answer), every spec still a
+  constraint.  ``weights_p90`` depends on (n, h, s) only, like theta: the same grid order and claim.
+  ``workspace_max`` is at least theta at neutral (the neutral pose is one of its samples): the cells
+  are taken in increasing theta, the objective computed only where that bound is below the best
+  found, and the stage stops when the best found is at most the next cell's bound (then it is the
+  grid's best).  ``workspace_mean`` has no cheap bound: every design of the grid that passes the
+  necessary conditions gets it.  Both depend on the split, so the refinement works on the objective
+  itself (no epigraph) and the answer is the best of its own line's :data:`SPLITS` splits and every
+  other design evaluated, not a tie-break choice.  At most ``optimize.full_evaluations`` designs are
+  fully evaluated; a stage the budget cut short says so.
+
 The config is resolved once into a :class:`DesignSpace` (the fixed part of every design and the
 limits and specs); the search then works on arrays.  Everything that evaluates many designs is
 batched; no rendering library here.
@@ -54,9 +66,11 @@ from ..model.families import FAMILIES, FAMILY_TOLERANCE, family_residuals
 from ..model.geometry import joint_points
 from ..model.joints import PARTS
 from ..model.limbs import FREE_WEIGHTS
-from ..model.specs import AT_LEAST, QUANTITY, evaluate_specs, strut_distances
+from ..model.specs import AT_LEAST, QUANTITY, WorkspaceSamples, evaluate_specs, strut_distances
 from ..model.workspace import MotionLimits
 from .maps import acceptable_region, config_point, coupling_map, refine_map
+from .objective import (OBJECTIVES, Objective, WeightDraws, weight_draws, weights_p90_deg, workspace_objective_deg,
+                        workspace_sample_count)
 
 #: Points of the optimal line alpha + beta = s* at which the tie-break quantity is evaluated.
 SPLITS = 41
@@ -81,6 +95,8 @@ def spec_chunk(struts: int) -> int:
     """Designs per chunk of a full spec evaluation (:data:`SPEC_PAIR_BUDGET`)."""
     return max(1, SPEC_PAIR_BUDGET // (struts * (struts - 1) // 2))
 
+#: What the minimisers see where the objective is undefined (every theta is below 90 deg).
+INVALID_OBJECTIVE_DEG = 180.0
 #: A feasible theta this small (deg) is zero up to round-off: the refinement is skipped.
 ROUND_OFF_DEG = 1e-9
 #: K has a smallest eigenvalue below this fraction of its largest: a singular design, not searched.
@@ -111,6 +127,7 @@ class Settings:
     refine_starts: int
     search: str
     seed: int
+    objective: str = "neutral"
 
     @property
     def free(self) -> tuple[str, ...]:
@@ -141,7 +158,7 @@ def resolve_settings(config: Config) -> Settings:
     return Settings(h=o.h, alpha_beta=(alpha0, beta0), bounds=bounds, threshold=o.threshold,
                     resolution=o.resolution, tie_break=o.tie_break, minimizer=o.minimizer,
                     grid_points=o.grid_points, grid_splits=o.grid_splits, full_evaluations=o.full_evaluations,
-                    refine_starts=o.refine_starts, search=o.search, seed=o.seed)
+                    refine_starts=o.refine_starts, search=o.search, seed=o.seed, objective=o.objective)
 
 
 def start_point(config: Config) -> dict:
@@ -224,6 +241,8 @@ class DesignSpace:
     characteristic_length: float | None
     required: dict                 # spec name -> required value (with NEUTRAL_IN_STROKE)
     tie: str
+    objective: Objective = OBJECTIVES["neutral"]
+    draws: WeightDraws | None = None   # the joint-weight draws of weights_p90 (tolerance.weights)
 
     @classmethod
     def from_config(cls, config: Config, tie: str) -> "DesignSpace":
@@ -236,7 +255,8 @@ class DesignSpace:
         lim = config.limits
         return cls(p=config.p, fixed=fixed, stroke=lim.stroke, joint_angle=lim.joint_angle,
                    strut_diameter=lim.strut_diameter, characteristic_length=lim.characteristic_length,
-                   required=required_specs(config), tie=tie)
+                   required=required_specs(config), tie=tie, objective=OBJECTIVES[config.optimize.objective],
+                   draws=weight_draws(config))
 
     @property
     def spec_names(self) -> list[str]:
@@ -276,23 +296,75 @@ class DesignSpace:
                               strut_diameter=self.strut_diameter if "strut_diameter" in needs else None,
                               characteristic_length=self.characteristic_length)
 
-    def margins(self, design: Design) -> tuple[dict, np.ndarray]:
+    def margins(self, design: Design, objective=None) -> tuple[dict, np.ndarray, np.ndarray]:
         """Relative margin (>= 0 when met, NaN where it cannot be computed) of every required spec of
-        a batch, and the tie-break quantity; evaluated in chunks of :func:`spec_chunk` designs so that
-        the memory stays bounded whatever the batch and the strut count (each design alone)."""
+        a batch, the tie-break quantity and the objective (deg) where ``objective`` ((N,) bool, default
+        everywhere) asks for it, else NaN; evaluated in chunks of :func:`spec_chunk` designs so that
+        the memory stays bounded whatever the batch and the strut count (each design alone).  The
+        workspace objectives use the spec evaluation's own workspace samples."""
+        want = np.ones(design.size, dtype=bool) if objective is None else np.asarray(objective, dtype=bool)
         chunk = spec_chunk(design.struts)
         if design.size <= chunk:
-            return self._margins(design)
-        parts = [self._margins(design.take(slice(start, start + chunk))) for start in range(0, design.size, chunk)]
+            return self._margins(design, want)
+        parts = [self._margins(design.take(slice(start, start + chunk)), want[start:start + chunk])
+                 for start in range(0, design.size, chunk)]
         margins = {name: np.concatenate([part[0][name] for part in parts]) for name in parts[0][0]}
-        return margins, np.concatenate([part[1] for part in parts])
+        return margins, np.concatenate([part[1] for part in parts]), np.concatenate([part[2] for part in parts])
 
-    def _margins(self, design: Design) -> tuple[dict, np.ndarray]:
-        evaluation = self.evaluate_specs(design, self.spec_names + [self.tie])
+    def _margins(self, design: Design, want: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray]:
+        workspace = ["coupling_over_workspace"] if self.objective.workspace else []
+        evaluation = self.evaluate_specs(design, self.spec_names + [self.tie] + workspace)
         margins = evaluation.margins()
         if NEUTRAL_IN_STROKE in self.required:
             margins[NEUTRAL_IN_STROKE] = self._in_stroke(design)
-        return margins, evaluation.values[self.tie]
+        return margins, evaluation.values[self.tie], self._objective(design, evaluation, want)
+
+    def _objective(self, design: Design, evaluation, want: np.ndarray) -> np.ndarray:
+        """The objective (deg) of the designs ``want`` of a batch, NaN elsewhere; ``neutral``: NaN
+        (theta comes from the neutral evaluation, :func:`evaluate_into`)."""
+        out = np.full(design.size, np.nan)
+        name = self.objective.name
+        if name == "neutral" or not want.any():
+            return out
+        if self.objective.workspace and "coupling_over_workspace" in self.required:
+            # the spec already took theta at every sample of every design of the batch
+            values = (evaluation.values["coupling_over_workspace"] if name == "workspace_max"
+                      else evaluation.causes["coupling_over_workspace"]["mean_deg"])
+            return np.where(want, values, np.nan)
+        index = np.flatnonzero(want)
+        part = design if index.size == design.size else design.take(index)
+        samples = evaluation.samples
+        if samples is not None and index.size != design.size:
+            samples = WorkspaceSamples(pose=samples.pose[:, index], weight=samples.weight[:, index])
+        out[index] = self.measure(name, part, samples)
+        return out
+
+    def measure(self, name: str, design: Design, samples: WorkspaceSamples | None = None) -> np.ndarray:
+        """The objective ``name`` (deg) of a batch (:mod:`sspm_cli.studies.objective`); a workspace
+        objective over ``samples`` (computed when None)."""
+        if name == "neutral":
+            return usable_theta_deg(design)[0]
+        if OBJECTIVES[name].workspace:
+            limits = self.limits(design)
+            assert limits is not None  # a workspace objective needs limits.stroke (the config check)
+            return workspace_objective_deg(name, design, limits, samples)
+        assert self.draws is not None  # weights_p90 needs tolerance.weights (the config check)
+        return weights_p90_deg(design, self.draws)
+
+    def measurable(self) -> list[str]:
+        """The objectives this config can compute (a workspace needs limits.stroke, weights_p90 the
+        weight draws)."""
+        return [name for name, objective in OBJECTIVES.items()
+                if not (objective.workspace and self.stroke is None)
+                and not (name == "weights_p90" and self.draws is None)]
+
+    def about(self) -> str:
+        """What the objective is computed over, in words."""
+        if self.objective.workspace:
+            return f"{workspace_sample_count(self.p)} per design"
+        if self.draws is not None and self.objective.name == "weights_p90":
+            return self.draws.describe()
+        return ""
 
     def _in_stroke(self, design: Design) -> np.ndarray:
         assert isinstance(self.stroke, list)  # only called for an absolute stroke [min, max]
@@ -374,13 +446,14 @@ class Pool:
     margins: dict = field(default_factory=dict)
     tie_value: np.ndarray = field(default_factory=lambda: np.empty(0))
     origin: list = field(default_factory=list)
+    objective: np.ndarray = field(default_factory=lambda: np.empty(0))  # deg; NaN where not computed
 
     @property
     def size(self) -> int:
         return int(self.theta_deg.size)
 
-    def add(self, points: dict, theta_deg, margins: dict, tie_value, origin: str) -> np.ndarray:
-        """Append a batch; returns its indices in the pool."""
+    def add(self, points: dict, theta_deg, margins: dict, tie_value, origin: str, objective=None) -> np.ndarray:
+        """Append a batch (``objective`` default: theta, the neutral objective); returns its indices."""
         first = self.size
         for name in ORDER:
             self.points[name] = np.concatenate([self.points[name], np.asarray(points[name], dtype=float)])
@@ -388,6 +461,7 @@ class Pool:
         for name, m in margins.items():
             self.margins[name] = np.concatenate([self.margins.get(name, np.empty(0)), m])
         self.tie_value = np.concatenate([self.tie_value, tie_value])
+        self.objective = np.concatenate([self.objective, theta_deg if objective is None else objective])
         self.origin += [origin] * int(np.size(theta_deg))
         return np.arange(first, self.size)
 
@@ -401,28 +475,50 @@ class Pool:
         return (self.violation() == 0) & np.isfinite(self.theta_deg)
 
     def best(self, among=None) -> int:
-        """The feasible design (every spec met) with the least theta; if none, the one with the least
-        total violation, ties broken by theta."""
+        """The feasible design (every spec met, theta defined) with the least objective; if none, the
+        one with the least total violation, ties broken by the objective."""
         among = np.arange(self.size) if among is None else np.asarray(among)
         v = self.violation()[among]
-        theta = np.where(np.isfinite(self.theta_deg[among]), self.theta_deg[among], np.inf)
-        feasible = (v == 0) & np.isfinite(theta)
+        value = np.where(np.isfinite(self.objective[among]), self.objective[among], np.inf)
+        feasible = (v == 0) & np.isfinite(self.theta_deg[among]) & np.isfinite(value)
         if feasible.any():
-            return int(among[feasible][np.argmin(theta[feasible])])
-        return int(among[np.lexsort((theta, v))[0]])
+            return int(among[feasible][np.argmin(value[feasible])])
+        return int(among[np.lexsort((value, v))[0]])
+
+    def ranked(self, among) -> np.ndarray:
+        """The feasible designs of ``among`` whose objective is known, least objective first."""
+        among = np.asarray(among, dtype=int)
+        among = among[self.feasible()[among] & np.isfinite(self.objective[among])]
+        return among[np.argsort(self.objective[among], kind="stable")]
 
 
-def evaluate_into(pool: Pool, space: DesignSpace, points: dict, origin: str) -> np.ndarray:
-    """Evaluate theta, every required spec and the tie-break quantity of a batch; add it to the pool."""
+def evaluate_into(pool: Pool, space: DesignSpace, points: dict, origin: str, objective=None) -> np.ndarray:
+    """Evaluate theta, every required spec, the tie-break quantity and the objective (where
+    ``objective``, (N,) bool, asks; default everywhere) of a batch; add it to the pool."""
     points = {name: np.atleast_1d(np.asarray(points[name], dtype=float)) for name in ORDER}
     design = space.design(points)
     theta, _ = usable_theta_deg(design)
-    margins, tie_value = space.margins(design)
-    return pool.add(points, theta, margins, tie_value, origin)
+    margins, tie_value, value = space.margins(design, objective)
+    return pool.add(points, theta, margins, tie_value, origin, objective_values(space, theta, value))
+
+
+def objective_values(space: DesignSpace, theta_deg: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """The objective of a batch from its theta and :meth:`DesignSpace.margins`'s values: theta itself
+    for ``neutral``; NaN wherever theta is (an invalid design or a singular K)."""
+    return theta_deg if space.objective.name == "neutral" else np.where(np.isfinite(theta_deg), value, np.nan)
 
 
 # ---------------------------------------------------------------------------------------------
 # step (e), 1: the grid
+
+#: How the grid stage orders and stops (:func:`grid_order`): by the objective itself (the first
+#: feasible cell is the grid's best), by a lower bound of it (stopped when the best found reaches the
+#: next bound), or every cell (no cheap bound).
+ORDER_EXACT, ORDER_BOUND, ORDER_ALL = "exact", "bound", "all"
+#: The lower bound of workspace_max, theta at neutral, and the neutral sample of the workspace agree to
+#: about 1e-9 rad (two eigensolvers, docs/model.md): the bound is taken this much lower (deg).
+BOUND_SLACK_DEG = 1e-6
+
 
 @dataclass(frozen=True)
 class GridSearch:
@@ -436,11 +532,16 @@ class GridSearch:
     clearance_checked: int     # designs whose neutral clearance was computed
     full_evaluations: int
     budget: int
-    exhausted: bool            # the budget ran out before a feasible design was found
+    exhausted: bool            # the budget ran out before the stage's claim held
     best: int | None           # pool index of the grid's best feasible design
     evaluated: np.ndarray      # pool indices of the grid's full evaluations
     seconds: float
-
+    objective: Objective = OBJECTIVES["neutral"]
+    order: str = ORDER_EXACT
+    objective_evaluations: int = 0   # grid designs whose objective was computed
+    cells_evaluated: int = 0         # cells taken in order (the rest were not reached)
+    next_bound: float | None = None  # the lower bound of the first cell not taken (ORDER_BOUND)
+    about: str = ""                  # what the objective is computed over, in words
 
     def record(self, pool: Pool, settings: Settings) -> dict:
         axes = {}
@@ -451,7 +552,9 @@ class GridSearch:
         return {"axes": axes, "designs": self.designs, "cells": self.cells, "usable_cells": self.usable_cells,
                 "cells_passing_neutral": self.cells_passing_neutral, "clearance_checked": self.clearance_checked,
                 "full_evaluations": self.full_evaluations, "budget": self.budget,
-                "budget_exhausted": self.exhausted, "best": _best_record(pool, self.best), "seconds": self.seconds}
+                "budget_exhausted": self.exhausted, "best": _best_record(pool, self.best), "seconds": self.seconds,
+                "order": self.order, "objective_evaluations": self.objective_evaluations,
+                "cells_evaluated": self.cells_evaluated, "next_bound_deg": self.next_bound}
 
     def claim(self, specs: bool) -> str:
         """What the grid stage guarantees, in words."""
@@ -459,19 +562,41 @@ class GridSearch:
                           + (" m" if name == "h" else " rad" if name == "s" else "")
                           for name, values in self.axes.items() if name != "f" and values.size > 1)
         resolution = f"grid steps {steps}, {self.axes['f'].size} splits per alpha + beta line"
-        if not specs:
-            return f"least theta of the {self.designs:,} grid designs ({resolution})"
-        if self.best is not None:
-            return f"best of the {self.designs:,} grid designs meeting every spec ({resolution})"
+        if self.objective.name == "neutral":
+            if not specs:
+                return f"least theta of the {self.designs:,} grid designs ({resolution})"
+            if self.best is not None:
+                return f"best of the {self.designs:,} grid designs meeting every spec ({resolution})"
+            if self.exhausted:
+                return (f"no grid design met every spec among the {self.full_evaluations:,} of lowest theta "
+                        f"evaluated (optimize.full_evaluations; {self.cells_passing_neutral:,} cells passed the "
+                        f"neutral-pose checks, {resolution})")
+            return f"no design of the {self.designs:,}-design grid meets every spec ({resolution})"
+        label = f"{self.objective.short} ({self.objective.label}, {self.about})"
+        meeting = " meeting every spec" if specs else ""
+        how = {ORDER_EXACT: f"the cells in increasing {self.objective.short}, the first design meeting every spec "
+                            f"the best",
+               ORDER_BOUND: f"the objective evaluated for {self.objective_evaluations:,} designs in increasing theta "
+                            f"at neutral, a lower bound of it (the neutral pose is a sample), until the best found "
+                            f"was at most the next bound",
+               ORDER_ALL: f"every one of the {self.full_evaluations:,} grid designs that pass the neutral-pose and "
+                          f"clearance checks evaluated (no cheap bound)"}[self.order]
         if self.exhausted:
-            return (f"no grid design met every spec among the {self.full_evaluations:,} of lowest theta evaluated "
-                    f"(optimize.full_evaluations; {self.cells_passing_neutral:,} cells passed the neutral-pose "
-                    f"checks, {resolution})")
-        return f"no design of the {self.designs:,}-design grid meets every spec ({resolution})"
+            stop = (f"the optimize.full_evaluations budget of {self.budget:,} ran out after {self.cells_evaluated:,} "
+                    f"of {self.cells_passing_neutral:,} cells in increasing theta at neutral")
+            if self.best is None:
+                return f"no grid design{meeting} was found: {stop} ({resolution})"
+            return (f"best by the {label} of the {self.full_evaluations:,} grid designs evaluated, not necessarily "
+                    f"the grid's best: {stop}" + (f", the next bound {self.next_bound:.4g} deg below the best found"
+                                                  if self.next_bound is not None else "") + f" ({resolution})")
+        if self.best is None:
+            return f"no design of the {self.designs:,}-design grid meets every spec ({resolution})"
+        return f"best of the {self.designs:,} grid designs{meeting} by the {label}: {how} ({resolution})"
 
 
 def _best_record(pool: Pool, index: int | None) -> dict | None:
-    return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index])}
+    return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index]),
+                                       "objective_deg": _finite(pool.objective[index])}
 
 
 def grid_axes(settings: Settings, h_held: float) -> dict:
@@ -500,11 +625,29 @@ def _split_points(cells: dict, index: np.ndarray, fractions: np.ndarray, setting
     keep = ~single[:, None] | (np.arange(fractions.size) == 0)[None, :]
     rows, columns = np.nonzero(keep)
     alpha, beta = split_line(s[rows], fractions[columns], settings.bounds)
-    return {"n": cells["n"][index][rows], "h": cells["h"][index][rows], "alpha": alpha, "beta": beta}
+    return {"n": cells["n"][index][rows], "h": cells["h"][index][rows], "alpha": alpha, "beta": beta,
+            "cell": index[rows]}
 
 
 def _take_points(points: dict, index) -> dict:
     return {name: np.asarray(points[name])[index] for name in ORDER}
+
+
+def grid_order(space: DesignSpace, design: Design, theta: np.ndarray, passing: np.ndarray) -> tuple[str, np.ndarray]:
+    """How the grid stage takes the cells of ``design`` (one design per cell, theta (deg) each) and
+    each cell's key, computed for the ``passing`` cells: the objective itself where it depends on
+    (n, h, alpha + beta) only (theta; weights_p90), a lower bound of it (workspace_max: theta at
+    neutral, one of its samples), else theta as the order (workspace_mean)."""
+    name = space.objective.name
+    if name == "neutral":
+        return ORDER_EXACT, theta
+    if space.objective.split_free:
+        key = np.full(design.size, np.nan)
+        index = np.flatnonzero(passing)
+        if index.size:
+            key[index] = objective_values(space, theta[index], space.measure(name, design.take(index)))
+        return ORDER_EXACT, key
+    return (ORDER_BOUND if name == "workspace_max" else ORDER_ALL), theta
 
 
 def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, say) -> GridSearch:
@@ -516,14 +659,22 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     theta, _ = usable_theta_deg(design)
     usable = np.isfinite(theta)
     passing = usable & space.neutral_bounds(design)
-    order = np.flatnonzero(passing)[np.argsort(theta[passing], kind="stable")]
+    how, cell_key = grid_order(space, design, theta, passing)
+    passing &= np.isfinite(cell_key)
+    order = np.flatnonzero(passing)[np.argsort(cell_key[passing], kind="stable")]
     designs = int(usable.size * axes["f"].size)
+    what = "theta" if space.objective.name == "neutral" else (
+        space.objective.short if how == ORDER_EXACT else "theta at neutral")
     say(f"step (e): grid of {designs:,} designs ({' x '.join(str(axes[k].size) for k in settings.coordinates)}"
         f" over {', '.join(settings.coordinates)}); {order.size:,} of {usable.size:,} cells pass the neutral-pose "
-        f"checks; full specs in increasing theta order")
+        f"checks; full specs in increasing {what} order")
     evaluated: list[int] = []
-    checked, best, position, batch, trimmed = 0, None, 0, FIRST_BATCH, False
+    checked, best, position, batch, trimmed, closed = 0, None, 0, FIRST_BATCH, False, False
+    objective_evaluations = 0
     while position < order.size and len(evaluated) < settings.full_evaluations:
+        if how == ORDER_BOUND and best is not None and pool.objective[best] <= cell_key[order[position]] - BOUND_SLACK_DEG:
+            closed = True
+            break
         # whole cells, so that every split of a theta is judged together
         take = max(1, batch // axes["f"].size)
         chunk = order[position:position + take]
@@ -535,18 +686,30 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
         trimmed = survivors.size > room
         survivors = survivors[:room]
         if survivors.size:
-            indices = evaluate_into(pool, space, _take_points(points, survivors), "grid")
+            # only a design whose bound is below the best found can beat it
+            want = (np.ones(survivors.size, dtype=bool) if how != ORDER_BOUND or best is None else
+                    cell_key[points["cell"][survivors]] - BOUND_SLACK_DEG < pool.objective[best])
+            indices = evaluate_into(pool, space, _take_points(points, survivors), "grid", want)
+            objective_evaluations += int(want.sum())
             evaluated.extend(indices.tolist())
-            feasible = indices[pool.feasible()[indices]]
-            if feasible.size:
-                best = int(feasible[np.argmin(pool.theta_deg[feasible])])
-                break
+            ranked = pool.ranked(np.asarray(evaluated) if how != ORDER_EXACT else indices)
+            if ranked.size:
+                best = int(ranked[0])
+                if how == ORDER_EXACT:
+                    break
         batch = min(2 * batch, LARGEST_BATCH)
-    exhausted = best is None and (position < order.size or trimmed)
+    if how == ORDER_BOUND and not closed and not trimmed and best is not None and position < order.size \
+            and pool.objective[best] <= cell_key[order[position]] - BOUND_SLACK_DEG:
+        closed = True  # the budget and the bound ran out together, every design taken evaluated
+    reached = position >= order.size and not trimmed
+    exhausted = (best is None and not reached) if how == ORDER_EXACT else not (reached or closed)
+    next_bound = float(cell_key[order[position]]) if how == ORDER_BOUND and position < order.size else None
     return GridSearch(axes=axes, cells=int(usable.size), designs=designs, usable_cells=int(usable.sum()),
                       cells_passing_neutral=int(order.size), clearance_checked=checked,
                       full_evaluations=len(evaluated), budget=settings.full_evaluations, exhausted=exhausted,
-                      best=best, evaluated=np.asarray(evaluated, dtype=int), seconds=time.perf_counter() - clock)
+                      best=best, evaluated=np.asarray(evaluated, dtype=int), seconds=time.perf_counter() - clock,
+                      objective=space.objective, order=how, objective_evaluations=objective_evaluations,
+                      cells_evaluated=position, next_bound=next_bound, about=space.about())
 
 
 @dataclass(frozen=True)
@@ -577,7 +740,7 @@ class EvolutionSearch:
 
 def evolution_search(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, say) -> EvolutionSearch:
     """Step (e), 1 with ``search: differential_evolution``: SciPy's differential evolution over the
-    normalised search coordinates, theta the objective and every spec margin a constraint, each
+    normalised search coordinates, the objective minimised and every spec margin a constraint, each
     generation evaluated as one batch (``vectorized``); every design joins the pool."""
     from scipy.optimize import NonlinearConstraint, differential_evolution  # here: keeps `sspm --help` fast
 
@@ -601,9 +764,9 @@ def evolution_search(space: DesignSpace, settings: Settings, h_held: float, pool
             known.update(zip((keys[k] for k in new), added.tolist()))
         return np.array([known[key] for key in keys], dtype=int)
 
-    def theta(u):
-        value = pool.theta_deg[indices(u)]
-        return np.where(np.isfinite(value), value, 180.0)
+    def objective(u):
+        value = pool.objective[indices(u)]
+        return np.where(np.isfinite(value), value, INVALID_OBJECTIVE_DEG)
 
     def margins(u):
         index = indices(u)
@@ -613,12 +776,12 @@ def evolution_search(space: DesignSpace, settings: Settings, h_held: float, pool
         return m if np.ndim(u) > 1 else m[:, 0]
 
     with np.errstate(invalid="ignore", divide="ignore"):
-        result = differential_evolution(theta, [(0.0, 1.0)] * d, maxiter=generations, popsize=multiplier,
+        result = differential_evolution(objective, [(0.0, 1.0)] * d, maxiter=generations, popsize=multiplier,
                                         seed=settings.seed, polish=False, vectorized=True, updating="deferred",
                                         tol=0.0, atol=0.0, constraints=[NonlinearConstraint(margins, 0.0, np.inf)])
     evaluated = np.flatnonzero([origin == "evolution" for origin in pool.origin])
-    feasible = evaluated[pool.feasible()[evaluated]]
-    best = int(feasible[np.argmin(pool.theta_deg[feasible])]) if feasible.size else None
+    ranked = pool.ranked(evaluated)
+    best = int(ranked[0]) if ranked.size else None
     return EvolutionSearch(population=population, generations=int(result.nit), evaluations=int(evaluated.size),
                            budget=settings.full_evaluations, seed=settings.seed, message=str(result.message),
                            best=best, seconds=time.perf_counter() - clock)
@@ -629,20 +792,21 @@ def evolution_search(space: DesignSpace, settings: Settings, h_held: float, pool
 
 def epigraph_entries(space: DesignSpace, points: list[dict]) -> list[tuple]:
     """For each point (n, h, alpha, beta), in one batch: ``(G (2,), margins (k,), point, theta_deg,
-    margins by name (1,), tie value)``, ``tan(theta) = |G_1| + |G_2|`` (eq. 17 split into its two
-    coupled blocks, each a smooth function), NaN where the design is invalid, a margin that cannot be
+    margins by name (1,), tie value, objective)``, ``tan(theta) = |G_1| + |G_2|`` (eq. 17 split into its
+    two coupled blocks, each a smooth function), NaN where the design is invalid, a margin that cannot be
     computed counting as :data:`NAN_MARGIN`."""
     design = space.design({name: [point[name] for point in points] for name in ORDER})
     theta, result = usable_theta_deg(design)
     coupling, total = result.D.coupling, result.D.diagonal.sum(axis=-1)
     G = np.stack([coupling[:, 0] + coupling[:, 1], coupling[:, 2] + coupling[:, 3]], axis=-1) / total[:, None]
     G = np.where(np.isfinite(theta)[:, None], G, np.nan)
-    margins, tie_value = space.margins(design)
+    margins, tie_value, value = space.margins(design)
+    value = objective_values(space, theta, value)
     m = np.stack([margins[name] for name in space.spec_names], axis=-1) if space.spec_names \
         else np.zeros((len(points), 0))
     m = np.where(np.isnan(m), NAN_MARGIN, m)
     return [(G[k], m[k], point, float(theta[k]), {name: margins[name][k:k + 1] for name in space.spec_names},
-             float(tie_value[k])) for k, point in enumerate(points)]
+             float(tie_value[k]), float(value[k])) for k, point in enumerate(points)]
 
 
 class _Rounds:
@@ -719,13 +883,21 @@ class _Problem:
 
     def values(self, u):
         """(G (2,), margins (k,)) at ``u`` (:func:`epigraph_entries`)."""
+        return self.entry(u)[:2]
+
+    def objective(self, u) -> float:
+        """The objective (deg) at ``u``, :data:`INVALID_OBJECTIVE_DEG` where it is undefined."""
+        value = self.entry(u)[6]
+        return value if math.isfinite(value) else INVALID_OBJECTIVE_DEG
+
+    def entry(self, u) -> tuple:
         key = tuple(np.asarray(u, dtype=float))
         if key not in self.cache:
             point = self.point(u)
             # every point is kept: COBYQA asks for the constraints at the same point many times
             self.cache[key] = (self.rounds.ask(self.start, point) if self.rounds is not None
                                else epigraph_entries(self.space, [point])[0])
-        return self.cache[key][:2]
+        return self.cache[key]
 
     def into(self, pool: Pool, origin: str) -> np.ndarray:
         """Every point evaluated so far, added to the pool."""
@@ -735,17 +907,30 @@ class _Problem:
         points = {name: np.array([e[2][name] for e in entries]) for name in ORDER}
         margins = {name: np.concatenate([e[4][name] for e in entries]) for name in self.space.spec_names}
         return pool.add(points, np.array([e[3] for e in entries]), margins, np.array([e[5] for e in entries]),
-                        origin)
+                        origin, np.array([e[6] for e in entries]))
 
 
 def constrained_minimum(problem: _Problem, start: dict, method: str, rho: float) -> dict:
-    """Minimise theta subject to ``margin >= MARGIN_TARGET`` of every required spec from ``start``
-    (SciPy ``COBYLA`` or ``COBYQA`` on the epigraph ``min t_1 + t_2``, ``t_k >= +-G_k``), with an
-    initial step ``rho`` in normalised coordinates."""
+    """Minimise the objective subject to ``margin >= MARGIN_TARGET`` of every required spec from
+    ``start`` (SciPy ``COBYLA`` or ``COBYQA``), with an initial step ``rho`` in normalised coordinates:
+    theta on its epigraph ``min t_1 + t_2``, ``t_k >= +-G_k``; any other objective as it is (its
+    minimum over samples or draws has no such smooth form)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
 
     d = len(problem.coordinates)
     u0 = problem.u(start)
+    if problem.space.objective.name != "neutral":
+        def margins(u):
+            return problem.values(u)[1] - MARGIN_TARGET
+
+        budget = EVALUATIONS_PER_VARIABLE * d
+        options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": 1e-8} if method == "COBYQA"
+                   else {"maxiter": budget, "rhobeg": rho, "tol": 1e-8})
+        with np.errstate(invalid="ignore", divide="ignore"):
+            result = minimize(problem.objective, u0, method=method, bounds=Bounds(np.zeros(d), np.ones(d)),
+                              constraints=[NonlinearConstraint(margins, 0.0, np.inf)] if problem.space.spec_names
+                              else [], options=options)
+        return problem.point(np.clip(result.x, 0.0, 1.0))
     G0, _ = problem.values(u0)
     t0 = np.where(np.isfinite(G0), np.abs(G0), 1.0)
 
@@ -773,17 +958,17 @@ def _cell_key(pool: Pool, index: int, settings: Settings) -> tuple:
 def refinement_starts(pool: Pool, settings: Settings, candidates: np.ndarray) -> list[int]:
     """Up to ``refine_starts`` pool indices among ``candidates``: the best feasible designs of
     distinct (n, h, s) cells (half of them, at least one), then the least-violating designs of lower
-    theta than the best feasible one (or of any theta when none is feasible)."""
+    objective than the best feasible one (or of any objective when none is feasible)."""
     count = settings.refine_starts
     if count == 0 or candidates.size == 0:
         return []
-    feasible = candidates[pool.feasible()[candidates]]
-    feasible = feasible[np.argsort(pool.theta_deg[feasible], kind="stable")]
-    if feasible.size and pool.theta_deg[feasible[0]] <= ROUND_OFF_DEG:
+    feasible = pool.ranked(candidates)
+    if feasible.size and pool.objective[feasible[0]] <= ROUND_OFF_DEG:
         return []  # theta >= 0: nothing left to refine
-    bound = pool.theta_deg[feasible[0]] if feasible.size else np.inf
-    infeasible = candidates[~pool.feasible()[candidates] & (pool.theta_deg[candidates] < bound)]
-    infeasible = infeasible[np.lexsort((pool.theta_deg[infeasible], pool.violation()[infeasible]))]
+    bound = pool.objective[feasible[0]] if feasible.size else np.inf
+    with np.errstate(invalid="ignore"):
+        infeasible = candidates[~pool.feasible()[candidates] & (pool.objective[candidates] < bound)]
+    infeasible = infeasible[np.lexsort((pool.objective[infeasible], pool.violation()[infeasible]))]
     starts: list[int] = []
     seen: set[tuple] = set()
 
@@ -816,9 +1001,10 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
     records, evaluations = [], 0
     # SciPy runs one COBYQA at a time (a global lock), so only COBYLA's starts can share batches
     lockstep = settings.minimizer == "COBYLA" and len(starts) > 1
+    what = "theta" if space.objective.name == "neutral" else space.objective.short
     say(f"step (e): {len(starts)} refinement{'s' if len(starts) != 1 else ''} with {settings.minimizer}"
-        + (", in lockstep," if lockstep else "") + " from theta = "
-        + ", ".join(f"{pool.theta_deg[index]:.4g}" for index in starts) + " deg")
+        + (", in lockstep," if lockstep else "") + f" from {what} = "
+        + ", ".join(f"{pool.objective[index]:.4g}" for index in starts) + " deg")
     rounds = _Rounds(space, len(starts)) if lockstep else None
     problems = [_Problem(space, settings, h_held, rounds, k) for k in range(len(starts))]
     found: list = [None] * len(starts)
@@ -851,12 +1037,17 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
         evaluations += visited.size
         result = found[k - 1]
         found_index = evaluate_into(pool, space, {name: [result[name]] for name in ORDER}, f"refinement {k}")[0]
+        best_visited = pool.ranked(visited)
         records.append({"start": begin, "start_theta_deg": _finite(pool.theta_deg[index]),
+                        "start_objective_deg": _finite(pool.objective[index]),
                         "start_violation": float(pool.violation()[index]), "result": result,
                         "result_theta_deg": _finite(pool.theta_deg[found_index]),
+                        "result_objective_deg": _finite(pool.objective[found_index]),
                         "result_violation": float(pool.violation()[found_index]),
                         "best_visited_theta_deg": _finite(pool.theta_deg[pool.best(visited)]) if visited.size
                         and pool.feasible()[visited].any() else None,
+                        "best_visited_objective_deg": _finite(pool.objective[best_visited[0]]) if best_visited.size
+                        else None,
                         "evaluations": int(visited.size)})
     return Refinement(starts=records, evaluations=evaluations, seconds=time.perf_counter() - clock)
 
@@ -881,6 +1072,7 @@ class OptimizeRun:
     special_family: list
     drawings: dict             # "before", "after": joint points and dimensions of the two designs
     seconds: float
+    objective: dict = field(default_factory=dict)  # objective_record
 
 
 def design_summary(space: DesignSpace, point: dict) -> dict:
@@ -906,7 +1098,7 @@ def specs_entry(space: DesignSpace, point: dict) -> dict:
     """Every required spec of one design: value, required, margin, ok."""
     design = space.design({name: [point[name]] for name in ORDER})
     evaluation = space.evaluate_specs(design, space.spec_names)
-    margins, _ = space.margins(design)
+    margins, _, _ = space.margins(design, np.zeros(1, dtype=bool))
     out = {}
     for name, need in space.required.items():
         value = float(space.spec_value(name, design, evaluation)[0])
@@ -1059,7 +1251,7 @@ def at_bounds(point: dict, settings: Settings) -> list[str]:
     return out
 
 
-#: Feasible designs, least theta first, checked alone before one is the answer.
+#: Feasible designs, least objective first, checked alone before one is the answer.
 VERIFY_CANDIDATES = 8
 
 
@@ -1072,8 +1264,7 @@ def verified_best(pool: Pool, space: DesignSpace, among: np.ndarray) -> int:
     """:meth:`Pool.best` among ``among``, checked alone: a design evaluated in a batch can differ from
     its evaluation alone in the last digit (sums over workspace samples), so a margin of +1e-17 in the
     batch may be -1e-17 in the optimised config; the next feasible design is taken then."""
-    feasible = among[pool.feasible()[among]]
-    for index in feasible[np.argsort(pool.theta_deg[feasible], kind="stable")][:VERIFY_CANDIDATES]:
+    for index in pool.ranked(among)[:VERIFY_CANDIDATES]:
         if _meets_alone(pool, space, int(index)):
             return int(index)
     return pool.best(among)
@@ -1101,17 +1292,34 @@ def _inside(pool: Pool, settings: Settings, h_held: float) -> np.ndarray:
     return np.flatnonzero(ok)
 
 
-def guarantee(stage, settings: Settings, refinement: Refinement, evaluated: int, specs: bool) -> str:
+def guarantee(stage, settings: Settings, refinement: Refinement, evaluated: int, specs: bool,
+              objective: Objective = OBJECTIVES["neutral"]) -> str:
     """One sentence of what the answer is guaranteed to be: the global stage's own claim, the
-    refinement, and that the answer is the best design of the run."""
+    refinement, and that the answer is the best design of the run by the objective."""
+    neutral = objective.name == "neutral"
     if refinement.starts:
         refined = (f", then refined locally with {settings.minimizer} from {len(refinement.starts)} start"
                    f"{'s' if len(refinement.starts) != 1 else ''} (every spec a constraint)")
     elif stage.best is not None and settings.refine_starts:
-        refined = "; theta is zero up to round-off, so no refinement"
+        refined = f"; {'theta' if neutral else objective.short} is zero up to round-off, so no refinement"
     else:
         refined = ""
-    return f"{stage.claim(specs)}{refined}; never worse than any of the {evaluated:,} designs evaluated in the run"
+    by = "" if neutral else f" by the {objective.short}"
+    return f"{stage.claim(specs)}{refined}; never worse{by} than any of the {evaluated:,} designs evaluated in the run"
+
+
+def objective_record(space: DesignSpace, start: dict, final: dict) -> dict:
+    """The objective minimised and its value at the answer, and every objective this config can
+    compute at the start and at the answer (each design alone)."""
+    measures = {}
+    for name in space.measurable():
+        values = [float(space.measure(name, space.design({key: [point[key]] for key in ORDER}))[0])
+                  for point in (start, final)]
+        measures[name] = {"label": OBJECTIVES[name].label, "start_deg": _finite(values[0]),
+                          "final_deg": _finite(values[1])}
+    name = space.objective.name
+    return {"name": name, "label": space.objective.label, "about": space.about(),
+            "value_deg": measures[name]["final_deg"], "measures": measures}
 
 
 def run_optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeRun:
@@ -1151,9 +1359,16 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     best = verified_best(pool, space, inside)
     refined = pool.best(np.flatnonzero([o.startswith("refinement") for o in pool.origin]))  \
         if refinement.starts else None
-    final_index = _resplit(pool, space, best, settings, "final split")
-    if final_index != best and not _meets_alone(pool, space, final_index):
-        final_index = best
+    if space.objective.split_free:
+        final_index = _resplit(pool, space, best, settings, "final split")
+        if final_index != best and not _meets_alone(pool, space, final_index):
+            final_index = best
+    else:
+        # the objective changes along the answer's own alpha + beta line: every split of it is a candidate
+        point = pool.point(best)
+        evaluate_into(pool, space, _with_split(point, *line_splits(point["alpha"] + point["beta"], settings.bounds)),
+                      "final split")
+        final_index = best = verified_best(pool, space, _inside(pool, settings, h_held))
     final = pool.point(final_index)
     specs = specs_entry(space, final)
     failing = [name for name, entry in specs.items() if not entry["ok"]]
@@ -1162,6 +1377,7 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
 
     def best_of(index):
         return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index]),
+                                           "objective_deg": _finite(pool.objective[index]),
                                            "violation": float(pool.violation()[index]), "origin": pool.origin[index]}
 
     search = {"method": settings.search, "coordinates": list(settings.coordinates),
@@ -1171,14 +1387,18 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
               "best": {"procedure": best_of(procedure), "global": best_of(stage.best), "refinement": best_of(refined),
                        "final": best_of(final_index)},
               "designs_evaluated": pool.size,
-              "guarantee": guarantee(stage, settings, refinement, pool.size, bool(space.required))}
-    steps.append(_step("e:final", "the answer: the best design evaluated in the run, split by the tie-break",
-                       space, final, specs=specs, failing=failing, at_bounds=bounds_hit,
-                       guarantee=search["guarantee"], origin=pool.origin[best], special_family=families))
+              "objective": space.objective.name,
+              "guarantee": guarantee(stage, settings, refinement, pool.size, bool(space.required), space.objective)}
+    objective = objective_record(space, start, final)
+    title = ("the answer: the best design evaluated in the run, split by the tie-break" if space.objective.split_free
+             else f"the answer: the best design evaluated in the run by the {space.objective.label}")
+    steps.append(_step("e:final", title, space, final, specs=specs, failing=failing, at_bounds=bounds_hit,
+                       guarantee=search["guarantee"], origin=pool.origin[best], special_family=families,
+                       objective=objective["name"], objective_deg=objective["value_deg"]))
     say(f"step (e): {search['guarantee']}")
     return OptimizeRun(config=config, settings=settings, start=start, steps=steps, maps=maps, final=final,
                        specs_ok=not failing, failing=failing, search=search, at_bounds=bounds_hit,
-                       special_family=families,
+                       special_family=families, objective=objective,
                        drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},
                        seconds=time.perf_counter() - clock)
 
