@@ -139,13 +139,15 @@ def test_weights_p90_is_sspm_tolerances_percentile(runs):
     assert run.objective["value_deg"] == pytest.approx(tolerance.summary()["stats"]["p90"], rel=1e-9)
 
 
-def _grid(config):
+def _grid(config, stride=1):
     """The step (e) grid as the README states it: ``grid_points`` values of n and of s = alpha + beta
-    over the bounds, ``grid_splits`` points of each line inside the alpha, beta bounds."""
+    over the bounds (every ``stride``-th of them), ``grid_splits`` points of each line inside the
+    alpha, beta bounds."""
     o = config.optimize
     top = 0.99 * math.pi / config.p
     a_hi, b_hi = min(o.bounds.alpha[1], top), min(o.bounds.beta[1], top)
-    n, s, f = np.meshgrid(np.linspace(*o.bounds.n, o.grid_points), np.linspace(0, a_hi + b_hi, o.grid_points),
+    n, s, f = np.meshgrid(np.linspace(*o.bounds.n, o.grid_points)[::stride],
+                          np.linspace(0, a_hi + b_hi, o.grid_points)[::stride],
                           np.linspace(0, 1, o.grid_splits), indexing="ij")
     first, last = np.maximum(0, s - b_hi), np.minimum(a_hi, s)
     alpha = first + f * (last - first)
@@ -177,7 +179,22 @@ def test_a_budget_that_runs_out_is_stated():
     run = run_optimize(_config("workspace_max", "optimize.full_evaluations=6", "optimize.refine_starts=0"))
     assert run.search["grid"]["budget_exhausted"]
     assert "not necessarily the grid's best" in run.search["guarantee"]
-    assert "budget of 6 ran out" in run.search["guarantee"]
+    assert "optimize.full_evaluations budget of 6 ran out" in run.search["guarantee"]
+
+
+def test_workspace_mean_coarsens_the_grid_to_its_budget_and_says_so():
+    """With objective_evaluations too small for the grid, workspace_mean takes every k-th grid point of
+    each axis, and its best is the best of that coarser grid."""
+    run = run_optimize(_config("workspace_mean", "optimize.objective_evaluations=60", "optimize.refine_starts=0"))
+    grid = run.search["grid"]
+    stride = grid["stride"]
+    assert stride > 1 and not grid["budget_exhausted"] and grid["objective_evaluations"] <= 60
+    assert f"every {stride}" in run.search["guarantee"] and "optimize.objective_evaluations" in run.search["guarantee"]
+    assert grid["axes"]["n"]["points"] == len(range(0, run.config.optimize.grid_points, stride))
+    design = _grid(run.config, stride)
+    values = measures(run.config, design.take(np.flatnonzero(meets_every_spec(run.config, design))),
+                      ["workspace"])["workspace_mean"]
+    assert grid["best"]["objective_deg"] == pytest.approx(np.nanmin(values), rel=1e-9)
 
 
 @pytest.mark.parametrize("overrides, words", [

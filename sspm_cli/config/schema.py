@@ -370,6 +370,9 @@ class Optimize(BaseModel):
                                "the workspace samples, or its 90th percentile over tolerance.weights")
     weight_samples: int = Field(1000, ge=10, le=100_000, description="objective weights_p90: draws of the joint "
                                                                       "weights, the same for every design")
+    objective_evaluations: int = Field(1024, ge=1, le=1_000_000, description="step (e) grid, workspace objectives: "
+                                       "at most this many designs get the objective (workspace_mean: the grid is "
+                                       "coarsened to fit)")
     minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
                                                                          "local refinement")
 

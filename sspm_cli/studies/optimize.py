@@ -38,10 +38,12 @@ search that makes the answer the best design on a stated grid that meets every s
   are taken in increasing theta, the objective computed only where that bound is below the best
   found, and the stage stops when the best found is at most the next cell's bound (then it is the
   grid's best).  ``workspace_mean`` has no cheap bound: every design of the grid that passes the
-  necessary conditions gets it.  Both depend on the split, so the refinement works on the objective
+  necessary conditions gets it, on the grid at every k-th point of each axis (the least k whose
+  designs fit ``optimize.objective_evaluations``).  Both depend on the split, so the refinement works on the objective
   itself (no epigraph) and the answer is the best of its own line's :data:`SPLITS` splits and every
   other design evaluated, not a tie-break choice.  At most ``optimize.full_evaluations`` designs are
-  fully evaluated; a stage the budget cut short says so.
+  fully evaluated (for the workspace objectives also at most ``optimize.objective_evaluations``); a
+  stage the budget cut short says so.
 
 The config is resolved once into a :class:`DesignSpace` (the fixed part of every design and the
 limits and specs); the search then works on arrays.  Everything that evaluates many designs is
@@ -128,6 +130,7 @@ class Settings:
     search: str
     seed: int
     objective: str = "neutral"
+    objective_evaluations: int = 1024
 
     @property
     def free(self) -> tuple[str, ...]:
@@ -158,7 +161,8 @@ def resolve_settings(config: Config) -> Settings:
     return Settings(h=o.h, alpha_beta=(alpha0, beta0), bounds=bounds, threshold=o.threshold,
                     resolution=o.resolution, tie_break=o.tie_break, minimizer=o.minimizer,
                     grid_points=o.grid_points, grid_splits=o.grid_splits, full_evaluations=o.full_evaluations,
-                    refine_starts=o.refine_starts, search=o.search, seed=o.seed, objective=o.objective)
+                    refine_starts=o.refine_starts, search=o.search, seed=o.seed, objective=o.objective,
+                    objective_evaluations=o.objective_evaluations)
 
 
 def start_point(config: Config) -> dict:
@@ -542,6 +546,8 @@ class GridSearch:
     cells_evaluated: int = 0         # cells taken in order (the rest were not reached)
     next_bound: float | None = None  # the lower bound of the first cell not taken (ORDER_BOUND)
     about: str = ""                  # what the objective is computed over, in words
+    budget_key: str = "optimize.full_evaluations"
+    stride: int = 1                  # ORDER_ALL: every stride-th grid point of each axis, to fit the budget
 
     def record(self, pool: Pool, settings: Settings) -> dict:
         axes = {}
@@ -554,7 +560,8 @@ class GridSearch:
                 "full_evaluations": self.full_evaluations, "budget": self.budget,
                 "budget_exhausted": self.exhausted, "best": _best_record(pool, self.best), "seconds": self.seconds,
                 "order": self.order, "objective_evaluations": self.objective_evaluations,
-                "cells_evaluated": self.cells_evaluated, "next_bound_deg": self.next_bound}
+                "cells_evaluated": self.cells_evaluated, "next_bound_deg": self.next_bound,
+                "budget_key": self.budget_key, "stride": self.stride}
 
     def claim(self, specs: bool) -> str:
         """What the grid stage guarantees, in words."""
@@ -580,9 +587,11 @@ class GridSearch:
                             f"at neutral, a lower bound of it (the neutral pose is a sample), until the best found "
                             f"was at most the next bound",
                ORDER_ALL: f"every one of the {self.full_evaluations:,} grid designs that pass the neutral-pose and "
-                          f"clearance checks evaluated (no cheap bound)"}[self.order]
+                          f"clearance checks evaluated (no cheap bound)"
+                          + (f"; the grid taken at every {_ordinal(self.stride)} point of each axis to fit the "
+                             f"{self.budget_key} budget of {self.budget:,}" if self.stride > 1 else "")}[self.order]
         if self.exhausted:
-            stop = (f"the optimize.full_evaluations budget of {self.budget:,} ran out after {self.cells_evaluated:,} "
+            stop = (f"the {self.budget_key} budget of {self.budget:,} ran out after {self.cells_evaluated:,} "
                     f"of {self.cells_passing_neutral:,} cells in increasing theta at neutral")
             if self.best is None:
                 return f"no grid design{meeting} was found: {stop} ({resolution})"
@@ -592,6 +601,10 @@ class GridSearch:
         if self.best is None:
             return f"no design of the {self.designs:,}-design grid meets every spec ({resolution})"
         return f"best of the {self.designs:,} grid designs{meeting} by the {label}: {how} ({resolution})"
+
+
+def _ordinal(k: int) -> str:
+    return f"{k}{'th' if 10 <= k % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(k % 10, 'th')}"
 
 
 def _best_record(pool: Pool, index: int | None) -> dict | None:
@@ -650,6 +663,23 @@ def grid_order(space: DesignSpace, design: Design, theta: np.ndarray, passing: n
     return (ORDER_BOUND if name == "workspace_max" else ORDER_ALL), theta
 
 
+def coarsened(space: DesignSpace, settings: Settings, axes: dict, cells: dict, order: np.ndarray,
+              budget: int) -> tuple[int, np.ndarray, dict]:
+    """The least stride k such that the designs of the cells ``order`` at every k-th grid point of
+    each axis that pass the neutral clearance check fit ``budget``: (k, (cells,) whether a cell is on
+    that coarser grid, its axes)."""
+    points = _split_points(cells, order, axes["f"], settings)
+    survivors = np.bincount(points["cell"][space.clearance_bound(space.design(points))],
+                            minlength=cells["n"].size)
+    shape = (axes["n"].size, axes["h"].size, axes["s"].size)
+    index = np.unravel_index(np.arange(cells["n"].size), shape)
+    for stride in range(1, max(shape) + 1):
+        keep = np.logical_and.reduce([i % stride == 0 for i in index])
+        if survivors[keep].sum() <= budget:
+            break
+    return stride, keep, {name: values[::stride] if name != "f" else values for name, values in axes.items()}
+
+
 def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, say) -> GridSearch:
     """Step (e), 1 (module docstring): the grid's best feasible design, if the budget reaches it."""
     clock = time.perf_counter()
@@ -662,6 +692,13 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     how, cell_key = grid_order(space, design, theta, passing)
     passing &= np.isfinite(cell_key)
     order = np.flatnonzero(passing)[np.argsort(cell_key[passing], kind="stable")]
+    budget, budget_key = settings.full_evaluations, "optimize.full_evaluations"
+    if space.objective.workspace and settings.objective_evaluations < budget:
+        budget, budget_key = settings.objective_evaluations, "optimize.objective_evaluations"
+    stride = 1
+    if how == ORDER_ALL:  # no bound to stop on: every design of a grid that fits the budget
+        stride, on_grid, axes = coarsened(space, settings, axes, cells, order, budget)
+        order, usable = order[on_grid[order]], usable[on_grid]
     designs = int(usable.size * axes["f"].size)
     what = "theta" if space.objective.name == "neutral" else (
         space.objective.short if how == ORDER_EXACT else "theta at neutral")
@@ -671,7 +708,7 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     evaluated: list[int] = []
     checked, best, position, batch, trimmed, closed = 0, None, 0, FIRST_BATCH, False, False
     objective_evaluations = 0
-    while position < order.size and len(evaluated) < settings.full_evaluations:
+    while position < order.size and len(evaluated) < budget:
         if how == ORDER_BOUND and best is not None and pool.objective[best] <= cell_key[order[position]] - BOUND_SLACK_DEG:
             closed = True
             break
@@ -682,7 +719,7 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
         points = _split_points(cells, chunk, axes["f"], settings)
         checked += points["n"].size
         survivors = np.flatnonzero(space.clearance_bound(space.design(points)))
-        room = settings.full_evaluations - len(evaluated)
+        room = budget - len(evaluated)
         trimmed = survivors.size > room
         survivors = survivors[:room]
         if survivors.size:
@@ -706,10 +743,11 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     next_bound = float(cell_key[order[position]]) if how == ORDER_BOUND and position < order.size else None
     return GridSearch(axes=axes, cells=int(usable.size), designs=designs, usable_cells=int(usable.sum()),
                       cells_passing_neutral=int(order.size), clearance_checked=checked,
-                      full_evaluations=len(evaluated), budget=settings.full_evaluations, exhausted=exhausted,
+                      full_evaluations=len(evaluated), budget=budget, exhausted=exhausted,
                       best=best, evaluated=np.asarray(evaluated, dtype=int), seconds=time.perf_counter() - clock,
                       objective=space.objective, order=how, objective_evaluations=objective_evaluations,
-                      cells_evaluated=position, next_bound=next_bound, about=space.about())
+                      cells_evaluated=position, next_bound=next_bound, about=space.about(), budget_key=budget_key,
+                      stride=stride)
 
 
 @dataclass(frozen=True)
