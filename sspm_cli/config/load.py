@@ -432,6 +432,7 @@ def load_config(name: "str | ConfigFile | None" = None,
 #: Optional sections shown commented out in a starter config (README: tolerance, optimize).
 _STARTER_EXTRAS = [
     "# tolerance:             # sspm tolerance: random build and payload tolerances, each uniform or normal",
+    "#   weights: {distribution: uniform, range: [0, 1]}   # the joint weights' spread (also objective weights_p90)",
     "#   r_a: {uniform: 0.002}        # m: r_a uniform on nominal +- 2 mm",
     "#   alpha: {normal: 0.005}       # rad: standard deviation",
     "#   mass: {uniform: 0.1, relative: true}   # +- 10 % of the nominal mass",
@@ -448,6 +449,7 @@ _STARTER_EXTRAS = [
     "#   refine_starts: 4             # local refinements from the best grid designs",
     "#   search: grid                 # grid | differential_evolution (seeded by seed: 0)",
     "#   minimizer: COBYLA            # COBYLA | COBYQA",
+    "#   objective: neutral           # neutral | workspace_max | workspace_mean | weights_p90 (tolerance.weights)",
 ]
 
 
