@@ -30,6 +30,9 @@ BASE = ["damping.weights=[3, 1, 1, 1, 0.2]", "specs={workspace_volume: 0.25, con
         "tolerance.weights={distribution: uniform, range: [0, 1]}", f"optimize.weight_samples={DRAWS}",
         "optimize.resolution=21", "optimize.grid_points=9", "optimize.grid_splits=3", "optimize.refine_starts=1"]
 OBJECTIVES = ("workspace_max", "workspace_mean", "weights_p90")
+#: workspace_max on a finer grid with a budget whose first pass is a coarser grid, so that its grid
+#: stage stops on its lower bound before the last cell (the claim the grid test checks).
+MORE = {"workspace_max": ["optimize.grid_points=13", "optimize.objective_evaluations=200"]}
 #: Brute-force points per axis of n, alpha, beta.
 POINTS = 9
 
@@ -92,7 +95,7 @@ def brute():
 
 @pytest.fixture(scope="module")
 def runs():
-    return {name: run_optimize(_config(name)) for name in OBJECTIVES}
+    return {name: run_optimize(_config(name, *MORE.get(name, []))) for name in OBJECTIVES}
 
 
 def _answer(run):
@@ -165,10 +168,14 @@ def test_the_grid_stage_finds_the_grids_best_by_its_objective(runs, name):
                       [name.split("_")[0] if name.startswith("workspace") else name])[name]
     assert not grid["budget_exhausted"]
     assert grid["best"]["objective_deg"] == pytest.approx(np.nanmin(values), rel=1e-9)
+    if name == "workspace_max":  # it stopped on the bound: cells were left out, and objectives skipped
+        assert grid["bound_closed"] and grid["stride"] > 1
+        assert grid["cells_evaluated"] < grid["cells_passing_neutral"]
+        assert grid["objective_evaluations"] < grid["full_evaluations"]
     assert grid["order"] == {"workspace_max": "bound", "workspace_mean": "all", "weights_p90": "exact"}[name]
     # the guarantee states the objective, what it is computed over and how the grid was searched
     sentence = run.search["guarantee"]
-    assert {"workspace_max": "lower bound", "workspace_mean": "no cheap bound",
+    assert {"workspace_max": "until the best found was at most the next bound", "workspace_mean": "no cheap bound",
             "weights_p90": f"{DRAWS} draws of tolerance.weights"}[name] in sentence
     assert run.search["objective"] == name
 

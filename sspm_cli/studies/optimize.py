@@ -522,6 +522,10 @@ ORDER_EXACT, ORDER_BOUND, ORDER_ALL = "exact", "bound", "all"
 #: The lower bound of workspace_max, theta at neutral, and the neutral sample of the workspace agree to
 #: about 1e-9 rad (two eigensolvers, docs/model.md): the bound is taken this much lower (deg).
 BOUND_SLACK_DEG = 1e-6
+#: ORDER_BOUND first evaluates every design of a coarser grid that fits this share of the budget: the
+#: bound (theta at neutral) can be far below the objective, and a good best found early prunes more
+#: and keeps the answer good when the budget runs out before the bound closes.
+FIRST_PASS_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -546,8 +550,11 @@ class GridSearch:
     cells_evaluated: int = 0         # cells taken in order (the rest were not reached)
     next_bound: float | None = None  # the lower bound of the first cell not taken (ORDER_BOUND)
     about: str = ""                  # what the objective is computed over, in words
-    budget_key: str = "optimize.full_evaluations"
-    stride: int = 1                  # ORDER_ALL: every stride-th grid point of each axis, to fit the budget
+    budget_key: str = "optimize.full_evaluations"   # the budget that ran out (or that limits the grid)
+    objective_budget: int | None = None              # optimize.objective_evaluations (workspace objectives)
+    stride: int = 1                  # ORDER_ALL, ORDER_BOUND's first pass: every stride-th grid point of each axis
+    first_pass_cells: int = 0        # ORDER_BOUND: cells of the first pass (the coarser grid)
+    closed: bool = False             # ORDER_BOUND: stopped on the bound before the last cell
 
     def record(self, pool: Pool, settings: Settings) -> dict:
         axes = {}
@@ -561,7 +568,9 @@ class GridSearch:
                 "budget_exhausted": self.exhausted, "best": _best_record(pool, self.best), "seconds": self.seconds,
                 "order": self.order, "objective_evaluations": self.objective_evaluations,
                 "cells_evaluated": self.cells_evaluated, "next_bound_deg": self.next_bound,
-                "budget_key": self.budget_key, "stride": self.stride}
+                "budget_key": self.budget_key, "objective_budget": self.objective_budget,
+                "stride": self.stride, "first_pass_cells": self.first_pass_cells,
+                "bound_closed": self.closed}
 
     def claim(self, specs: bool) -> str:
         """What the grid stage guarantees, in words."""
@@ -583,16 +592,17 @@ class GridSearch:
         meeting = " meeting every spec" if specs else ""
         how = {ORDER_EXACT: f"the cells in increasing {self.objective.short}, the first design meeting every spec "
                             f"the best",
-               ORDER_BOUND: f"the objective evaluated for {self.objective_evaluations:,} designs in increasing theta "
-                            f"at neutral, a lower bound of it (the neutral pose is a sample), until the best found "
-                            f"was at most the next bound",
+               ORDER_BOUND: f"the objective evaluated for {self.objective_evaluations:,} designs, {self._first_pass}then "
+                            f"in increasing theta at neutral, a lower bound of it (the neutral pose is a sample), "
+                            + ("until the best found was at most the next bound" if self.closed else
+                               "wherever it was below the best found, to the last cell"),
                ORDER_ALL: f"every one of the {self.full_evaluations:,} grid designs that pass the neutral-pose and "
                           f"clearance checks evaluated (no cheap bound)"
                           + (f"; the grid taken at every {_ordinal(self.stride)} point of each axis to fit the "
-                             f"{self.budget_key} budget of {self.budget:,}" if self.stride > 1 else "")}[self.order]
+                             f"{self.budget_key} budget of {self._budget_value:,}" if self.stride > 1 else "")}[self.order]
         if self.exhausted:
-            stop = (f"the {self.budget_key} budget of {self.budget:,} ran out after {self.cells_evaluated:,} "
-                    f"of {self.cells_passing_neutral:,} cells in increasing theta at neutral")
+            stop = (f"the {self.budget_key} budget of {self._budget_value:,} ran out after {self.cells_evaluated:,} "
+                    f"of {self.cells_passing_neutral:,} cells, {self._first_pass}then in increasing theta at neutral")
             if self.best is None:
                 return f"no grid design{meeting} was found: {stop} ({resolution})"
             return (f"best by the {label} of the {self.full_evaluations:,} grid designs evaluated, not necessarily "
@@ -601,6 +611,19 @@ class GridSearch:
         if self.best is None:
             return f"no design of the {self.designs:,}-design grid meets every spec ({resolution})"
         return f"best of the {self.designs:,} grid designs{meeting} by the {label}: {how} ({resolution})"
+
+
+    @property
+    def _budget_value(self) -> int:
+        return self.budget if self.budget_key == "optimize.full_evaluations" or self.objective_budget is None \
+            else self.objective_budget
+
+    @property
+    def _first_pass(self) -> str:
+        if not self.first_pass_cells:
+            return ""
+        where = f"at every {_ordinal(self.stride)} point of each axis" if self.stride > 1 else "at every point"
+        return f"first every design of the grid {where} ({self.first_pass_cells:,} cells), "
 
 
 def _ordinal(k: int) -> str:
@@ -692,13 +715,18 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     how, cell_key = grid_order(space, design, theta, passing)
     passing &= np.isfinite(cell_key)
     order = np.flatnonzero(passing)[np.argsort(cell_key[passing], kind="stable")]
-    budget, budget_key = settings.full_evaluations, "optimize.full_evaluations"
-    if space.objective.workspace and settings.objective_evaluations < budget:
-        budget, budget_key = settings.objective_evaluations, "optimize.objective_evaluations"
-    stride = 1
+    budget = settings.full_evaluations
+    # the workspace objectives cost about 100 times theta: a budget of their own
+    objective_budget = settings.objective_evaluations if space.objective.workspace else None
+    fits = budget if objective_budget is None else min(budget, objective_budget)
+    stride, head = 1, 0
     if how == ORDER_ALL:  # no bound to stop on: every design of a grid that fits the budget
-        stride, on_grid, axes = coarsened(space, settings, axes, cells, order, budget)
+        stride, on_grid, axes = coarsened(space, settings, axes, cells, order, fits)
         order, usable = order[on_grid[order]], usable[on_grid]
+    elif how == ORDER_BOUND:  # a coarser grid first, whole, then the rest in increasing bound
+        stride, on_grid, _ = coarsened(space, settings, axes, cells, order, int(FIRST_PASS_SHARE * fits))
+        head = int(np.count_nonzero(on_grid[order]))
+        order = np.concatenate([order[on_grid[order]], order[~on_grid[order]]])
     designs = int(usable.size * axes["f"].size)
     what = "theta" if space.objective.name == "neutral" else (
         space.objective.short if how == ORDER_EXACT else "theta at neutral")
@@ -708,24 +736,34 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
     evaluated: list[int] = []
     checked, best, position, batch, trimmed, closed = 0, None, 0, FIRST_BATCH, False, False
     objective_evaluations = 0
-    while position < order.size and len(evaluated) < budget:
-        if how == ORDER_BOUND and best is not None and pool.objective[best] <= cell_key[order[position]] - BOUND_SLACK_DEG:
+    def bound_closed() -> bool:
+        """Whether no design of the cells from ``position`` on can beat the best found."""
+        return (how == ORDER_BOUND and best is not None and head <= position < order.size
+                and pool.objective[best] <= cell_key[order[position]] - BOUND_SLACK_DEG)
+
+    def room() -> bool:
+        return len(evaluated) < budget and (objective_budget is None or objective_evaluations < objective_budget)
+
+    while position < order.size and room():
+        if bound_closed():
             closed = True
             break
         # whole cells, so that every split of a theta is judged together
         take = max(1, batch // axes["f"].size)
-        chunk = order[position:position + take]
+        chunk = order[position:min(position + take, head if position < head else order.size)]
         position += chunk.size
         points = _split_points(cells, chunk, axes["f"], settings)
         checked += points["n"].size
         survivors = np.flatnonzero(space.clearance_bound(space.design(points)))
-        room = budget - len(evaluated)
-        trimmed = survivors.size > room
-        survivors = survivors[:room]
+        # only a design whose bound is below the best found can beat it
+        want = (np.ones(survivors.size, dtype=bool) if how != ORDER_BOUND or best is None or position <= head
+                else cell_key[points["cell"][survivors]] - BOUND_SLACK_DEG < pool.objective[best])
+        keep = min(survivors.size, budget - len(evaluated))
+        if objective_budget is not None:
+            keep = min(keep, int(np.searchsorted(np.cumsum(want), objective_budget - objective_evaluations, "right")))
+        trimmed = survivors.size > keep
+        survivors, want = survivors[:keep], want[:keep]
         if survivors.size:
-            # only a design whose bound is below the best found can beat it
-            want = (np.ones(survivors.size, dtype=bool) if how != ORDER_BOUND or best is None else
-                    cell_key[points["cell"][survivors]] - BOUND_SLACK_DEG < pool.objective[best])
             indices = evaluate_into(pool, space, _take_points(points, survivors), "grid", want)
             objective_evaluations += int(want.sum())
             evaluated.extend(indices.tolist())
@@ -735,19 +773,22 @@ def grid_search(space: DesignSpace, settings: Settings, h_held: float, pool: Poo
                 if how == ORDER_EXACT:
                     break
         batch = min(2 * batch, LARGEST_BATCH)
-    if how == ORDER_BOUND and not closed and not trimmed and best is not None and position < order.size \
-            and pool.objective[best] <= cell_key[order[position]] - BOUND_SLACK_DEG:
+    if not closed and not trimmed and bound_closed():
         closed = True  # the budget and the bound ran out together, every design taken evaluated
     reached = position >= order.size and not trimmed
     exhausted = (best is None and not reached) if how == ORDER_EXACT else not (reached or closed)
-    next_bound = float(cell_key[order[position]]) if how == ORDER_BOUND and position < order.size else None
+    next_bound = float(np.min(cell_key[order[position:]])) if how == ORDER_BOUND and position < order.size else None
+    budget_key = ("optimize.objective_evaluations" if objective_budget is not None and (
+        objective_evaluations >= objective_budget if exhausted else objective_budget < budget)
+        else "optimize.full_evaluations")
     return GridSearch(axes=axes, cells=int(usable.size), designs=designs, usable_cells=int(usable.sum()),
                       cells_passing_neutral=int(order.size), clearance_checked=checked,
                       full_evaluations=len(evaluated), budget=budget, exhausted=exhausted,
+                      objective_budget=objective_budget,
                       best=best, evaluated=np.asarray(evaluated, dtype=int), seconds=time.perf_counter() - clock,
                       objective=space.objective, order=how, objective_evaluations=objective_evaluations,
                       cells_evaluated=position, next_bound=next_bound, about=space.about(), budget_key=budget_key,
-                      stride=stride)
+                      stride=stride, first_pass_cells=head, closed=closed)
 
 
 @dataclass(frozen=True)
