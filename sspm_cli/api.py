@@ -66,7 +66,7 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
     Parameters
     ----------
     config : Config
-        From :func:`load_config` (or :meth:`Config.replace`).
+        From :func:`~sspm_cli.load_config` (or :meth:`Config.replace`).
     normalization : {"stiffness", "mass"}
         How the modes are normalised (``U^T K U = k I`` or ``U^T M U = I``); theta does not depend on it.
 
@@ -74,11 +74,11 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
     -------
     ConfigEvaluation
     """
-    from .reports.evaluate import config_evaluation
+    from .reports.evaluate import evaluation_and_report
 
     if normalization not in ("stiffness", "mass"):
         raise ValueError(f"normalization: 'stiffness' or 'mass', got {normalization!r}")
-    evaluation, report = config_evaluation(config, normalization)
+    evaluation, report = evaluation_and_report(config, normalization)
     return ConfigEvaluation(
         config=config, theta_deg=report["theta_deg"], delta=report["delta"],
         theta_parts_deg=report["theta_parts_deg"], M=report["M"], K_unit=report["K_unit"], B=report["B"],
@@ -167,18 +167,11 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
         ``theta_deg`` and ``status`` of every sample; ``run.summary(threshold_deg)`` gives the share
         at or below a threshold with its 95 % interval.
     """
-    from .studies.tolerance import DEFAULT_WEIGHT_RANGES, Draws, WeightSampling, config_weight_sampling, run_tolerance
+    from .studies.tolerance import Draws, chosen_weight_sampling, run_tolerance
 
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples: an integer from 1 to {MAX_SAMPLES}, got {samples!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed: an integer >= 0, got {seed!r}")
-    if weights is None and weight_range is None:
-        sampling = config_weight_sampling(config.tolerance.weights)
-    else:
-        weights = "uniform" if weights is None else weights
-        if weights not in DEFAULT_WEIGHT_RANGES:
-            raise ValueError(f"weights: one of {', '.join(DEFAULT_WEIGHT_RANGES)}, got {weights!r}")
-        low, high = weight_range if weight_range is not None else DEFAULT_WEIGHT_RANGES[weights]
-        sampling = WeightSampling(weights, float(low), float(high))
-    return run_tolerance(config, sampling, config.tolerance, Draws(int(samples), int(seed)), progress=progress)
+    return run_tolerance(config, chosen_weight_sampling(config, weights, weight_range), config.tolerance,
+                         Draws(int(samples), int(seed)), progress=progress)

@@ -347,6 +347,7 @@ def test_simulate_compare_of_the_same_name_is_labelled_and_the_hint_names_compar
 
     from rich.console import Console
 
+    from sspm_cli.cli.options import error_line
     from sspm_cli.config.load import ConfigError, load_config
     from sspm_cli.render.fit import print_tables
     from sspm_cli.render.tables import simulate_table
@@ -357,10 +358,13 @@ def test_simulate_compare_of_the_same_name_is_labelled_and_the_hint_names_compar
     buffer = io.StringIO()
     print_tables(Console(file=buffer, width=120, color_system=None), [simulate_table(report)])
     assert "Case A (compare)" in buffer.getvalue()
-    with pytest.raises(ConfigError, match="pass --compare-set legs.stiffness="):
+    # the study names the input to give; the command line spells it as the option of that design
+    with pytest.raises(ConfigError, match="pass the override legs.stiffness=") as caught:
         simulate_configs([configs[0], load_config("case_b", [])], 1, None)
-    with pytest.raises(ConfigError, match="pass --set legs.stiffness="):
+    assert "pass --compare-set legs.stiffness=" in error_line(caught.value)
+    with pytest.raises(ConfigError, match="pass the override legs.stiffness=") as caught:
         simulate_configs([load_config("case_b", [])], 1, None)
+    assert "pass --set legs.stiffness=" in error_line(caught.value)
 
 
 def test_simulate_allows_several_decay_times():
@@ -376,13 +380,13 @@ def test_simulate_allows_several_decay_times():
 
 def test_near_singular_designs_get_a_warning_and_the_bundled_ones_do_not():
     from sspm_cli.config.load import load_config
-    from sspm_cli.reports.evaluate import NEAR_SINGULAR_SPREAD, evaluate_config, near_singular_warning
+    from sspm_cli.reports.evaluate import NEAR_SINGULAR_SPREAD, evaluate_report, near_singular_warning
 
-    near = evaluate_config(load_config("case_a", ["geometry.r_a=1.2", "geometry.alpha=0", "geometry.beta=1.0471"]))
+    near = evaluate_report(load_config("case_a", ["geometry.r_a=1.2", "geometry.alpha=0", "geometry.beta=1.0471"]))
     text = near_singular_warning(near)
     lambdas = np.array([m["lambda"] for m in near["modes"]])
     assert np.sqrt(lambdas.max() / lambdas.min()) > NEAR_SINGULAR_SPREAD  # the criterion, from the modes
     assert text is not None and "close to a singular design" in text and "overdamped" in text
     assert any(row["damping_ratio"] > 1 for row in near["damped_modes"])
     for name in ("case_a", "case_b", "simona"):
-        assert near_singular_warning(evaluate_config(load_config(name, ["legs.stiffness=2e6"]))) is None
+        assert near_singular_warning(evaluate_report(load_config(name, ["legs.stiffness=2e6"]))) is None

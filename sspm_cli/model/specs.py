@@ -11,7 +11,7 @@ interference and dynamic isotropy" without defining them; sspm defines them here
   ``1 / sigma_6`` (the largest singular value of ``J_h^+``: pose error per unit strut error).
 - **Global conditioning index**: the volume mean of ``1 / cond`` over the translational workspace.
 - **Strut clearance**: the smallest segment-to-segment distance between two strut centre lines
-  (:mod:`sspm_cli.segments`) minus the strut diameter.
+  (:mod:`sspm_cli.model.segments`) minus the strut diameter.
 - **Frequency spread** (dynamic isotropy): ``omega_max / omega_min = sqrt(lambda_max / lambda_min)``
   of ``K u = lambda M u`` (eq. 12), independent of the leg stiffness ``k``.
 - Workspace volume and single-axis excursions: :mod:`sspm_cli.model.workspace`.
@@ -46,7 +46,8 @@ from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
 from .pose_coupling import workspace_coupling
 from .segments import segment_candidates, segment_distance, segment_distance_squared
-from .workspace import (AXES, LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
+from ..labels import AXES
+from .workspace import (LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
                         binding_limit, design_ray_limits, excursions, neutral_within, pose_from_vector,
                         radial_rule, sphere_rule, translation_workspace)
 

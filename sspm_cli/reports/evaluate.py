@@ -15,7 +15,7 @@ from ..model.matrices import mass_matrix
 from ..model.modal import MODE_LABELS
 from ..model.evaluate import Evaluation, damping_ratios, evaluate, natural_frequencies_hz
 from ..model.pose_coupling import pose_modes
-from ..model.workspace import AXES
+from ..labels import AXES
 from ..studies.pose import PoseInputError, check_pose, pose_text
 
 
@@ -30,7 +30,7 @@ def design_parameters_of(d, index: int = 0) -> dict:
         "n": float(d.n[index])} | {key: float(getattr(d, key)[index]) for key in ("alpha", "beta", "h", "H", "L")}
 
 
-def mode_table(evaluation: Evaluation, leg_stiffness: float | None, index: int = 0) -> list[dict]:
+def mode_rows(evaluation: Evaluation, leg_stiffness: float | None, index: int = 0) -> list[dict]:
     """Per mode: label, eigenvalue lambda of K/k u = lambda M u, and with ``k`` given the natural
     frequency (Hz) and damping ratio ``D_ii / (2 omega_i)``."""
     lam = evaluation.eigenvalues[index]
@@ -45,8 +45,9 @@ def mode_table(evaluation: Evaluation, leg_stiffness: float | None, index: int =
     return rows
 
 
-def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) -> dict:
-    """The ``sspm evaluate --json`` object for member ``index`` of an evaluation of ``config``."""
+def model_report(config: Config, evaluation: Evaluation, index: int = 0) -> dict:
+    """The model's keys of the ``sspm evaluate --json`` object (all but the step (e) ``specs``) for
+    member ``index`` of an evaluation of ``config``."""
     e = evaluation
     ixx, iyy, izz = (float(getattr(e.design, k)[index]) for k in ("Ixx", "Iyy", "Izz"))
     return {
@@ -67,12 +68,12 @@ def evaluation_report(config: Config, evaluation: Evaluation, index: int = 0) ->
         "B": e.B.dense()[index],
         "U": e.basis.U[index],
         "D": e.D.dense()[index],
-        "modes": mode_table(e, config.legs.stiffness, index),
+        "modes": mode_rows(e, config.legs.stiffness, index),
         **dynamics_keys(e, config.legs.stiffness, index),  # damped_modes, commutator
     }
 
 
-def config_evaluation(config: Config, normalization: str = "stiffness") -> tuple[Evaluation, dict]:
+def evaluation_and_report(config: Config, normalization: str = "stiffness") -> tuple[Evaluation, dict]:
     """The model's evaluation of a config (a batch of one) and its report, with step (e): ``specs``,
     ``specs_summary``."""
     from ..config.resolve import config_specs
@@ -80,15 +81,15 @@ def config_evaluation(config: Config, normalization: str = "stiffness") -> tuple
 
     design = design_from_config(config)
     evaluation = evaluate(design, normalization)
-    return evaluation, evaluation_report(config, evaluation) | specs_report(config, config_specs(config, design))
+    return evaluation, model_report(config, evaluation) | specs_report(config, config_specs(config, design))
 
 
-def evaluate_config(config: Config, normalization: str = "stiffness", pose=None) -> dict:
+def evaluate_report(config: Config, normalization: str = "stiffness", pose=None) -> dict:
     """The report of a config (the ``sspm evaluate --json`` object), with step (e); with ``pose`` (six
     floats x, y, z, rx, ry, rz) the report at that pose (:func:`pose_report`)."""
     if pose is not None:
         return pose_report(config, pose, normalization)
-    return config_evaluation(config, normalization)[1]
+    return evaluation_and_report(config, normalization)[1]
 
 
 def pose_mode_rows(eigenvalues, D, leg_stiffness: float | None) -> list[dict]:
@@ -114,8 +115,8 @@ def pose_report(config: Config, pose, normalization: str = "stiffness") -> dict:
     warning = check_pose(config, design, pose)
     modes = pose_modes(design, np.asarray(pose)[None, None, :], normalization)
     if not modes.valid[0, 0]:
-        raise PoseInputError(f"--pose {pose_text(pose)}: the model is undefined there (singular stiffness or a "
-                             "U joint at its gimbal lock); give a pose nearer neutral")
+        raise PoseInputError("pose", "the model is undefined there (singular stiffness or a U joint at its gimbal "
+                             "lock); give a pose nearer neutral", value=pose_text(pose))
     pick = lambda X: X[0, 0]  # noqa: E731
     ixx, iyy, izz = config.payload.inertia
     report = {

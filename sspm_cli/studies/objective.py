@@ -33,7 +33,7 @@ from .tolerance import Draws, block_weights, config_weight_sampling
 
 #: The percentile of ``weights_p90``.
 PERCENTILE = 90.0
-#: Designs x draws combined at once by :func:`weights_percentile_deg` (about 8 MB of arrays).
+#: Designs x draws combined at once by :func:`weights_p90_deg` (about 8 MB of arrays).
 PERCENTILE_BUDGET = 100_000
 
 

@@ -70,6 +70,7 @@ from ..model.joints import PARTS
 from ..model.limbs import FREE_WEIGHTS
 from ..model.specs import AT_LEAST, QUANTITY, WorkspaceSamples, evaluate_specs, strut_distances
 from ..model.workspace import MotionLimits
+from ..plain_data import finite_or_none
 from .maps import acceptable_region, config_point, coupling_map, refine_map
 from .objective import (OBJECTIVES, Objective, WeightDraws, weight_draws, weights_p90_deg, workspace_objective_deg,
                         workspace_sample_count)
@@ -631,8 +632,8 @@ def _ordinal(k: int) -> str:
 
 
 def _best_record(pool: Pool, index: int | None) -> dict | None:
-    return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index]),
-                                       "objective_deg": _finite(pool.objective[index])}
+    return None if index is None else {"point": pool.point(index), "theta_deg": finite_or_none(pool.theta_deg[index]),
+                                       "objective_deg": finite_or_none(pool.objective[index])}
 
 
 def grid_axes(settings: Settings, h_held: float) -> dict:
@@ -1117,15 +1118,15 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
         result = found[k - 1]
         found_index = evaluate_into(pool, space, {name: [result[name]] for name in ORDER}, f"refinement {k}")[0]
         best_visited = pool.ranked(visited)
-        records.append({"start": begin, "start_theta_deg": _finite(pool.theta_deg[index]),
-                        "start_objective_deg": _finite(pool.objective[index]),
+        records.append({"start": begin, "start_theta_deg": finite_or_none(pool.theta_deg[index]),
+                        "start_objective_deg": finite_or_none(pool.objective[index]),
                         "start_violation": float(pool.violation()[index]), "result": result,
-                        "result_theta_deg": _finite(pool.theta_deg[found_index]),
-                        "result_objective_deg": _finite(pool.objective[found_index]),
+                        "result_theta_deg": finite_or_none(pool.theta_deg[found_index]),
+                        "result_objective_deg": finite_or_none(pool.objective[found_index]),
                         "result_violation": float(pool.violation()[found_index]),
-                        "best_visited_theta_deg": _finite(pool.theta_deg[pool.best(visited)]) if visited.size
+                        "best_visited_theta_deg": finite_or_none(pool.theta_deg[pool.best(visited)]) if visited.size
                         and pool.feasible()[visited].any() else None,
-                        "best_visited_objective_deg": _finite(pool.objective[best_visited[0]]) if best_visited.size
+                        "best_visited_objective_deg": finite_or_none(pool.objective[best_visited[0]]) if best_visited.size
                         else None,
                         "evaluations": int(visited.size)})
     return Refinement(starts=records, evaluations=evaluations, seconds=time.perf_counter() - clock)
@@ -1182,7 +1183,7 @@ def specs_entry(space: DesignSpace, point: dict) -> dict:
     for name, need in space.required.items():
         value = float(space.spec_value(name, design, evaluation)[0])
         margin = float(margins[name][0])
-        out[name] = {"value": _finite(value), "required": need, "margin": _finite(margin),
+        out[name] = {"value": finite_or_none(value), "required": need, "margin": finite_or_none(margin),
                      "ok": bool(math.isfinite(margin) and margin >= 0)}
     return out
 
@@ -1305,9 +1306,9 @@ def _step_d(config: Config, space: DesignSpace, settings: Settings, carried: dic
         choice = "the line's only point inside the bounds"
     tie_break = {"quantity": tie, "sense": OPTIMIZE_TIE_BREAKS[tie], "note": tie_note, "applied": not corner,
                  "choice": choice,
-                 "splits": [{"alpha": float(a), "beta": float(b), "value": _finite(v)}
+                 "splits": [{"alpha": float(a), "beta": float(b), "value": finite_or_none(v)}
                             for a, b, v in zip(alpha, beta, pool.tie_value[indices])],
-                 "chosen": {"alpha": point["alpha"], "beta": point["beta"], "value": _finite(pool.tie_value[chosen])}}
+                 "chosen": {"alpha": point["alpha"], "beta": point["beta"], "value": finite_or_none(pool.tie_value[chosen])}}
     step = _step("d", "theta over (alpha, beta): the optimal line alpha + beta = s*, split by the tie-break",
                  space, point, line=best["line"], alpha_plus_beta=s_star, line_theta_deg=best["theta_deg"],
                  tie_break=tie_break, ranges={k: list(v) for k, v in ranges.items()},
@@ -1394,8 +1395,8 @@ def objective_record(space: DesignSpace, start: dict, final: dict) -> dict:
     for name in space.measurable():
         values = [float(space.measure(name, space.design({key: [point[key]] for key in ORDER}))[0])
                   for point in (start, final)]
-        measures[name] = {"label": OBJECTIVES[name].label, "start_deg": _finite(values[0]),
-                          "final_deg": _finite(values[1])}
+        measures[name] = {"label": OBJECTIVES[name].label, "start_deg": finite_or_none(values[0]),
+                          "final_deg": finite_or_none(values[1])}
     name = space.objective.name
     return {"name": name, "label": space.objective.label, "about": space.about(),
             "value_deg": measures[name]["final_deg"], "measures": measures}
@@ -1455,8 +1456,8 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     families = special_family(space, final)
 
     def best_of(index):
-        return None if index is None else {"point": pool.point(index), "theta_deg": _finite(pool.theta_deg[index]),
-                                           "objective_deg": _finite(pool.objective[index]),
+        return None if index is None else {"point": pool.point(index), "theta_deg": finite_or_none(pool.theta_deg[index]),
+                                           "objective_deg": finite_or_none(pool.objective[index]),
                                            "violation": float(pool.violation()[index]), "origin": pool.origin[index]}
 
     search = {"method": settings.search, "coordinates": list(settings.coordinates),
@@ -1481,7 +1482,3 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
                        drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},
                        seconds=time.perf_counter() - clock)
 
-
-def _finite(value):
-    value = float(value)
-    return value if math.isfinite(value) else None
