@@ -153,9 +153,46 @@ class Perturbation(BaseModel):
 ABSOLUTE_ONLY_TOLERANCES = ("alpha", "beta", "h")
 
 
-class Tolerance(BaseModel):
-    """Random perturbations of a design for ``sspm tolerance`` (absolute amounts in m, rad, kg, kg m^2)."""
+#: How ``tolerance.weights`` (and ``sspm tolerance --weights``) draws each free joint weight, and the
+#: default range of each distribution, N m s/rad.
+WEIGHT_DISTRIBUTIONS = {"uniform": (0.0, 1.0), "loguniform": (0.01, 1.0)}
+
+
+class WeightTolerance(BaseModel):
+    """How unknown the joint weights are: each free weight independently uniform or log-uniform on a
+    range (the paper's Fig. 9: uniform on [0, 1]); the draws replace ``damping.weights``."""
     model_config = _FIELD
+    distribution: Literal[tuple(WEIGHT_DISTRIBUTIONS)] = Field(
+        "uniform", description="uniform or loguniform on range")
+    range: list[float] | None = Field(None, description="[lo, hi], N m s/rad, 0 <= lo < hi (loguniform: lo > 0); "
+                                                        "default [0, 1] (uniform), [0.01, 1] (loguniform)")
+
+    @model_validator(mode="after")
+    def _range(self):
+        if self.range is None:
+            return self
+        value = self.range
+        if len(value) != 2 or not all(math.isfinite(v) for v in value) or not 0 <= value[0] < value[1]:
+            raise _KeyError("tolerance.weights.range", f"give [lo, hi] weights with 0 <= lo < hi, for example "
+                            f"[0, 1], got {shorten(value, 40)}")
+        if self.distribution == "loguniform" and value[0] <= 0:
+            raise _KeyError("tolerance.weights.range", f"a loguniform range needs lo > 0, for example [0.01, 1], "
+                            f"got {shorten(value, 40)}")
+        return self
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """(lo, hi): the range given, or the distribution's default."""
+        low, high = self.range if self.range is not None else WEIGHT_DISTRIBUTIONS[self.distribution]
+        return float(low), float(high)
+
+
+class Tolerance(BaseModel):
+    """Random perturbations of a design for ``sspm tolerance`` (absolute amounts in m, rad, kg, kg m^2)
+    and how unknown its joint weights are."""
+    model_config = _FIELD
+    weights: WeightTolerance | None = Field(None, description="the joint weights' distribution (sspm tolerance "
+                                                              "and optimize.objective: weights_p90)")
     r_a: Perturbation | None = Field(None, description="upper joint circle radius, m")
     r_b: Perturbation | None = Field(None, description="lower joint circle radius, m")
     alpha: Perturbation | None = Field(None, description="half central angle of the upper joint pairs, rad")
@@ -176,8 +213,9 @@ class Tolerance(BaseModel):
         return self
 
     def items(self) -> list[tuple[str, Perturbation]]:
-        """The perturbations that are given, in the order of the fields."""
-        return [(key, getattr(self, key)) for key in type(self).model_fields if getattr(self, key) is not None]
+        """The perturbations of design parameters that are given, in the order of the fields."""
+        return [(key, getattr(self, key)) for key in type(self).model_fields
+                if key != "weights" and getattr(self, key) is not None]
 
 
 class Limits(BaseModel):
@@ -269,6 +307,10 @@ class Specs(BaseModel):
         return out
 
 
+#: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs.
+OPTIMIZE_OBJECTIVES = {"neutral": None, "workspace_max": "limits.stroke", "workspace_mean": "limits.stroke",
+                       "weights_p90": "tolerance.weights"}
+
 #: Step (e) quantities ``sspm optimize`` can split an alpha + beta line by, and whether more is better.
 OPTIMIZE_TIE_BREAKS = {"strut_clearance": "max", "condition_number": "min", "global_conditioning": "max",
                        "singularity_margin": "max", "workspace_volume": "max"}
@@ -321,7 +363,16 @@ class Optimize(BaseModel):
         "grid", description="step (e) global search: the grid in increasing theta order (the best grid design "
                             "meeting every spec), or scipy.optimize.differential_evolution with every spec a "
                             "constraint (stochastic, seeded; full_evaluations designs at most)")
-    seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of search: differential_evolution")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of search: differential_evolution and of the "
+                                                          "weight draws of objective: weights_p90")
+    objective: Literal[tuple(OPTIMIZE_OBJECTIVES)] = Field(
+        "neutral", description="what step (e) minimises: theta at the neutral pose, its largest or mean over "
+                               "the workspace samples, or its 90th percentile over tolerance.weights")
+    weight_samples: int = Field(1000, ge=10, le=100_000, description="objective weights_p90: draws of the joint "
+                                                                      "weights, the same for every design")
+    objective_evaluations: int = Field(1024, ge=1, le=1_000_000, description="step (e) grid, workspace objectives: "
+                                       "at most this many designs get the objective (workspace_mean: the grid is "
+                                       "coarsened to fit)")
     minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
                                                                          "local refinement")
 
@@ -442,6 +493,18 @@ class Config(BaseModel):
             low = getattr(self.optimize.bounds, key)[0]
             if low >= 0.99 * top:
                 raise _KeyError(f"optimize.bounds.{key}", f"lo = {low:g} must be < 0.99 pi/p = {0.99 * top:.6g} rad")
+        return self
+
+    @model_validator(mode="after")
+    def _objective_has_what_it_needs(self):
+        objective = self.optimize.objective
+        needs = OPTIMIZE_OBJECTIVES[objective]
+        section, key = needs.split(".") if needs else (None, None)
+        if needs and getattr(getattr(self, section), key) is None:
+            example = ("tolerance.weights: {distribution: uniform, range: [0, 1]} (the paper's Fig. 9)"
+                       if key == "weights" else "limits.stroke: 0.3 (L +- 0.3 m)")
+            raise _KeyError("optimize.objective", f"{objective} needs {needs}: give it, for example {example}, "
+                            f"or choose another objective (neutral needs nothing)")
         return self
 
     @model_validator(mode="after")

@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtri
 
-from ..config.schema import Config, Perturbation, Tolerance
+from ..config.schema import WEIGHT_DISTRIBUTIONS as DEFAULT_WEIGHT_RANGES
+from ..config.schema import Config, Perturbation, Tolerance, WeightTolerance
 from ..config.load import InputError, InputRef
 from ..config.resolve import design_from_config
 from ..model.limbs import FREE_WEIGHTS, effective_weights, free_from_weights
@@ -45,8 +46,7 @@ MAX_SAMPLES = 20_000_000
 DEFAULT_SAMPLES = 1000
 DEFAULT_THRESHOLD_DEG = 15.0  # the paper's "proportional damping in engineering" (section 6)
 
-WEIGHT_DISTRIBUTIONS = ("uniform", "loguniform")
-DEFAULT_WEIGHT_RANGES = {"uniform": (0.0, 1.0), "loguniform": (0.01, 1.0)}
+WEIGHT_DISTRIBUTIONS = tuple(DEFAULT_WEIGHT_RANGES)
 
 #: Parameters a ``tolerance:`` section can perturb (``inertia`` perturbs Ixx, Iyy, Izz independently).
 PERTURBED_PARAMETERS = ("r_a", "r_b", "alpha", "beta", "h", "H", "L", "mass", "Ixx", "Iyy", "Izz")
@@ -115,6 +115,20 @@ def weight_sampling(distribution: str = "uniform", weight_range: tuple[float, fl
     default: :data:`DEFAULT_WEIGHT_RANGES` of the distribution)."""
     low, high = weight_range if weight_range is not None else DEFAULT_WEIGHT_RANGES.get(distribution, (0.0, 1.0))
     return WeightSampling(distribution, float(low), float(high))
+
+
+def config_weight_sampling(weights: WeightTolerance | None) -> WeightSampling:
+    """The weight distribution of a config's ``tolerance.weights`` (absent: uniform on [0, 1], Fig. 9)."""
+    return weight_sampling() if weights is None else weight_sampling(weights.distribution, weights.bounds)
+
+
+def chosen_weight_sampling(config: Config, distribution: str | None,
+                           weight_range: tuple[float, float] | None) -> WeightSampling:
+    """``--weights`` and ``--weight-range`` when either is given (the other at its default), else the
+    config's ``tolerance.weights``."""
+    if distribution is None and weight_range is None:
+        return config_weight_sampling(config.tolerance.weights)
+    return weight_sampling(distribution or "uniform", weight_range)
 
 
 def check_seed(seed: int) -> int:
