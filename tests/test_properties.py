@@ -1,12 +1,13 @@
 """Property-based tests over random valid and invalid configs (hypothesis), in-process for speed."""
 
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -105,16 +106,23 @@ COMMAND_ARGS = {
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(config=valid_configs(), command=st.sampled_from(sorted(COMMAND_ARGS)))
+# found by hypothesis: a config whose every step (c) design is masked (refused, nothing written)
+@example(config={"name": "random", "limb": "UCU", "struts": 6,
+                 "geometry": {"r_b": 3.0, "n": 1.0, "alpha": 0.25, "beta": 0.0, "h": 0.0, "constraint": "fixed_L",
+                              "L": 2.5787640837580326},
+                 "payload": {"mass": 1.0, "inertia": [1.0, 1.0, 1.0]}, "damping": {"weights": [1.0, 1.0, 1.0, 1.0, 1.0]}},
+         command="optimize")
 def test_no_command_crashes_on_valid_configs(tmp_path, config, command):
     config["legs"] = {"stiffness": 1e6}
-    path = tmp_path / "random.yaml"
+    # hypothesis runs every example in the same tmp_path: a folder of each example's own
+    example = Path(tempfile.mkdtemp(dir=tmp_path))
+    path, out = example / "random.yaml", example / "out"
     path.write_text(yaml.safe_dump(config))
-    args = [a.replace("{path}", str(path)).replace("{out}", str(tmp_path / "out")) for a in COMMAND_ARGS[command]]
+    args = [a.replace("{path}", str(path)).replace("{out}", str(out)) for a in COMMAND_ARGS[command]]
     result = runner.invoke(app, args)
     if command == "optimize" and result.exit_code == 2 and "every design of the step (c) map is masked" in result.output:
         # a config whose strut length is too short for every n of the default step (c) range at
         # alpha = beta = 0: refused with one error line and no file (the config itself is valid)
-        out = tmp_path / "out"
         errors = [line for line in result.output.splitlines() if line.startswith("error:")]
         assert len(errors) == 1 and "Traceback" not in result.output and not (out.exists() and any(out.iterdir()))
         return

@@ -62,7 +62,7 @@ import numpy as np
 
 from ..config.load import ConfigError
 from ..config.schema import OPTIMIZE_TIE_BREAKS, Config
-from ..model.design import FIXED_H, Design, make_design
+from ..model.design import Design, make_design
 from ..model.evaluate import Evaluation, evaluate
 from ..model.families import FAMILIES, FAMILY_TOLERANCE, family_residuals
 from ..model.geometry import joint_points
@@ -253,7 +253,7 @@ class DesignSpace:
     def from_config(cls, config: Config, tie: str) -> "DesignSpace":
         g = config.geometry
         ixx, iyy, izz = config.payload.inertia
-        held = "H" if g.constraint == FIXED_H else "L"
+        held = config.held
         fixed = {"r_b": float(g.r_b), "mass": config.payload.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz,
                  "weights": np.asarray(config.effective_weights(), dtype=float), "constraint": g.constraint,
                  "limb": config.limb, held: float(getattr(g, held))}
@@ -1230,7 +1230,7 @@ class OptimizeError(ConfigError):
 
 def _steps_a_b(config: Config, space: DesignSpace, start: dict) -> list[dict]:
     """(a) limb type and weights, (b) the optimisation constraint: both from the config."""
-    held = "H" if config.geometry.constraint == FIXED_H else "L"
+    held = config.held
     return [_step("a", "limb type and joint weights", space, start, limb=config.limb,
                   weights=[None if w is None else float(w) for w in config.damping.weights],
                   effective_weights=config.effective_weights(), free_weights=list(FREE_WEIGHTS[config.limb])),
