@@ -1263,9 +1263,9 @@ def _step_c(config: Config, space: DesignSpace, settings: Settings, start: dict,
     for name, result in (("free", maps["n_h"]), ("held", maps["n"])):
         best = bests[name]
         assert best is not None
-        scanned = ", ".join(result.params)
+        scanned = f"along {result.params[0]}" if len(result.params) == 1 else f"over ({', '.join(result.params)})"
         steps.append(_step(
-            f"c:h-{name}", f"theta over ({scanned}) at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
+            f"c:h-{name}", f"theta {scanned} at alpha = {alpha0:g}, beta = {beta0:g} rad, h {name}"
             + (f" at {start['h']:.6g} m" if name == "held" else ""), space, variants[name],
             free=list(result.params), carried=name == settings.h, grid_best=best["grid"],
             refined_theta_deg=best["theta_deg"], theta_at_start_deg=theta_at_start,
