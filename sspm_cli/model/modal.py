@@ -72,6 +72,15 @@ class ModalBasis:
         return np.ones_like(self.eigenvalues)
 
 
+def _mass_scaled(matrix: SymmetricTaskMatrix, mass):
+    """The non-zero entries of ``M^-1/2 X M^-1/2`` for a task matrix ``X`` (``K_unit`` in eq. 13,
+    ``B`` in eq. 15) and the diagonal ``mass`` of ``M``: the uncoupled rz and z entries, and per coupled
+    pair of :data:`_PAIRS` its 2x2 block ``[[a, b], [b, d]]`` as ``(a, b, d)``."""
+    blocks = [(matrix.t / mass[..., i], sign * matrix.c / np.sqrt(mass[..., i] * mass[..., j]), matrix.r / mass[..., j])
+              for _, (i, j), sign in _PAIRS]
+    return matrix.rz / mass[..., 5], matrix.tz / mass[..., 2], blocks
+
+
 def modal_basis(stiffness_unit: SymmetricTaskMatrix, mass, normalization: str = "stiffness") -> ModalBasis:
     """Symmetry-adapted modes of ``K_unit u = lambda M u`` (eqs. 12-14).
 
@@ -84,12 +93,8 @@ def modal_basis(stiffness_unit: SymmetricTaskMatrix, mass, normalization: str = 
     mass = np.asarray(mass, dtype=float)
     lam = np.zeros(np.shape(K.t) + (6,))
     angles = np.zeros(np.shape(K.t) + (2,))
-    lam[..., 0] = K.rz / mass[..., 5]
-    lam[..., 3] = K.tz / mass[..., 2]
-    for k, ((low, high), (i, j), sign) in enumerate(_PAIRS):
-        a = K.t / mass[..., i]
-        d = K.r / mass[..., j]
-        b = sign * K.c / np.sqrt(mass[..., i] * mass[..., j])
+    lam[..., 0], lam[..., 3], blocks = _mass_scaled(K, mass)
+    for k, (((low, high), _, _), (a, b, d)) in enumerate(zip(_PAIRS, blocks)):
         mean = 0.5 * (a + d)
         radius = np.hypot(0.5 * (a - d), b)
         lam[..., low] = mean - radius
@@ -137,12 +142,8 @@ def modal_damping(basis: ModalBasis, damping: SymmetricTaskMatrix) -> ModalDampi
     angles = expand(basis.angles)
     diagonal = np.zeros(np.shape(B.t) + (6,))
     coupling = np.zeros(np.shape(B.t) + (4,))
-    diagonal[..., 0] = B.rz / mass[..., 5]
-    diagonal[..., 3] = B.tz / mass[..., 2]
-    for k, ((low, high), (i, j), sign) in enumerate(_PAIRS):
-        a = B.t / mass[..., i]
-        d = B.r / mass[..., j]
-        b = sign * B.c / np.sqrt(mass[..., i] * mass[..., j])
+    diagonal[..., 0], diagonal[..., 3], blocks = _mass_scaled(B, mass)
+    for k, (((low, high), _, _), (a, b, d)) in enumerate(zip(_PAIRS, blocks)):
         c, s = np.cos(angles[..., k]), np.sin(angles[..., k])
         # V = [v_low, v_high] = [[-s, c], [c, s]]; D~ = V^T [[a, b], [b, d]] V
         diagonal[..., low] = a * s * s - 2.0 * b * s * c + d * c * c
