@@ -13,7 +13,8 @@ import pytest
 
 from helpers import QUICK_OPTIMIZE, assert_bad_input
 from sspm_cli.config.load import bundled_configs, load_config, parse_yaml
-from sspm_cli.studies.optimize import NAN_MARGIN, best_split, line_splits, violation
+from sspm_cli.studies.optimize import (MERGE_DISTANCE, NAN_MARGIN, SETTLED_DEG, _Stopped, _Stops, best_split,
+                                      line_splits, violation)
 from sspm_cli.reports.optimize import optimised_config_text
 from sspm_cli.config.resolve import config_specs
 
@@ -240,6 +241,33 @@ def test_line_splits_stay_in_the_box():
     assert np.all((beta >= 0.1 - 1e-15) & (beta <= 0.5 + 1e-15))
     corner, _ = line_splits(0.1, bounds, 11)  # the line touches the box in one corner
     assert corner.tolist() == [0.0]
+
+
+def _entry(theta_deg, margins):
+    """An entry of epigraph_entries as the stop rules read it: margins at [1], objective at [6]."""
+    return (None, np.asarray(margins, dtype=float), None, theta_deg, None, 0.0, theta_deg)
+
+
+def test_refinements_stop_when_they_meet_or_reach_zero():
+    stops = _Stops()
+    u = [np.array([0.2, 0.5, 0.5]), np.array([0.7, 0.1, 0.3]), np.array([0.2, 0.5, 0.5 + 0.5 * MERGE_DISTANCE])]
+    stops.after([0, 1, 2], u, [_entry(3.0, [0.1]), _entry(2.0, [0.2]), _entry(3.0, [0.1])])
+    stops.check(0)
+    stops.check(1)
+    with pytest.raises(_Stopped, match="joined refinement 1"):
+        stops.check(2)
+    # just beyond the distance, or where the earlier start has stopped, nothing joins
+    stops.after([0, 3], [u[0], u[0] + 2 * MERGE_DISTANCE], [_entry(3.0, [0.1])] * 2)
+    stops.after([2, 4], [u[2], u[2]], [_entry(3.0, [0.1])] * 2)
+    stops.check(3)
+    stops.check(4)
+    # zero theta that fails a spec settles nothing; zero theta meeting every spec stops every start
+    stops.after([1], [u[1]], [_entry(0.0, [0.3, -1e-9])])
+    stops.check(1)
+    stops.after([1], [u[1]], [_entry(0.5 * SETTLED_DEG, [0.3, 0.0])])
+    for start in range(6):
+        with pytest.raises(_Stopped, match="refinement 2 met every spec at zero"):
+            stops.check(start)
 
 
 def test_violation_sums_shortfalls_and_counts_nan():

@@ -130,6 +130,20 @@ def test_the_answer_is_never_worse_than_a_design_of_the_run(runs):
                     assert answer <= best["theta_deg"] * (1 + 1e-9) + 1e-12
 
 
+def test_refinements_that_stop_early_lose_nothing(runs):
+    """Case B held: a start meets every spec at theta ~ 0 and every refinement stops there; Case A
+    held: its four starts meet at one optimum and three of them stop.  Either way the answer is the
+    best design any refinement visited, and the brute-force test above holds it to the grid."""
+    for name, reason in (("case_b", "met every spec at zero"), ("case_a", "joined refinement")):
+        run = runs[name, "held"][1]
+        starts = run.search["refinement"]["starts"]
+        assert any(reason in (start["stopped"] or "") for start in starts), starts
+        visited = [start["best_visited_objective_deg"] for start in starts if start["best_visited_objective_deg"]
+                   is not None]
+        assert run.search["best"]["final"]["objective_deg"] <= min(visited) * (1 + 1e-9) + 1e-15
+    assert runs["case_b", "held"][1].search["best"]["final"]["theta_deg"] <= 1e-12
+
+
 def test_bounds_and_special_families_are_reported(runs):
     """SIMONA h free ends at n = 1, h = -H/2 = -1.1 (both on a bound) with equal weights: family A,
     whose residual is checked here from K and B built for that design from scratch."""

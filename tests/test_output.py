@@ -69,13 +69,20 @@ def test_files_get_ordinary_permissions(tmp_path):
 
 def test_ctrl_c_at_any_moment_of_start_up_is_one_line(tmp_path):
     """Ctrl-C while the libraries load or the command line is parsed: exit 130, no traceback.  The
-    delays count from the call of ``main`` (the ``sspm`` entry point), whose first act is loading the
-    libraries; before it, the interpreter and the two small modules that define ``main`` load in a
-    few milliseconds that no Python program can guard."""
+    delays count from the first act of ``main`` (the ``sspm`` entry point), loading the libraries: the
+    child says "main" from an import hook as that import begins.  Before it, the interpreter, the two
+    small modules that define ``main`` and the call itself take a few milliseconds that no Python
+    program can guard (a signal there would interrupt the caller, not sspm)."""
+    announce = ("import sys, importlib.abc\n"
+                "class Announce(importlib.abc.MetaPathFinder):\n"
+                "    def find_spec(self, name, path, target=None):\n"
+                "        if name == 'sspm_cli.cli.commands':\n"
+                "            print('main', flush=True)\n"
+                "sys.meta_path.insert(0, Announce())\n"
+                "from sspm_cli.cli import main\n"
+                "sys.exit(main(['map', '--params', 'n,h', '--resolution', '401']))\n")
     for delay in (0.0, 0.1, 0.3):
-        process = _interruptible("import sys; from sspm_cli.cli import main; print('main', flush=True); "
-                                 "sys.exit(main(['map', '--params', 'n,h', '--resolution', '401']))",
-                                 stdout=subprocess.PIPE, cwd=tmp_path)
+        process = _interruptible(announce, stdout=subprocess.PIPE, cwd=tmp_path)
         assert process.stdout.readline() == "main\n"
         time.sleep(delay)
         process.send_signal(signal.SIGINT)

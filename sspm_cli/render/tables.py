@@ -493,8 +493,11 @@ def optimize_search_table(report: dict) -> Table:
         stage_label = "best feasible design of the evolution"
     rows.insert(0, ("minimised", f"{report['objective']}: {report['objective_label']}"
                                  + (f" ({report['objective_about']})" if report["objective_about"] else "")))
-    rows += [("refinement", f"{len(search['refinement']['starts'])} starts, {search['refinement']['evaluations']:,} "
-                            f"designs ({search['refinement']['minimizer']})"),
+    refinement = search["refinement"]
+    stopped = sum(start.get("stopped") is not None for start in refinement["starts"])
+    rows += [("refinement", f"{len(refinement['starts'])} starts, {refinement['evaluations']:,} "
+                            f"designs ({refinement['minimizer']})"
+                            + (f"; {stopped} stopped early" if stopped else "")),
              ("designs evaluated", f"{search['designs_evaluated']:,}")]
     for stage, label in (("procedure", "best of the start and steps (c), (d)"), ("global", stage_label),
                          ("refinement", "best of the refinement"), ("final", "answer")):

@@ -82,7 +82,9 @@ NAN_MARGIN = -10.0
 #: The constrained minimiser asks for this much margin, so that its answer meets a spec, not nearly.
 MARGIN_TARGET = 1e-6
 #: Function evaluations of one constrained minimisation, per variable.
-EVALUATIONS_PER_VARIABLE = 50
+EVALUATIONS_PER_VARIABLE = 25
+#: The constrained minimiser's final step (trust-region radius) in normalised coordinates.
+REFINE_TOLERANCE = 1e-8
 #: A necessary condition prunes a grid design only when it fails by more than this (round-off).
 PRUNE_TOLERANCE = 1e-9
 #: Full evaluations of the first batch of the grid stage; each next batch is twice as large, up to
@@ -889,26 +891,75 @@ def epigraph_entries(space: DesignSpace, points: list[dict]) -> list[tuple]:
              float(tie_value[k]), float(value[k])) for k, point in enumerate(points)]
 
 
+#: Two refinements whose points of one round are this close (the largest difference of a normalised
+#: coordinate) have reached the same place: the later start stops and the earlier one finishes there.
+MERGE_DISTANCE = 1e-4
+
+
+class _Stopped(Exception):
+    """Raised in a minimiser's callback to end that refinement early (:class:`_Stops`)."""
+
+
+#: A refinement's objective at most this (deg) is zero: theta's own round-off is about 1e-14 deg, and
+#: the answers of the exact-zero families (README) are reached to this before any refinement stops.
+SETTLED_DEG = 1e-12
+
+
+def _settles(entry: tuple) -> bool:
+    """True where an entry of :func:`epigraph_entries` meets every spec at objective zero
+    (:data:`SETTLED_DEG`): nothing can do better (theta >= 0), so every refinement may stop."""
+    return bool(np.all(entry[1] >= 0.0) and entry[6] <= SETTLED_DEG)
+
+
+class _Stops:
+    """When refinements end before their minimiser does: every one once a design meets every spec at
+    objective zero (:func:`_settles`), and a start whose point of a round lies within
+    :data:`MERGE_DISTANCE` of an earlier running start's.  The answer keeps every point visited, so
+    stopping never loses a design; it saves the minimiser's steps and the evaluations (SciPy's COBYLA
+    is pure Python: each step costs about as much as a round's evaluation)."""
+
+    def __init__(self):
+        self.reason: dict[int, str] = {}
+        self.settled: str | None = None
+
+    def check(self, start: int) -> None:
+        """Raise :class:`_Stopped` where refinement ``start`` is to end."""
+        if self.settled is not None or start in self.reason:
+            raise _Stopped(self.settled or self.reason[start])
+
+    def after(self, starts: list[int], u: list, entries: list) -> None:
+        """Decide after a round: ``entries`` at the points ``u`` (normalised) of ``starts``."""
+        settled = [k for k, entry in zip(starts, entries) if _settles(entry)]
+        if settled and self.settled is None:
+            self.settled = f"refinement {settled[0] + 1} met every spec at zero"
+        for i, k in enumerate(starts):
+            for j, uj in zip(starts[:i], u[:i]):
+                if j not in self.reason and np.max(np.abs(np.asarray(u[i]) - np.asarray(uj))) <= MERGE_DISTANCE:
+                    self.reason[k] = f"joined refinement {j + 1}"
+                    break
+
+
 class _Rounds:
     """The refinements from several starts in lockstep, one batch per round.
 
     Each start's minimiser runs in its own thread and, for a point it has not seen, waits in its
     callback until every start still running has asked for one (or finished); the round's points
     are then evaluated together (a batch of k designs costs little more than one).  A round holds
-    the next new point of every running start, so its make-up, and every number, does not depend on
-    thread timing.
+    the next new point of every running start, so its make-up, every number and every stop
+    (:class:`_Stops`, decided here, under the lock) do not depend on thread timing.
     """
 
-    def __init__(self, space: DesignSpace, running: int):
-        self.space, self.running = space, running
+    def __init__(self, space: DesignSpace, running: int, stops: _Stops):
+        self.space, self.running, self.stops = space, running, stops
         self.condition = threading.Condition()
         self.pending: dict = {}
         self.done: dict = {}
         self.error: BaseException | None = None
 
-    def ask(self, start: int, point: dict) -> tuple:
+    def ask(self, start: int, point: dict, u) -> tuple:
         with self.condition:
-            self.pending[start] = point
+            self.stops.check(start)
+            self.pending[start] = (point, u)
             self._maybe_evaluate()
             while start not in self.done and self.error is None:
                 self.condition.wait()
@@ -926,11 +977,12 @@ class _Rounds:
             return
         starts = sorted(self.pending)
         try:
-            entries = epigraph_entries(self.space, [self.pending[k] for k in starts])
+            entries = epigraph_entries(self.space, [self.pending[k][0] for k in starts])
         except BaseException as error:  # wake every waiting start: the run cannot go on
             self.error = error
             self.condition.notify_all()
             raise
+        self.stops.after(starts, [self.pending[k][1] for k in starts], entries)
         self.pending.clear()
         self.done.update(zip(starts, entries))
         self.condition.notify_all()
@@ -942,9 +994,10 @@ class _Problem:
     are evaluated in the lockstep batches of :class:`_Rounds` as start ``start``."""
 
     def __init__(self, space: DesignSpace, settings: Settings, h_held: float, rounds: _Rounds | None = None,
-                 start: int = 0):
+                 start: int = 0, stops: _Stops | None = None):
         self.space, self.settings, self.h_held = space, settings, h_held
         self.rounds, self.start = rounds, start
+        self.stops = stops if stops is not None else _Stops()
         self.coordinates = settings.coordinates
         bounds = dict(settings.bounds, s=settings.s_bounds, f=(0.0, 1.0))
         self.low = np.array([bounds[name][0] for name in self.coordinates])
@@ -975,8 +1028,12 @@ class _Problem:
         if key not in self.cache:
             point = self.point(u)
             # every point is kept: COBYQA asks for the constraints at the same point many times
-            self.cache[key] = (self.rounds.ask(self.start, point) if self.rounds is not None
-                               else epigraph_entries(self.space, [point])[0])
+            if self.rounds is not None:
+                self.cache[key] = self.rounds.ask(self.start, point, key)
+            else:
+                self.stops.check(self.start)
+                self.cache[key] = epigraph_entries(self.space, [point])[0]
+                self.stops.after([self.start], [key], [self.cache[key]])
         return self.cache[key]
 
     def into(self, pool: Pool, origin: str) -> np.ndarray:
@@ -1004,8 +1061,8 @@ def constrained_minimum(problem: _Problem, start: dict, method: str, rho: float)
             return problem.values(u)[1] - MARGIN_TARGET
 
         budget = EVALUATIONS_PER_VARIABLE * d
-        options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": 1e-8} if method == "COBYQA"
-                   else {"maxiter": budget, "rhobeg": rho, "tol": 1e-8})
+        options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": REFINE_TOLERANCE} if method == "COBYQA"
+                   else {"maxiter": budget, "rhobeg": rho, "tol": REFINE_TOLERANCE})
         with np.errstate(invalid="ignore", divide="ignore"):
             result = minimize(problem.objective, u0, method=method, bounds=Bounds(np.zeros(d), np.ones(d)),
                               constraints=[NonlinearConstraint(margins, 0.0, np.inf)] if problem.space.spec_names
@@ -1021,8 +1078,8 @@ def constrained_minimum(problem: _Problem, start: dict, method: str, rho: float)
         return np.concatenate([t - G, t + G, m - MARGIN_TARGET])
 
     budget = EVALUATIONS_PER_VARIABLE * (d + 2)
-    options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": 1e-8} if method == "COBYQA"
-               else {"maxiter": budget, "rhobeg": rho, "tol": 1e-8})
+    options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": REFINE_TOLERANCE} if method == "COBYQA"
+               else {"maxiter": budget, "rhobeg": rho, "tol": REFINE_TOLERANCE})
     with np.errstate(invalid="ignore", divide="ignore"):
         result = minimize(lambda z: z[d] + z[d + 1], np.concatenate([u0, t0]), method=method,
                           bounds=Bounds(np.zeros(d + 2), np.concatenate([np.ones(d), np.full(2, np.inf)])),
@@ -1085,14 +1142,18 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
     say(f"step (e): {len(starts)} refinement{'s' if len(starts) != 1 else ''} with {settings.minimizer}"
         + (", in lockstep," if lockstep else "") + f" from {what} = "
         + ", ".join(f"{pool.objective[index]:.4g}" for index in starts) + " deg")
-    rounds = _Rounds(space, len(starts)) if lockstep else None
-    problems = [_Problem(space, settings, h_held, rounds, k) for k in range(len(starts))]
+    stops = _Stops()
+    rounds = _Rounds(space, len(starts), stops) if lockstep else None
+    problems = [_Problem(space, settings, h_held, rounds, k, stops) for k in range(len(starts))]
     found: list = [None] * len(starts)
+    stopped: list = [None] * len(starts)
     failures: list = []
 
     def run(k: int) -> None:
         try:
             found[k] = constrained_minimum(problems[k], pool.point(starts[k]), settings.minimizer, rho)
+        except _Stopped as stop:
+            stopped[k] = str(stop)
         except BaseException as error:
             failures.append(error)
         finally:
@@ -1115,8 +1176,12 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
         begin = pool.point(index)
         visited = problem.into(pool, f"refinement {k}")
         evaluations += visited.size
-        result = found[k - 1]
-        found_index = evaluate_into(pool, space, {name: [result[name]] for name in ORDER}, f"refinement {k}")[0]
+        if found[k - 1] is not None:
+            result = found[k - 1]
+            found_index = evaluate_into(pool, space, {name: [result[name]] for name in ORDER}, f"refinement {k}")[0]
+        else:  # stopped early: its best point so far
+            found_index = pool.best(visited) if visited.size else index
+            result = pool.point(found_index)
         best_visited = pool.ranked(visited)
         records.append({"start": begin, "start_theta_deg": finite_or_none(pool.theta_deg[index]),
                         "start_objective_deg": finite_or_none(pool.objective[index]),
@@ -1128,7 +1193,7 @@ def refine(space: DesignSpace, settings: Settings, h_held: float, pool: Pool, st
                         and pool.feasible()[visited].any() else None,
                         "best_visited_objective_deg": finite_or_none(pool.objective[best_visited[0]]) if best_visited.size
                         else None,
-                        "evaluations": int(visited.size)})
+                        "evaluations": int(visited.size), "stopped": stopped[k - 1]})
     return Refinement(starts=records, evaluations=evaluations, seconds=time.perf_counter() - clock)
 
 
