@@ -511,12 +511,15 @@ def _zoom_search(objective: _Objective, start, half, tolerance=ZOOM_TOL):
     for _ in range(400):
         if half <= tolerance:
             break
+        centre = x
         points = np.clip(x + half * offsets, 0.0, 1.0)
         values = objective.theta(points)
         k = int(np.argmin(values))
         if values[k] < fx:
             x, fx = points[k], float(values[k])
-        if np.max(np.abs(offsets[k])) * cells <= ZOOM_KEEP_CELLS:
+        # the best point's own displacement, not its offset: at the box's edge the clipped offsets
+        # all land on the edge, and the window would move along it without ever shrinking
+        if np.max(np.abs(points[k] - centre)) / half * cells <= ZOOM_KEEP_CELLS + 1e-9:
             half *= ZOOM_KEEP_CELLS / cells
     return x, fx
 
