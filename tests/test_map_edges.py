@@ -103,3 +103,27 @@ def test_a_legend_lists_only_the_markers_drawn(tmp_path):
                                   threshold_deg=10, mask=theta == 0)
     # theta = 1 everywhere: no threshold contour either, so the optimum is all the legend lists
     assert legend_texts(heat) == legend_texts(parts) == ["refined optimum"]
+
+
+class _Slope:
+    """A stand-in objective: theta = sum of u (its minimum at the corner u = 0), calls counted."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def theta(self, u):
+        self.calls += 1
+        return np.sum(np.atleast_2d(u), axis=-1)
+
+
+def test_the_zoom_search_shrinks_onto_a_corner_instead_of_sliding_along_the_edge():
+    """At the box's edge the window's points are clipped onto it; the window shrinks by its best point's
+    own displacement (once 400 steps along the edge, now one per factor 2.5 of the width)."""
+    from sspm_cli.studies.maps import ZOOM_KEEP_CELLS, ZOOM_POINTS, ZOOM_TOL, _zoom_search
+
+    objective = _Slope()
+    x, fx = _zoom_search(objective, np.array([0.3, 0.05]), 0.1)
+    assert np.all(x == 0.0) and fx == 0.0
+    shrink = ZOOM_KEEP_CELLS / ((ZOOM_POINTS - 1) / 2)
+    steps = np.log(ZOOM_TOL / 0.1) / np.log(shrink)
+    assert objective.calls <= steps + 5, objective.calls
