@@ -33,7 +33,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.special import roots_jacobi, roots_legendre
 
 from .design import Design
 from .geometry import joint_points
@@ -280,6 +279,8 @@ def sphere_rule(polar: int, p: int | None = None):
     ``m = ceil(polar / p)`` azimuths weighted ``2p`` times: exactly the full midpoint rule with
     ``2 p m`` azimuths.  Without ``p``: ``2 polar`` azimuths round the full circle (K = 2 polar^2).
     """
+    from scipy.special import roots_legendre  # here: SciPy's special functions take ~0.15 s to import
+
     z, wz = roots_legendre(polar)
     if p is None:
         azimuths, sector, copies = 2 * polar, 2.0 * np.pi, 1
@@ -303,6 +304,8 @@ def _read_only(array):
 def radial_rule(nodes: int):
     """Nodes ``t`` (n,) in ``(0, 1)`` and weights with ``sum w f(t) ~ integral_0^1 f(t) t^2 dt``
     (Gauss-Jacobi with weight ``t^2``, exact for polynomials of degree < 2n)."""
+    from scipy.special import roots_jacobi  # here: as in sphere_rule
+
     x, w = roots_jacobi(nodes, 0.0, 2.0)  # weight (1 + x)^2 on [-1, 1]
     return _read_only(0.5 * (x + 1.0)), _read_only(w / 8.0)
 
