@@ -161,3 +161,36 @@ def test_each_command_has_its_own_default_folder(bounded_sspm, tmp_path):
     assert sorted(p.name for p in case.iterdir()) == ["map-alpha-beta", "optimize"]
     assert "map-alpha-beta.png" in {p.name for p in (case / "optimize").iterdir()}
     assert "map.png" in {p.name for p in (case / "map-alpha-beta").iterdir()}
+
+
+def test_a_ctrl_c_inside_a_weakref_callback_is_raised_again_not_printed(capsys):
+    """A Ctrl-C that lands in a finaliser (matplotlib's transforms have weakref callbacks) was printed as
+    "Exception ignored ... Traceback" and the run went on; sspm's hook raises it again in the main
+    thread."""
+    import gc
+    import sys
+    import weakref
+
+    from sspm_cli.cli import _deliver_again
+
+    class Thing:
+        pass
+
+    def callback(_):
+        raise KeyboardInterrupt
+
+    previous_hook, previous_handler = sys.unraisablehook, signal.signal(signal.SIGINT, signal.default_int_handler)
+    sys.unraisablehook = _deliver_again
+    thing = Thing()
+    reference = weakref.ref(thing, callback)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            del thing
+            gc.collect()
+            for _ in range(100_000):  # the interrupt raised again lands here, in plain code
+                pass
+    finally:
+        sys.unraisablehook = previous_hook
+        signal.signal(signal.SIGINT, previous_handler)
+    assert reference() is None
+    assert "Traceback" not in capsys.readouterr().err

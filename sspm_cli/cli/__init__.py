@@ -6,6 +6,7 @@ itself, so that a Ctrl-C while the libraries load ends quietly too.
 
 from __future__ import annotations
 
+import functools
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -18,14 +19,49 @@ __all__ = ["app", "main"]
 EXIT_INTERRUPTED = 130
 
 
+def _deliver_again(unraisable, previous=sys.__unraisablehook__) -> None:
+    """``sys.unraisablehook`` while sspm runs (``previous``: the hook it stands in for): a Ctrl-C that lands in a finaliser or weakref callback
+    (matplotlib has many) cannot propagate there, and Python would print "Exception ignored ...
+    Traceback" and carry on as if no key was pressed; it is raised again, once that callback returns,
+    in the main thread (then handled as every Ctrl-C: one line, exit 130)."""
+    if issubclass(unraisable.exc_type, KeyboardInterrupt):
+        import threading
+
+        # from another thread, once the main thread has left this hook: raised in the hook it would be
+        # "ignored" once more; should it land in a callback again, this hook sends it again
+        threading.Thread(target=_interrupt_after_hook, args=(threading.main_thread().ident,), daemon=True).start()
+        return
+    previous(unraisable)
+
+
+def _interrupt_after_hook(main_ident) -> None:
+    """Send SIGINT to the main thread once no frame of :func:`_deliver_again` is on its stack."""
+    import _thread
+    import time
+
+    while True:
+        frame = sys._current_frames().get(main_ident)
+        while frame is not None and frame.f_code is not _deliver_again.__code__:
+            frame = frame.f_back
+        if frame is None:
+            _thread.interrupt_main()
+            return
+        time.sleep(0.001)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``sspm`` on ``argv`` (default: the process's arguments); returns the exit code."""
+    previous = sys.unraisablehook
+    sys.unraisablehook = functools.partial(_deliver_again, previous=previous)
     try:
-        from .commands import main as run
-    except KeyboardInterrupt:
-        sys.stderr.write("interrupted: sspm did not start; nothing was written\n")
-        return EXIT_INTERRUPTED
-    return run(argv)
+        try:
+            from .commands import main as run
+        except KeyboardInterrupt:
+            sys.stderr.write("interrupted: sspm did not start; nothing was written\n")
+            return EXIT_INTERRUPTED
+        return run(argv)
+    finally:
+        sys.unraisablehook = previous
 
 
 def __getattr__(name: str) -> Any:
