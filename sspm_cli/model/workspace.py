@@ -131,25 +131,32 @@ def first_exit(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 1
     return first_exits(on_paths, upper, scan, rounds, split)
 
 
+#: Scan points x paths that one call of a scan's ``feasible`` should cover at least (a few paths take
+#: longer blocks: a call's numpy overhead then weighs less than the points it computes past an exit).
+SCAN_CELLS = 512
+
+
 def first_exits(feasible, upper, scan: int = 256, rounds: int = 4, split: int = 16, block: int = 8):
     """:func:`first_exit` evaluating only the paths that need it: ``feasible(t, paths)`` maps parameters
     ``t`` (K, M) of the paths ``paths`` (M,) (flat indices into ``upper``) to booleans (K, M).
 
-    The scan goes ``block`` points at a time and drops each path at its first infeasible point (the
-    same first exit as scanning every point); only paths that exit are refined.
+    The scan goes ``block`` points at a time (more when few paths are left, :data:`SCAN_CELLS`) and
+    drops each path at its first infeasible point (the same first exit as scanning every point); only
+    paths that exit are refined.
     """
     upper = np.asarray(upper, dtype=float)
     flat = upper.ravel()
     steps = np.arange(1, scan + 1) / scan
     first_out = np.full(flat.size, scan)
     pending = np.arange(flat.size)
-    for start in range(0, scan, block):
-        if not pending.size:
-            break
-        inside = feasible(flat[pending] * steps[start:start + block, None], pending)
+    start = 0
+    while start < scan and pending.size:
+        count = max(block, -(-SCAN_CELLS // pending.size))
+        inside = feasible(flat[pending] * steps[start:start + count, None], pending)
         out = ~np.all(inside, axis=0)
         first_out[pending[out]] = start + np.argmin(inside[:, out], axis=0)
         pending = pending[~out]
+        start += count
     exited = first_out < scan
     width = flat / scan
     low = np.where(exited, first_out * width, flat)
