@@ -918,7 +918,7 @@ class _Stops:
     stopping never loses a design; it saves the minimiser's steps and the evaluations (SciPy's COBYLA
     is pure Python: each step costs about as much as a round's evaluation)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.reason: dict[int, str] = {}
         self.settled: str | None = None
 
