@@ -210,3 +210,15 @@ def direct_theta_deg():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
+
+
+#: The test files that take longest (CPU seconds measured on the development machine), run first: the
+#: workers of pytest-xdist (`--dist loadfile`) take files in collection order, and a long file taken
+#: last leaves the other cores idle while it runs (longest first evens out the end).
+LONGEST_FIRST = ("test_optimize_search.py", "test_optimize.py", "test_bad_input.py", "test_properties.py",
+                 "test_output.py", "test_optimize_objective.py", "test_figures.py", "test_tolerance.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each file keeps its order

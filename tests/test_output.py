@@ -187,7 +187,8 @@ def test_a_ctrl_c_inside_a_weakref_callback_is_raised_again_not_printed(capsys):
         with pytest.raises(KeyboardInterrupt):
             del thing
             gc.collect()
-            for _ in range(100_000):  # the interrupt raised again lands here, in plain code
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline:  # the interrupt sent again lands here, in plain code
                 pass
     finally:
         sys.unraisablehook = previous_hook
