@@ -285,3 +285,21 @@ def test_sps_series_spin(p, seed, w_pair):
             total += res.fun
         expected = x[k] @ B[k] @ x[k]
         assert abs(total - expected) < TOL * max(1.0, abs(expected)), (total, expected)
+
+
+def test_joint_points_kept_on_a_design_are_its_own_and_read_only(rng):
+    """joint_points is computed once per design object: a sub-batch or a changed copy gets its own
+    (from the eq. 18 pattern, checked here against the azimuths directly), and the kept arrays cannot be
+    written through."""
+    from helpers import random_designs
+    from sspm_cli.model.geometry import joint_azimuths, joint_points
+
+    design = random_designs(rng, 5)
+    a, b = joint_points(design)
+    assert joint_points(design)[0] is a and not a.flags.writeable and not b.flags.writeable
+    sub = design.take(np.array([3, 1]))
+    np.testing.assert_array_equal(joint_points(sub)[0], a[[3, 1]])
+    moved = design.with_values(alpha=design.alpha + 0.01)
+    upper, _ = joint_azimuths(design.p, moved.alpha, moved.beta)
+    np.testing.assert_allclose(joint_points(moved)[0][..., 0], moved.r_a[:, None] * np.cos(upper), rtol=0, atol=1e-15)
+    assert not np.allclose(joint_points(moved)[0], a)

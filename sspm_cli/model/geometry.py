@@ -27,7 +27,14 @@ def joint_azimuths(p: int, alpha, beta):
 
 
 def joint_points(design: Design):
-    """Upper joint points ``a`` and lower joint points ``b``, each (N, 2p, 3), relative to the COG."""
+    """Upper joint points ``a`` and lower joint points ``b``, each (N, 2p, 3), relative to the COG
+    (docs/model.md, "Frame and parameters"; eq. 18 for strut 0).  Computed once per design object and
+    kept on it, read-only: one step (e) evaluation asks for them 16 times (a :class:`Design` is frozen
+    and its arrays are never changed in place; :meth:`Design.take` and :meth:`Design.with_values` make
+    new objects)."""
+    cached = design.__dict__.get("_joint_points")
+    if cached is not None:
+        return cached
     upper, lower = joint_azimuths(design.p, design.alpha, design.beta)
     r_a = design.r_a[:, None]
     r_b = design.r_b[:, None]
@@ -35,6 +42,9 @@ def joint_points(design: Design):
     z_low = np.broadcast_to((-design.h - design.H)[:, None], lower.shape)
     a = np.stack([r_a * np.cos(upper), r_a * np.sin(upper), z_up], axis=-1)
     b = np.stack([r_b * np.cos(lower), r_b * np.sin(lower), z_low], axis=-1)
+    a.setflags(write=False)
+    b.setflags(write=False)
+    object.__setattr__(design, "_joint_points", (a, b))
     return a, b
 
 
