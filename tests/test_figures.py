@@ -155,3 +155,15 @@ def test_tolerance_figure_prints_shares_as_the_table_does(figures, tmp_path):
 def test_d_table_names_the_normalisation(sspm):
     assert "D (eq. 16, mass-normalised modes)" in sspm("evaluate", "case_b", "--normalization", "mass").stdout
     assert "D (eq. 16, stiffness-normalised modes)" in sspm("evaluate", "case_b").stdout
+
+
+def test_tables_read_round_off_as_zero_as_the_figures_do():
+    """A theta below 1e-9 deg is an exact zero's round-off: the tables say "≈ 0" as the figures do, and keep
+    the computed value beside it; other values are printed as before."""
+    from sspm_cli.render.numbers import ROUND_OFF_DEG, degrees
+    from sspm_cli.render.tables import _map_theta, _optimize_theta
+
+    for format_theta in (_map_theta, _optimize_theta):
+        assert format_theta(2.2e-15) == "≈ 0 deg (2.2e-15, round-off)" and degrees(2.2e-15) == "≈ 0°"
+        assert "round-off" not in format_theta(0.0) and "round-off" not in format_theta(2 * ROUND_OFF_DEG)
+    assert _optimize_theta(26.188795) == "26.1888 deg" and _map_theta(0.005146) == "0.005146 deg"

@@ -6,7 +6,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..labels import AXES, MODE_LABELS, PART_NAMES, UNITS
-from .numbers import share as _share
+from .numbers import ROUND_OFF_DEG, share as _share
 from .text import literal
 
 
@@ -279,10 +279,18 @@ def _map_point(report: dict, point: dict | None) -> str:
     return ", ".join(f"{name} = {point[name]:.8g}" for name in report["params"])
 
 
+def _round_off(value: float) -> str | None:
+    """An exact zero's round-off (below :data:`~sspm_cli.render.numbers.ROUND_OFF_DEG`) as the figures
+    read it, with the computed value beside it; None for any other value."""
+    if value != 0 and abs(value) < ROUND_OFF_DEG:
+        return f"≈ 0 deg ({value:.1e}, round-off)"
+    return None
+
+
 def _map_theta(value) -> str:
     if value is None:
         return "masked"
-    return f"{value:.6g} deg" if value >= 1e-4 or value == 0 else f"{value:.3e} deg"
+    return _round_off(value) or (f"{value:.6g} deg" if value >= 1e-4 or value == 0 else f"{value:.3e} deg")
 
 
 def _edge_warning(best: dict) -> str:
@@ -374,7 +382,7 @@ def _optimize_point(params: dict, names=("n", "h", "alpha", "beta")) -> str:
 def _optimize_theta(value) -> str:
     if value is None:
         return "-"
-    return f"{value:.4f} deg" if value >= 1e-3 else f"{value:.3e} deg"
+    return _round_off(value) or (f"{value:.4f} deg" if value >= 1e-3 else f"{value:.3e} deg")
 
 
 def _optimize_step_table(title: str, rows) -> Table:
