@@ -20,10 +20,11 @@ EXIT_INTERRUPTED = 130
 
 
 def _deliver_again(unraisable, previous=sys.__unraisablehook__) -> None:
-    """``sys.unraisablehook`` while sspm runs (``previous``: the hook it stands in for): a Ctrl-C that lands in a finaliser or weakref callback
-    (matplotlib has many) cannot propagate there, and Python would print "Exception ignored ...
-    Traceback" and carry on as if no key was pressed; it is raised again, once that callback returns,
-    in the main thread (then handled as every Ctrl-C: one line, exit 130)."""
+    """``sys.unraisablehook`` while sspm runs (``previous``: the hook it stands in for).  A Ctrl-C that
+    lands in a finaliser or weakref callback (matplotlib has many) cannot propagate there, and Python
+    would print "Exception ignored ... Traceback" and carry on as if no key was pressed; it is raised
+    again, once that callback returns, in the main thread (then handled as every Ctrl-C: one line,
+    exit 130)."""
     if issubclass(unraisable.exc_type, KeyboardInterrupt):
         import threading
 
