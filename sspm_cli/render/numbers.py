@@ -29,6 +29,11 @@ def percent(fraction) -> str:
     return f"{share(fraction)} %"
 
 
+def is_round_off(value: float) -> bool:
+    """True where a nonzero theta (deg) is round-off of an exact zero (below :data:`ROUND_OFF_DEG`)."""
+    return value != 0 and abs(value) < ROUND_OFF_DEG
+
+
 def degrees(value: float) -> str:
     """A coupling angle for a figure: 4 significant digits and a degree sign, ``≈ 0°`` for
     round-off of an exact zero (2.2e-15 would suggest digits that are not there)."""
@@ -36,7 +41,7 @@ def degrees(value: float) -> str:
         return "masked"
     if value == 0:
         return "0°"
-    if abs(value) < ROUND_OFF_DEG:
+    if is_round_off(value):
         return "≈ 0°"
     return f"{value:.4g}°" if abs(value) >= 1e-3 else f"{value:.2e}°"
 

@@ -6,7 +6,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..labels import AXES, MODE_LABELS, PART_NAMES, UNITS
-from .numbers import ROUND_OFF_DEG, share as _share
+from .numbers import is_round_off, share as _share
 from .text import literal
 
 
@@ -280,9 +280,9 @@ def _map_point(report: dict, point: dict | None) -> str:
 
 
 def _round_off(value: float) -> str | None:
-    """An exact zero's round-off (below :data:`~sspm_cli.render.numbers.ROUND_OFF_DEG`) as the figures
-    read it, with the computed value beside it; None for any other value."""
-    if value != 0 and abs(value) < ROUND_OFF_DEG:
+    """An exact zero's round-off (:func:`~sspm_cli.render.numbers.is_round_off`) as the figures read it,
+    with the computed value beside it; None for any other value."""
+    if is_round_off(value):
         return f"≈ 0 deg ({value:.1e}, round-off)"
     return None
 
