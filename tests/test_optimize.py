@@ -18,7 +18,9 @@ from sspm_cli.studies.optimize import (MERGE_DISTANCE, NAN_MARGIN, SETTLED_DEG, 
 from sspm_cli.reports.optimize import optimised_config_text
 from sspm_cli.config.resolve import config_specs
 
-FAST = ["--set", "optimize.resolution=61"]
+#: The maps' resolution written out (the default, 201: a coarser map is no faster, its refinements start
+#: further from the optimum), so that the test sees an --set value travel into the optimised config.
+MAP_RESOLUTION = ["--set", "optimize.resolution=201"]
 NO_SPECS = ["--set", "specs={}"]
 #: A smaller step (e) search (an 11-point grid, two refinements) for tests of how the search treats
 #: specs, not of how good its answer is (tests/test_optimize_search.py).
@@ -36,7 +38,7 @@ def optimize(sspm, tmp_path, *args, expect=0):
 def case_b_run(sspm_module, tmp_path_factory):
     """One ``sspm optimize case_b`` (every bundled spec, a small step (e) search) shared by the tests
     that read its report and files: (report, output folder, completed call)."""
-    return optimize(sspm_module, tmp_path_factory.mktemp("case_b"), "case_b", *FAST, *SMALL_SEARCH)
+    return optimize(sspm_module, tmp_path_factory.mktemp("case_b"), "case_b", *SMALL_SEARCH)
 
 
 def steps_by_name(report):
@@ -53,7 +55,7 @@ def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(sspm
     """Without specs the procedure stops at step (d); the h-held optimum of step (c) is below the
     paper's 1.40 deg (n = 0.95), it is a minimum of theta along n (a dense grid does no better, its
     neighbours are higher), and ``sspm evaluate`` of the written YAML gives the reported theta exactly."""
-    report, out, _ = optimize(sspm, tmp_path, "case_a", *FAST, *NO_SPECS)
+    report, out, _ = optimize(sspm, tmp_path, "case_a", *MAP_RESOLUTION, *NO_SPECS)
     step = steps_by_name(report)["c:h-held"]
     config = load_config("case_a", ["geometry.alpha=0", "geometry.beta=0"])
     n = step["params"]["n"]
@@ -77,13 +79,13 @@ def test_case_a_h_held_beats_the_paper_and_the_written_config_reproduces_it(sspm
     original = parse_yaml(bundled_configs()["case_a"].read_text(), "bundled")
     assert {k: v for k, v in data.items() if k not in ("name", "geometry", "specs", "optimize")} == \
            {k: v for k, v in original.items() if k not in ("name", "geometry", "specs")}
-    assert data["specs"] == {} and data["optimize"] == {"resolution": 61}  # the --set values travel with it
+    assert data["specs"] == {} and data["optimize"] == {"resolution": 201}  # the --set values travel with it
     assert data["geometry"]["r_b"] == 1.2 and data["geometry"]["L"] == 1.83 and "n" not in data["geometry"]
     assert report["specs_ok"] and report["search"]["grid"]["best"] is not None
 
 
 def test_h_free_variant_is_reported_and_not_worse(sspm, direct_theta_deg, tmp_path):
-    report, _, _ = optimize(sspm, tmp_path, "case_a", *FAST, *NO_SPECS, "--set", "optimize.h=free")
+    report, _, _ = optimize(sspm, tmp_path, "case_a", *NO_SPECS, "--set", "optimize.h=free")
     steps = steps_by_name(report)
     free, held = steps["c:h-free"], steps["c:h-held"]
     assert free["carried"] and not held["carried"]
@@ -131,7 +133,7 @@ def test_alpha_beta_step_reports_a_line_and_splits_it_by_the_tie_break(case_b_ru
 def test_a_failing_spec_is_met_by_the_answer(sspm, tmp_path, minimizer):
     """Case A's step (d) design has condition number 2.02: asking for at most 2.0 makes step (e)
     fail there, and the answer meets it (checked by loading the written config)."""
-    report, out, _ = optimize(sspm, tmp_path, "case_a", *FAST, "--set", "specs={condition_number: 2.0}",
+    report, out, _ = optimize(sspm, tmp_path, "case_a", "--set", "specs={condition_number: 2.0}",
                               "--set", f"optimize.minimizer={minimizer}", *SMALL_SEARCH)
     assert report["settings"]["minimizer"] == minimizer
     steps = steps_by_name(report)
@@ -145,7 +147,7 @@ def test_a_failing_spec_is_met_by_the_answer(sspm, tmp_path, minimizer):
 
 
 def test_a_spec_that_cannot_be_met_says_so_and_exits_3(sspm, tmp_path):
-    report, out, result = optimize(sspm, tmp_path, "case_a", *FAST, "--set", "specs={workspace_volume: 1000}",
+    report, out, result = optimize(sspm, tmp_path, "case_a", "--set", "specs={workspace_volume: 1000}",
                                    "--set", "optimize.full_evaluations=100", *SMALL_SEARCH, expect=3)
     assert not report["specs_ok"]
     assert [f["spec"] for f in report["failing"]] == ["workspace_volume"]
@@ -165,7 +167,7 @@ def test_a_spec_that_cannot_be_met_says_so_and_exits_3(sspm, tmp_path):
 
 @pytest.mark.parametrize("name", ["case_b", "simona"])
 def test_bundled_cases_run_end_to_end(sspm, tmp_path, name, case_b_run):
-    report, out, result = case_b_run if name == "case_b" else optimize(sspm, tmp_path, name, *FAST, *SMALL_SEARCH)
+    report, out, result = case_b_run if name == "case_b" else optimize(sspm, tmp_path, name, *SMALL_SEARCH)
     assert {"start", "final", "steps", "search", "at_bounds", "specs_ok", "files"} <= set(report)
     assert [s["step"] for s in report["steps"]] == ["a", "b", "c:h-free", "c:h-held", "d", "e", "e:final"]
     assert report["specs_ok"] and report["final"]["specs_summary"]["passed"]

@@ -73,15 +73,14 @@ OTHER = {"case_b_sps": ("case_b", ["limb=SPS", "damping.weights=[1, 1, 2, 2, nul
 
 @pytest.fixture(scope="module")
 def runs():
-    """One optimize run per case and h variant (step (c)/(d) maps at 61 points: they do not limit
-    step (e))."""
+    """One optimize run per case and h variant, with the default settings (a user's run)."""
     out = {}
     cases = {name: (name, []) for name in ("case_a", "case_b", "simona")} | OTHER
     for key, (name, overrides) in cases.items():
         for variant in ("held", "free"):
             if key in OTHER and variant == "held":
                 continue
-            config = load_config(name, overrides + [f"optimize.h={variant}", "optimize.resolution=61"])
+            config = load_config(name, overrides + [f"optimize.h={variant}"])
             out[key, variant] = (config, run_optimize(config))
     return out
 
