@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -105,25 +106,111 @@ def _consistent(folder):
     return rows
 
 
+def _staged(folder, pid: int) -> list:
+    """What process ``pid``'s run in ``folder`` has written so far: the entries of its staging folder,
+    or the folder itself while empty (a killed run's staging folder stays until the next run)."""
+    found = []
+    for staging in folder.glob(f".sspm-run-{pid}-*"):
+        try:
+            found += list(staging.iterdir()) or [staging]
+        except FileNotFoundError:  # committed or discarded meanwhile
+            pass
+    return found
+
+
+def _kill_when(process, moment, kill, timeout=60.0):
+    """Send ``kill`` to ``process`` as soon as ``moment()`` is true (polled every half millisecond);
+    False when the process ended first."""
+    deadline = time.monotonic() + timeout
+    while process.poll() is None and time.monotonic() < deadline:
+        if moment():
+            process.send_signal(kill)
+            return True
+        time.sleep(0.0005)
+    return False
+
+
 @pytest.mark.parametrize("kill", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_an_interrupted_run_leaves_one_complete_run(bounded_sspm, tmp_path, kill):
-    """tolerance.json said 200000 samples while samples.npz held 1,000,000 after a SIGINT or SIGKILL."""
+    """tolerance.json said 200000 samples while samples.npz held 1,000,000 after a SIGINT or SIGKILL.
+    The run is interrupted at three moments found by watching its folder: as its staging folder
+    appears, while its files are written there, and as they are moved into place (its samples file
+    has just appeared beside the earlier run's)."""
     out = tmp_path / "out"
     assert bounded_sspm("tolerance", "--samples", "200", "--out", out, "-q").returncode == 0
     counts = set()
-    for delay in (1.5, 4.0):
+    moments = {"staging": lambda pid: bool(_staged(out, pid)),
+               "writing": lambda pid: any(p.is_file() for p in _staged(out, pid)),
+               "moving into place": lambda pid: (out / "samples.npz").exists()}
+    for name, moment in moments.items():
         process = _interruptible("import sys; from sspm_cli.cli import main; "
                                  f"sys.exit(main(['tolerance', '--samples', '300000', '--out', '{out}', '-q']))",
                                  stdout=subprocess.DEVNULL)
-        time.sleep(delay)
-        process.send_signal(kill)
+        _kill_when(process, lambda: moment(process.pid), kill)
         _, err = process.communicate(timeout=120)
-        assert "Traceback" not in err
+        assert "Traceback" not in err, (name, err)
+        if not (out / "tolerance.json").exists():
+            # SIGKILL (which cannot be held) within the commit's renames: its plan is left for the
+            # next run, which finishes it (test_a_run_killed_within_its_renames_is_finished_by_the_next)
+            assert kill == signal.SIGKILL and list(out.glob(f".sspm-run-{process.pid}-*/.commit.json")), name
+            continue
         counts.add(_consistent(out))
     assert counts <= {200, 300000}
     # the next run removes what a killed one left
     assert bounded_sspm("tolerance", "--samples", "200", "--out", out, "-q").returncode == 0
     assert not list(out.glob(".sspm-run-*"))
+    assert _consistent(out) == 200
+
+
+def test_a_run_killed_within_its_renames_is_finished_by_the_next(tmp_path, monkeypatch):
+    """A process killed (SIGKILL) after its commit removed the earlier summary and moved one file,
+    before the rest: the next run into the folder finds the killed run's plan and finishes its
+    commit, so the folder holds that run complete before the new one starts."""
+    import os
+    from sspm_cli.render import output
+
+    folder = tmp_path / "out"
+    with output.RunFolder(folder, "summary.json") as first:
+        write_text(first.file("a.txt"), "old a")
+        write_text(first.file("old-only.txt"), "old")
+        write_json(first.file("summary.json"), {"files": [str(first.final(n)) for n in ("a.txt", "old-only.txt")]})
+
+    class Killed(BaseException):
+        """Stands for SIGKILL: nothing after it runs, not even the clean-up."""
+
+    renames = []
+
+    def replace_then_die(source, target):
+        if Path(target).parent == folder:  # a rename into place (the plan's own is inside the staging folder)
+            if renames:
+                raise Killed
+            renames.append(target)
+        os.rename(source, target)
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    killed = output.RunFolder(folder, "summary.json")
+    monkeypatch.setattr(output.os, "replace", replace_then_die)
+    monkeypatch.setattr(output.RunFolder, "discard", lambda self: None)
+    with pytest.raises(Killed):
+        with killed:
+            for name in ("a.txt", "b.txt"):
+                write_text(killed.file(name), f"new {name[0]}")
+            write_json(killed.file("summary.json"), {"files": [str(killed.final(n)) for n in ("a.txt", "b.txt")]})
+    monkeypatch.undo()
+    # the kill left: no summary, the earlier run's other file gone, one new file in place
+    staged = killed.staging
+    assert staged is not None and len(renames) == 1
+    assert not (folder / "summary.json").exists() and not (folder / "old-only.txt").exists()
+    os.rename(staged, folder / f"{output.STAGING_PREFIX}{dead.stdout.strip()}-killed")  # a process that is gone
+
+    with output.RunFolder(folder, "summary.json") as following:  # the next run finishes it as it starts
+        names = sorted(p.name for p in folder.iterdir() if not p.name.startswith(output.STAGING_PREFIX))
+        assert names == ["a.txt", "b.txt", "summary.json"]
+        assert [(folder / n).read_text() for n in ("a.txt", "b.txt")] == ["new a", "new b"]
+        assert [p for p in folder.glob(f"{output.STAGING_PREFIX}*") if p != following.staging] == []
+        write_text(following.file("c.txt"), "c")
+        write_json(following.file("summary.json"), {"files": [str(following.final("c.txt"))]})
+    assert sorted(p.name for p in folder.iterdir()) == ["c.txt", "summary.json"]
 
 
 def test_a_command_removes_its_own_stale_files_and_nothing_else(bounded_sspm, tmp_path):

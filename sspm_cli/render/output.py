@@ -124,7 +124,9 @@ class RunFolder:
     :meth:`final` (where it ends up); :meth:`commit` then removes the previous ``summary`` (the JSON
     that lists a run's files), removes the files that summary listed (and the ``owned`` names) which
     this run does not write, moves the new files into place and the new summary last, so that a
-    summary present always describes the files beside it.  Made before the computing (the folder is
+    summary present always describes the files beside it (a process killed within those renames leaves
+    their plan, and the next run into the folder finishes them: :func:`_remove_abandoned_runs`).  Made
+    before the computing (the folder is
     created then, so that a bad ``--out`` is reported at once); the files are written in a ``with``
     block, committed when it ends normally and discarded (nothing changed) when it raises.
 
@@ -194,6 +196,7 @@ class RunFolder:
 
     def commit(self) -> None:
         """Put the run's files in place (see the class docstring)."""
+        assert self.staging is not None
         finals = {name: self.folder / name for name in os.listdir(self.staging)}
         summary = self._names.get(self.summary) if self.summary is not None else None
         blocked = [str(final) for final in finals.values() if final.is_dir() and not final.is_symlink()]
@@ -201,16 +204,10 @@ class RunFolder:
             self.discard()
             raise WriteError(f"{blocked[0]}: is a folder, where sspm writes a file of this run; move it away or "
                              f"choose another --out (nothing was changed)")
+        stale = [path.name for path in self._previous() if path.name not in finals or path.name == summary]
         with _no_interrupt():
             try:
-                for path in self._previous():
-                    if path.name not in finals or path.name == summary:
-                        path.unlink(missing_ok=True)
-                for name, final in finals.items():
-                    if name != summary:
-                        os.replace(self.staging / name, final)
-                if summary in finals:
-                    os.replace(self.staging / summary, finals[summary])
+                _put_in_place(self.staging, self.folder, stale, summary)
             except OSError as exc:
                 raise WriteError(f"{self.folder}: could not put the results in place: {exc.strerror or exc}"
                                  + (f" ({exc.filename})" if exc.filename else "")) from None
@@ -232,9 +229,33 @@ class RunFolder:
                              f"nothing was changed") from None
 
 
+#: The plan of a commit, written into the staging folder before its first change to the destination:
+#: a run killed part-way through its renames (SIGKILL cannot be held) is finished from it by the next run.
+COMMIT_PLAN = ".commit.json"
+
+
+def _put_in_place(staging: Path, folder: Path, stale: list[str], summary: str | None) -> None:
+    """Remove the ``stale`` files of ``folder``, then move every file of ``staging`` into it, the
+    ``summary`` last, so that a summary present describes the files beside it.  The plan is written
+    first (:data:`COMMIT_PLAN`); every step can be done again, so a commit that was cut short is
+    finished by calling this once more, and one that was complete (its summary moved) is left alone."""
+    plan = staging / COMMIT_PLAN
+    names = [name for name in os.listdir(staging) if name != COMMIT_PLAN and name != summary]
+    if summary is not None and not (staging / summary).exists() or summary is None and not names:
+        return  # the summary moves last: this commit was complete
+    if not plan.exists():
+        write_text(plan, json.dumps({"stale": stale, "summary": summary}))
+    for name in stale:
+        (folder / name).unlink(missing_ok=True)
+    for name in names + ([summary] if summary is not None else []):
+        os.replace(staging / name, folder / name)
+
+
 def _remove_abandoned_runs(folder: Path) -> None:
-    """Remove the temporary folders of runs whose process is gone (killed before its commit, e.g. by
-    SIGKILL): ``.sspm-run-<pid>-*`` of a process id that no longer exists."""
+    """Deal with the temporary folders of runs whose process is gone (killed, e.g. by SIGKILL):
+    ``.sspm-run-<pid>-*`` of a process id that no longer exists.  One killed before its commit is
+    removed (the folder is as it was); one killed during its commit's renames is finished first
+    (its plan, :data:`COMMIT_PLAN`, says what was left), so the folder holds one complete run."""
     for entry in folder.glob(f"{STAGING_PREFIX}*"):
         pid = entry.name[len(STAGING_PREFIX):].split("-")[0]
         if not (pid.isdigit() and entry.is_dir()) or int(pid) == os.getpid():
@@ -242,6 +263,17 @@ def _remove_abandoned_runs(folder: Path) -> None:
         try:
             os.kill(int(pid), 0)
         except ProcessLookupError:
+            try:
+                plan = json.loads((entry / COMMIT_PLAN).read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                plan = None
+            if isinstance(plan, dict):
+                stale = [name for name in plan.get("stale") or [] if isinstance(name, str) and Path(name).name == name]
+                summary = plan.get("summary") if isinstance(plan.get("summary"), str) else None
+                try:
+                    _put_in_place(entry, folder, stale, summary)
+                except OSError:
+                    pass  # left as it is; the folder is no worse than the kill left it
             shutil.rmtree(entry, ignore_errors=True)
         except OSError:  # another user's live process
             pass
