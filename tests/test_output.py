@@ -213,6 +213,31 @@ def test_a_run_killed_within_its_renames_is_finished_by_the_next(tmp_path, monke
     assert sorted(p.name for p in folder.iterdir()) == ["c.txt", "summary.json"]
 
 
+def test_a_run_killed_after_its_renames_is_left_as_it_ended(tmp_path, monkeypatch):
+    """Killed after its last rename, before its temporary folder was removed: the plan is still there,
+    and the next run must not act on it again (it would remove the files the plan calls stale, which
+    by then may be the finished run's own)."""
+    import os
+    from sspm_cli.render import output
+
+    folder = tmp_path / "out"
+    with output.RunFolder(folder, "summary.json") as first:
+        write_text(first.file("a.csv"), "old")
+        write_json(first.file("summary.json"), {"files": [str(first.final("a.csv"))]})
+    killed = output.RunFolder(folder, "summary.json")
+    monkeypatch.setattr(output.RunFolder, "discard", lambda self: None)  # the kill came first
+    with killed:
+        write_text(killed.file("a.npz"), "new")
+        write_json(killed.file("summary.json"), {"files": [str(killed.final("a.npz"))]})
+    monkeypatch.undo()
+    assert killed.staging is not None and [p.name for p in killed.staging.iterdir()] == [output.COMMIT_PLAN]
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    os.rename(killed.staging, folder / f"{output.STAGING_PREFIX}{dead.stdout.strip()}-killed")
+    with output.RunFolder(folder, None) as following:  # another command into the same folder
+        write_text(following.file("other.txt"), "x")
+    assert sorted(p.name for p in folder.iterdir()) == ["a.npz", "other.txt", "summary.json"]
+
+
 def test_a_command_removes_its_own_stale_files_and_nothing_else(bounded_sspm, tmp_path):
     out = tmp_path / "out"
     out.mkdir()
@@ -248,6 +273,35 @@ def test_each_command_has_its_own_default_folder(bounded_sspm, tmp_path):
     assert sorted(p.name for p in case.iterdir()) == ["map-alpha-beta", "optimize"]
     assert "map-alpha-beta.png" in {p.name for p in (case / "optimize").iterdir()}
     assert "map.png" in {p.name for p in (case / "map-alpha-beta").iterdir()}
+
+
+def test_a_clean_up_that_fails_after_ctrl_c_is_still_the_interruption(capsys):
+    """A Ctrl-C inside zipfile's member close left the archive unable to close: its ValueError ("Can't
+    close the ZIP file while there is an open writing handle") replaced the interrupt and was printed
+    as a traceback (found by killing a run as its NPZ was written).  Any error raised while an
+    interrupt unwinds is the interruption: one line, exit 130."""
+    import typer
+
+    from sspm_cli.cli import commands
+
+    @commands.user_errors
+    def tolerance():
+        try:
+            raise KeyboardInterrupt
+        finally:
+            raise ValueError("Can't close the ZIP file while there is an open writing handle on it.")
+
+    @commands.user_errors
+    def evaluate():
+        raise ValueError("a real bug")
+
+    with pytest.raises(typer.Exit) as stopped:
+        tolerance()
+    assert stopped.value.exit_code == 130
+    err = capsys.readouterr().err
+    assert "interrupted: sspm tolerance did not finish" in err and "ZIP" not in err
+    with pytest.raises(ValueError, match="a real bug"):  # an error of its own is not hidden
+        evaluate()
 
 
 def test_a_ctrl_c_inside_a_weakref_callback_is_raised_again_not_printed(capsys):

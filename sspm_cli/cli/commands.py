@@ -165,10 +165,29 @@ def user_errors(function):
         except KeyboardInterrupt:
             interrupted(f"sspm {function.__name__.rstrip('_')}")
             raise typer.Exit(EXIT_INTERRUPTED) from None
+        except Exception as exc:
+            if not _raised_by_an_interrupt(exc):
+                raise
+            interrupted(f"sspm {function.__name__.rstrip('_')}")
+            raise typer.Exit(EXIT_INTERRUPTED) from None
 
     signature = inspect.signature(function)
     wrapper.__signature__ = signature.replace(parameters=[*signature.parameters.values(), *GLOBAL_PARAMETERS])
     return wrapper
+
+
+def _raised_by_an_interrupt(error: BaseException) -> bool:
+    """Whether ``error`` was raised while a Ctrl-C was unwinding: clean-up code that fails because the
+    interrupt cut its work short (zipfile, closing an archive whose member write was interrupted,
+    raises "Can't close the ZIP file while there is an open writing handle")."""
+    seen: set[int] = set()
+    cause: BaseException | None = error
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__context__
+    return False
 
 
 def complete_config(incomplete: str) -> list[str]:

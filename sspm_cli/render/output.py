@@ -238,17 +238,23 @@ def _put_in_place(staging: Path, folder: Path, stale: list[str], summary: str | 
     """Remove the ``stale`` files of ``folder``, then move every file of ``staging`` into it, the
     ``summary`` last, so that a summary present describes the files beside it.  The plan is written
     first (:data:`COMMIT_PLAN`); every step can be done again, so a commit that was cut short is
-    finished by calling this once more, and one that was complete (its summary moved) is left alone."""
+    finished by calling this once more (:func:`_remove_abandoned_runs`)."""
     plan = staging / COMMIT_PLAN
-    names = [name for name in os.listdir(staging) if name != COMMIT_PLAN and name != summary]
-    if summary is not None and not (staging / summary).exists() or summary is None and not names:
-        return  # the summary moves last: this commit was complete
     if not plan.exists():
         write_text(plan, json.dumps({"stale": stale, "summary": summary}))
     for name in stale:
         (folder / name).unlink(missing_ok=True)
-    for name in names + ([summary] if summary is not None else []):
+    names = [name for name in os.listdir(staging) if name not in (COMMIT_PLAN, summary)]
+    for name in names + ([summary] if summary is not None and (staging / summary).exists() else []):
         os.replace(staging / name, folder / name)
+
+
+def _cut_short(staging: Path, summary: str | None) -> bool:
+    """Whether the commit planned in ``staging`` did not finish: its summary (moved last) or, without
+    one, any of its files is still there."""
+    if summary is not None:
+        return (staging / summary).exists()
+    return any(name != COMMIT_PLAN for name in os.listdir(staging))
 
 
 def _remove_abandoned_runs(folder: Path) -> None:
@@ -271,7 +277,8 @@ def _remove_abandoned_runs(folder: Path) -> None:
                 stale = [name for name in plan.get("stale") or [] if isinstance(name, str) and Path(name).name == name]
                 summary = plan.get("summary") if isinstance(plan.get("summary"), str) else None
                 try:
-                    _put_in_place(entry, folder, stale, summary)
+                    if _cut_short(entry, summary):
+                        _put_in_place(entry, folder, stale, summary)
                 except OSError:
                     pass  # left as it is; the folder is no worse than the kill left it
             shutil.rmtree(entry, ignore_errors=True)
