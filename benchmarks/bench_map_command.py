@@ -32,8 +32,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The last commit before the map command was sped up (issue 15, item 11).
 REFERENCE = "9ed7117"
 ARGS = ["map", "-q", "case_a", "--params", "n,h", "--resolution", "1001"]
-BOOT = ("import sys; sys.path.insert(0, sys.argv[1]); from sspm_cli.cli import main; "
-        "sys.exit(main(sys.argv[2:]))")
+#: The process as the ``sspm`` entry point runs it (``run`` where the tree has it: it skips Python's shutdown).
+BOOT = ("import sys; sys.path.insert(0, sys.argv[1]); sys.argv = ['sspm', *sys.argv[2:]]; import sspm_cli.cli as cli; "
+        "cli.run() if hasattr(cli, 'run') else sys.exit(cli.main())")
 
 
 def reference_tree(revision: str, into: Path) -> Path:

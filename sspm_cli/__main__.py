@@ -1,7 +1,5 @@
 """``python -m sspm_cli``: the ``sspm`` command."""
 
-import sys
+from .cli import run
 
-from .cli import main
-
-sys.exit(main())
+run()

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from .commands import app
 
-__all__ = ["app", "main"]
+__all__ = ["app", "main", "run"]
 
 #: Exit code of an interrupted run (as shells report SIGINT).
 EXIT_INTERRUPTED = 130
@@ -63,6 +63,32 @@ def main(argv: list[str] | None = None) -> int:
         return run(argv)
     finally:
         sys.unraisablehook = previous
+
+
+def run() -> None:
+    """The ``sspm`` process: :func:`main` on the process's arguments, then the process ends with its
+    exit code without Python's own shutdown, which tears down every module and object one by one
+    (0.1-0.3 s here, a seventh of ``sspm evaluate``): the output is flushed and the ``atexit``
+    handlers run first (Dask, multiprocessing), and where another thread is still running the
+    ordinary exit is taken, so that it finishes as it would."""
+    import atexit
+    import os
+    import threading
+
+    code = main()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed pipe (sspm ... | head): the reader has what it wanted
+        pass
+    if any(thread.is_alive() and not thread.daemon for thread in threading.enumerate()
+           if thread is not threading.main_thread()):
+        sys.exit(code)
+    try:
+        atexit._run_exitfuncs()
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+    os._exit(code)
 
 
 def __getattr__(name: str) -> Any:

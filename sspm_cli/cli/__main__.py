@@ -1,7 +1,5 @@
 """``python -m sspm_cli.cli``: the ``sspm`` command."""
 
-import sys
+from . import run
 
-from . import main
-
-sys.exit(main())
+run()
