@@ -162,10 +162,7 @@ def user_errors(function):
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
             raise typer.Exit(0) from None
-        except KeyboardInterrupt:
-            interrupted(f"sspm {function.__name__.rstrip('_')}")
-            raise typer.Exit(EXIT_INTERRUPTED) from None
-        except Exception as exc:
+        except (KeyboardInterrupt, Exception) as exc:  # Ctrl-C, or a clean-up that failed because of it
             if not _raised_by_an_interrupt(exc):
                 raise
             interrupted(f"sspm {function.__name__.rstrip('_')}")
@@ -177,7 +174,7 @@ def user_errors(function):
 
 
 def _raised_by_an_interrupt(error: BaseException) -> bool:
-    """Whether ``error`` was raised while a Ctrl-C was unwinding: clean-up code that fails because the
+    """Whether ``error`` is a Ctrl-C or was raised while one was unwinding: clean-up code that fails because the
     interrupt cut its work short (zipfile, closing an archive whose member write was interrupted,
     raises "Can't close the ZIP file while there is an open writing handle")."""
     seen: set[int] = set()

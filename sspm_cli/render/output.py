@@ -289,20 +289,12 @@ def _remove_abandoned_runs(folder: Path) -> None:
 @contextmanager
 def _no_interrupt():
     """Hold Ctrl-C (SIGINT) while a run's files are moved into place, so the folder is never left
-    between two runs by it; the interrupt is raised right after.
-
-    Held by a Python handler that notes it, not by blocking the signal: a process-directed signal that
-    the main thread blocks is delivered to another thread (a library's native worker), where Python
-    3.11 notes it without waking the main thread, which then raised it only after the command had
-    returned (exit by SIGINT, no message)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    held: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    between two runs by it; the interrupt is delivered right after."""
+    blockable = hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
+    if blockable:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
-        if held:
-            signal.raise_signal(signal.SIGINT)  # to the previous handler: KeyboardInterrupt, as if it came now
+        if blockable:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
