@@ -295,11 +295,23 @@ def test_a_clean_up_that_fails_after_ctrl_c_is_still_the_interruption(capsys):
     def evaluate():
         raise ValueError("a real bug")
 
+    @commands.user_errors
+    def sweep():  # a command that handles its own Ctrl-C (sspm sweep says how many chunks are stored)
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            print("interrupted: 3 of 9 chunks are stored", file=sys.stderr)
+            raise typer.Exit(130) from None
+
     with pytest.raises(typer.Exit) as stopped:
         tolerance()
     assert stopped.value.exit_code == 130
     err = capsys.readouterr().err
     assert "interrupted: sspm tolerance did not finish" in err and "ZIP" not in err
+    with pytest.raises(typer.Exit) as stopped:
+        sweep()
+    assert stopped.value.exit_code == 130
+    assert capsys.readouterr().err.strip() == "interrupted: 3 of 9 chunks are stored"  # its own line only
     with pytest.raises(ValueError, match="a real bug"):  # an error of its own is not hidden
         evaluate()
 

@@ -176,14 +176,16 @@ def user_errors(function):
 def _raised_by_an_interrupt(error: BaseException) -> bool:
     """Whether ``error`` is a Ctrl-C or was raised while one was unwinding: clean-up code that fails because the
     interrupt cut its work short (zipfile, closing an archive whose member write was interrupted,
-    raises "Can't close the ZIP file while there is an open writing handle")."""
+    raises "Can't close the ZIP file while there is an open writing handle").  The chain followed is
+    the one a traceback shows: an exception raised ``from None`` has dealt with what it replaced (the
+    sweep's own Ctrl-C message and exit)."""
     seen: set[int] = set()
     cause: BaseException | None = error
     while cause is not None and id(cause) not in seen:
         if isinstance(cause, KeyboardInterrupt):
             return True
         seen.add(id(cause))
-        cause = cause.__context__
+        cause = cause.__cause__ or (None if cause.__suppress_context__ else cause.__context__)
     return False
 
 
