@@ -249,12 +249,21 @@ def _put_in_place(staging: Path, folder: Path, stale: list[str], summary: str | 
         os.replace(staging / name, folder / name)
 
 
-def _cut_short(staging: Path, summary: str | None) -> bool:
-    """Whether the commit planned in ``staging`` did not finish: its summary (moved last) or, without
-    one, any of its files is still there."""
-    if summary is not None:
-        return (staging / summary).exists()
-    return any(name != COMMIT_PLAN for name in os.listdir(staging))
+def _finish_commit(staging: Path, folder: Path) -> None:
+    """Finish the commit planned in the staging folder of a killed run, if it was cut short: its summary
+    (moved last) or, without one, any of its files is still there.  No plan: killed before its commit."""
+    try:
+        plan = json.loads((staging / COMMIT_PLAN).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return
+    if not isinstance(plan, dict):
+        return
+    stale = [name for name in plan.get("stale") or [] if isinstance(name, str) and Path(name).name == name]
+    summary = plan.get("summary") if isinstance(plan.get("summary"), str) else None
+    left = (staging / summary).exists() if summary is not None else \
+        any(name != COMMIT_PLAN for name in os.listdir(staging))
+    if left:
+        _put_in_place(staging, folder, stale, summary)
 
 
 def _remove_abandoned_runs(folder: Path) -> None:
@@ -270,17 +279,9 @@ def _remove_abandoned_runs(folder: Path) -> None:
             os.kill(int(pid), 0)
         except ProcessLookupError:
             try:
-                plan = json.loads((entry / COMMIT_PLAN).read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                plan = None
-            if isinstance(plan, dict):
-                stale = [name for name in plan.get("stale") or [] if isinstance(name, str) and Path(name).name == name]
-                summary = plan.get("summary") if isinstance(plan.get("summary"), str) else None
-                try:
-                    if _cut_short(entry, summary):
-                        _put_in_place(entry, folder, stale, summary)
-                except OSError:
-                    pass  # left as it is; the folder is no worse than the kill left it
+                _finish_commit(entry, folder)
+            except OSError:
+                pass  # left as it is; the folder is no worse than the kill left it
             shutil.rmtree(entry, ignore_errors=True)
         except OSError:  # another user's live process
             pass
