@@ -1047,6 +1047,14 @@ class _Problem:
                         origin, np.array([e[6] for e in entries]))
 
 
+def _minimizer_options(method: str, budget: int, rho: float) -> dict:
+    """SciPy options of ``method`` (COBYLA or COBYQA): at most ``budget`` evaluations, an initial step
+    ``rho`` and a final one :data:`REFINE_TOLERANCE`, in each one's own words."""
+    if method == "COBYQA":
+        return {"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": REFINE_TOLERANCE}
+    return {"maxiter": budget, "rhobeg": rho, "tol": REFINE_TOLERANCE}
+
+
 def constrained_minimum(problem: _Problem, start: dict, method: str, rho: float) -> dict:
     """Minimise the objective subject to ``margin >= MARGIN_TARGET`` of every required spec from
     ``start`` (SciPy ``COBYLA`` or ``COBYQA``), with an initial step ``rho`` in normalised coordinates:
@@ -1060,9 +1068,7 @@ def constrained_minimum(problem: _Problem, start: dict, method: str, rho: float)
         def margins(u):
             return problem.values(u)[1] - MARGIN_TARGET
 
-        budget = EVALUATIONS_PER_VARIABLE * d
-        options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": REFINE_TOLERANCE} if method == "COBYQA"
-                   else {"maxiter": budget, "rhobeg": rho, "tol": REFINE_TOLERANCE})
+        options = _minimizer_options(method, EVALUATIONS_PER_VARIABLE * d, rho)
         with np.errstate(invalid="ignore", divide="ignore"):
             result = minimize(problem.objective, u0, method=method, bounds=Bounds(np.zeros(d), np.ones(d)),
                               constraints=[NonlinearConstraint(margins, 0.0, np.inf)] if problem.space.spec_names
@@ -1077,9 +1083,7 @@ def constrained_minimum(problem: _Problem, start: dict, method: str, rho: float)
         G = np.where(np.isfinite(G), G, 1e3)  # an invalid design: the epigraph cannot hold
         return np.concatenate([t - G, t + G, m - MARGIN_TARGET])
 
-    budget = EVALUATIONS_PER_VARIABLE * (d + 2)
-    options = ({"maxfev": budget, "initial_tr_radius": rho, "final_tr_radius": REFINE_TOLERANCE} if method == "COBYQA"
-               else {"maxiter": budget, "rhobeg": rho, "tol": REFINE_TOLERANCE})
+    options = _minimizer_options(method, EVALUATIONS_PER_VARIABLE * (d + 2), rho)
     with np.errstate(invalid="ignore", divide="ignore"):
         result = minimize(lambda z: z[d] + z[d + 1], np.concatenate([u0, t0]), method=method,
                           bounds=Bounds(np.zeros(d + 2), np.concatenate([np.ones(d), np.full(2, np.inf)])),
