@@ -162,6 +162,16 @@ def test_an_interrupted_run_leaves_one_complete_run(bounded_sspm, tmp_path, kill
     assert _consistent(out) == 200
 
 
+def _as_a_killed_process(staging):
+    """Rename a run's staging folder of this process as one of a process that is gone."""
+    import os
+
+    from sspm_cli.render.output import STAGING_PREFIX
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    os.rename(staging, staging.parent / f"{STAGING_PREFIX}{dead.stdout.strip()}-killed")
+
+
 def test_a_run_killed_within_its_renames_is_finished_by_the_next(tmp_path, monkeypatch):
     """A process killed (SIGKILL) after its commit removed the earlier summary and moved one file,
     before the rest: the next run into the folder finds the killed run's plan and finishes its
@@ -187,7 +197,6 @@ def test_a_run_killed_within_its_renames_is_finished_by_the_next(tmp_path, monke
             renames.append(target)
         os.rename(source, target)
 
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
     killed = output.RunFolder(folder, "summary.json")
     monkeypatch.setattr(output.os, "replace", replace_then_die)
     monkeypatch.setattr(output.RunFolder, "discard", lambda self: None)
@@ -201,7 +210,7 @@ def test_a_run_killed_within_its_renames_is_finished_by_the_next(tmp_path, monke
     staged = killed.staging
     assert staged is not None and len(renames) == 1
     assert not (folder / "summary.json").exists() and not (folder / "old-only.txt").exists()
-    os.rename(staged, folder / f"{output.STAGING_PREFIX}{dead.stdout.strip()}-killed")  # a process that is gone
+    _as_a_killed_process(staged)
 
     with output.RunFolder(folder, "summary.json") as following:  # the next run finishes it as it starts
         names = sorted(p.name for p in folder.iterdir() if not p.name.startswith(output.STAGING_PREFIX))
@@ -217,7 +226,6 @@ def test_a_run_killed_after_its_renames_is_left_as_it_ended(tmp_path, monkeypatc
     """Killed after its last rename, before its temporary folder was removed: the plan is still there,
     and the next run must not act on it again (it would remove the files the plan calls stale, which
     by then may be the finished run's own)."""
-    import os
     from sspm_cli.render import output
 
     folder = tmp_path / "out"
@@ -231,8 +239,7 @@ def test_a_run_killed_after_its_renames_is_left_as_it_ended(tmp_path, monkeypatc
         write_json(killed.file("summary.json"), {"files": [str(killed.final("a.npz"))]})
     monkeypatch.undo()
     assert killed.staging is not None and [p.name for p in killed.staging.iterdir()] == [output.COMMIT_PLAN]
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    os.rename(killed.staging, folder / f"{output.STAGING_PREFIX}{dead.stdout.strip()}-killed")
+    _as_a_killed_process(killed.staging)
     with output.RunFolder(folder, None) as following:  # another command into the same folder
         write_text(following.file("other.txt"), "x")
     assert sorted(p.name for p in folder.iterdir()) == ["a.npz", "other.txt", "summary.json"]
