@@ -290,12 +290,20 @@ def _remove_abandoned_runs(folder: Path) -> None:
 @contextmanager
 def _no_interrupt():
     """Hold Ctrl-C (SIGINT) while a run's files are moved into place, so the folder is never left
-    between two runs by it; the interrupt is delivered right after."""
-    blockable = hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
-    if blockable:
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    between two runs by it; the interrupt is raised right after.
+
+    Held by a Python handler that notes it, not by blocking the signal: a signal that the main thread
+    blocks is delivered to another thread that does not (a Python thread, a library's native worker),
+    and Python raises KeyboardInterrupt in the main thread all the same, in the middle of the renames
+    (a Ctrl-C as a tolerance run's files moved in left its folder without a summary, 5 runs of 8)."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is None:
+        yield  # a handler can only be set (and one set outside Python restored) in the main thread
+        return
+    held: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
     try:
         yield
     finally:
-        if blockable:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.signal(signal.SIGINT, previous)
+        if held:
+            signal.raise_signal(signal.SIGINT)  # to the previous handler: KeyboardInterrupt, as if it came now
