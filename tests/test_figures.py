@@ -1,5 +1,6 @@
 """What the figures say, read from the matplotlib Figure objects the commands save (no pixels): titles,
-legends, the labels beside marked points, axis labels; one vocabulary with the tables and the JSON."""
+legends, the labels beside marked points, axis labels; one vocabulary with the tables and the JSON.
+One test reads pixels: the shared layout step draws what matplotlib's own would."""
 
 from __future__ import annotations
 
@@ -167,3 +168,31 @@ def test_tables_read_round_off_as_zero_as_the_figures_do():
         assert format_theta(2.2e-15) == "≈ 0 deg (2.2e-15, round-off)" and degrees(2.2e-15) == "≈ 0°"
         assert "round-off" not in format_theta(0.0) and "round-off" not in format_theta(2 * ROUND_OFF_DEG)
     assert _optimize_theta(26.188795) == "26.1888 deg" and _map_theta(0.005146) == "0.005146 deg"
+
+
+def test_laying_out_without_a_draw_gives_the_pixels_matplotlib_does(tmp_path):
+    """canvas.save_png runs the constrained layout once itself instead of letting savefig draw the
+    figure an extra time for it: the pixels must be those of matplotlib's own savefig (sub-figures,
+    a colour bar, an outside legend, titles and labels that set the margins)."""
+    from matplotlib.image import imread
+
+    def build():
+        with canvas.style():
+            figure = canvas.new_figure((7.0, 6.0))
+            for k, row in enumerate(figure.subfigures(2, 1)):
+                left, right = row.subplots(1, 2)
+                left.plot([0, 1, 2], [0, 10 ** (3 * k), 5], label=f"line {k}")
+                left.set_ylabel("a label wide enough to move the axes")
+                image = right.imshow(np.arange(12.0).reshape(3, 4))
+                row.colorbar(image, ax=right, label="colour")
+                row.suptitle(f"row {k}", x=0.02, ha="left")
+            figure.legend(loc="outside lower center")
+            figure.suptitle("title")
+        return figure
+
+    ours, theirs = tmp_path / "ours.png", tmp_path / "theirs.png"
+    canvas.save_png(build(), ours)
+    reference = build()
+    assert reference.get_layout_engine() is not None
+    reference.savefig(theirs, dpi=canvas.DPI)
+    assert np.array_equal(imread(ours), imread(theirs))

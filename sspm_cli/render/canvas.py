@@ -71,10 +71,13 @@ def freeze_layout(figure: Figure) -> None:
     """Lay ``figure`` out now, from what it holds so far (axes, labels, titles, colour bars,
     legends), and keep those positions.
 
-    A constrained layout is computed by drawing the whole figure, so savefig draws it twice; the
-    artists added after this call (a million-cell image, contours, markers inside the axes) are
-    drawn once, at savefig, and do not move the axes."""
-    figure.draw_without_rendering()
+    The layout engine runs once, here, measuring the tight boxes it needs itself; savefig with an
+    engine would draw the whole figure once more only to run it.  The artists added after this call
+    (a million-cell image, contours, markers inside the axes) do not move the axes.  The same pixels
+    as matplotlib's own way (the figures of every command compared byte for byte)."""
+    engine = figure.get_layout_engine()
+    if engine is not None:
+        engine.execute(figure)
     # no engine at all ("none" leaves a placeholder, and savefig draws twice for any engine); the
     # style holds figure.autolayout and figure.constrained_layout.use off, so None means none
     figure.set_layout_engine(None)
@@ -83,6 +86,7 @@ def freeze_layout(figure: Figure) -> None:
 def save_png(figure: Figure, path: str | Path, tight: bool = False) -> Figure:
     """Write ``figure`` as a PNG at ``path`` (atomically: complete or not at all); ``tight`` crops it
     to what is drawn (the pixel size then follows the content).  Returns the figure."""
+    freeze_layout(figure)  # a figure not laid out yet is laid out without an extra draw
     with atomic_path(path) as temporary:
         # zlib level 1 instead of PIL's 6: the same pixels in a somewhat larger file, written in a
         # fraction of the time (the encoder is a large part of a big map's file writing)
