@@ -170,15 +170,17 @@ def test_tables_read_round_off_as_zero_as_the_figures_do():
     assert _optimize_theta(26.188795) == "26.1888 deg" and _map_theta(0.005146) == "0.005146 deg"
 
 
-def test_laying_out_without_a_draw_gives_the_pixels_matplotlib_does(tmp_path):
-    """canvas.save_png runs the constrained layout once itself instead of letting savefig draw the
-    figure an extra time for it: the pixels must be those of matplotlib's own savefig (sub-figures,
-    a colour bar, an outside legend, titles and labels that set the margins)."""
+@pytest.mark.parametrize("layout, tight", [("constrained", False), (None, True)])
+def test_laying_out_without_a_draw_gives_the_pixels_matplotlib_does(tmp_path, layout, tight):
+    """canvas.save_png runs the constrained layout, or measures the tight crop, once itself instead of
+    letting savefig draw the whole figure an extra time for it: the pixels must be those of
+    matplotlib's own savefig (sub-figures, a colour bar, an outside legend, titles and labels that
+    set the margins or the crop)."""
     from matplotlib.image import imread
 
     def build():
         with canvas.style():
-            figure = canvas.new_figure((7.0, 6.0))
+            figure = canvas.new_figure((7.0, 6.0), layout=layout)
             for k, row in enumerate(figure.subfigures(2, 1)):
                 left, right = row.subplots(1, 2)
                 left.plot([0, 1, 2], [0, 10 ** (3 * k), 5], label=f"line {k}")
@@ -186,13 +188,13 @@ def test_laying_out_without_a_draw_gives_the_pixels_matplotlib_does(tmp_path):
                 image = right.imshow(np.arange(12.0).reshape(3, 4))
                 row.colorbar(image, ax=right, label="colour")
                 row.suptitle(f"row {k}", x=0.02, ha="left")
-            figure.legend(loc="outside lower center")
+            figure.legend(loc="outside lower center" if layout else "lower center")
             figure.suptitle("title")
         return figure
 
     ours, theirs = tmp_path / "ours.png", tmp_path / "theirs.png"
-    canvas.save_png(build(), ours)
+    canvas.save_png(build(), ours, tight=tight)
     reference = build()
-    assert reference.get_layout_engine() is not None
-    reference.savefig(theirs, dpi=canvas.DPI)
+    with canvas.style():
+        reference.savefig(theirs, dpi=canvas.DPI, bbox_inches="tight" if tight else None)
     assert np.array_equal(imread(ours), imread(theirs))

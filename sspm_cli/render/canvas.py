@@ -83,6 +83,13 @@ def freeze_layout(figure: Figure) -> None:
     figure.set_layout_engine(None)
 
 
+def _tight_box(figure: Figure):
+    """What savefig's bbox_inches="tight" crops to (the drawn extent plus savefig.pad_inches),
+    measured without the whole extra draw savefig makes for it."""
+    renderer = figure.canvas.get_renderer()
+    return figure.get_tightbbox(renderer).padded(matplotlib.rcParams["savefig.pad_inches"])
+
+
 def save_png(figure: Figure, path: str | Path, tight: bool = False) -> Figure:
     """Write ``figure`` as a PNG at ``path`` (atomically: complete or not at all); ``tight`` crops it
     to what is drawn (the pixel size then follows the content).  Returns the figure."""
@@ -90,6 +97,6 @@ def save_png(figure: Figure, path: str | Path, tight: bool = False) -> Figure:
     with atomic_path(path) as temporary:
         # zlib level 1 instead of PIL's 6: the same pixels in a somewhat larger file, written in a
         # fraction of the time (the encoder is a large part of a big map's file writing)
-        figure.savefig(temporary, dpi=DPI, format="png", bbox_inches="tight" if tight else None,
+        figure.savefig(temporary, dpi=DPI, format="png", bbox_inches=_tight_box(figure) if tight else None,
                        pil_kwargs={"compress_level": 1})
     return figure
