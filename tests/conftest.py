@@ -10,6 +10,7 @@ import os
 import shutil
 import subprocess
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,10 +88,10 @@ def sspm_process():
 
 
 #: The limits of a bounded call: seconds, and megabytes of peak memory (in-process: the
-#: growth of the resident set during the call; in a process: its address space, libraries included).
+#: growth of the resident set during the call; in a process: the growth of its address space).
 TIME_LIMIT_S = 60
 MEMORY_LIMIT_MB = 500
-PROCESS_MEMORY_LIMIT_MB = 3000
+PROCESS_MEMORY_LIMIT_MB = 2500
 
 
 class OverTime(Exception):
@@ -151,31 +152,98 @@ def bounded_sspm(sspm):
     return run
 
 
-@pytest.fixture
-def bounded_process():
-    """``sspm`` in a new process whose address space is limited (RLIMIT_AS) and which is killed after
-    a time limit: ``bounded_process(*args, cwd=None, seconds=TIME_LIMIT_S, megabytes=PROCESS_MEMORY_LIMIT_MB,
-    file_bytes=None)`` (``file_bytes``: RLIMIT_FSIZE, a file system that fills up, with SIGXFSZ
-    ignored so that a write fails with EFBIG instead of killing the process).  A call over the time
-    limit fails the test; over the memory limit, Python's MemoryError ends it with a traceback."""
+def _import_all_of_sspm() -> None:
+    """Import every module of sspm_cli (but the ``__main__`` ones, which run): a forked call then
+    starts with them imported instead of importing what it needs (scipy.linalg, matplotlib) again
+    in every child."""
+    import importlib
+    import pkgutil
+
+    import sspm_cli
+
+    for module in pkgutil.walk_packages(sspm_cli.__path__, "sspm_cli."):
+        if not module.name.endswith("__main__"):
+            importlib.import_module(module.name)
+
+
+def _forked_call(argv, cwd, env, address_bytes, file_bytes, stdout_path, stderr_path):
+    """The child's side of :func:`bounded_process`: the limits, then ``sspm ARGV`` through
+    :func:`sspm_cli.cli.main` with its streams in the two files; never returns."""
     import resource
     import signal
+    import traceback
+
+    code = 70
+    try:
+        os.environ.update(env)
+        os.chdir(cwd or os.getcwd())
+        for fd, path in ((1, stdout_path), (2, stderr_path)):
+            handle = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+            os.dup2(handle, fd)
+            os.close(handle)
+        # the streams a process started with these files would have
+        sys.stdin = open(os.devnull)
+        sys.stdout = open(1, "w", encoding="utf-8", closefd=False)
+        sys.stderr = open(2, "w", encoding="utf-8", errors="backslashreplace", closefd=False)
+        resource.setrlimit(resource.RLIMIT_AS, (address_bytes, address_bytes))
+        if file_bytes is not None:
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (file_bytes, file_bytes))
+        code = main(argv)
+    except SystemExit as exit:
+        code = exit.code if isinstance(exit.code, int) else 1
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    finally:
+        with contextlib.suppress(BaseException):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(code)
+
+
+@pytest.fixture
+def bounded_process(tmp_path_factory):
+    """``sspm`` in a process of its own whose address space may grow by at most ``megabytes``
+    (RLIMIT_AS) and which is killed after a time limit: ``bounded_process(*args, cwd=None,
+    seconds=TIME_LIMIT_S, megabytes=PROCESS_MEMORY_LIMIT_MB, file_bytes=None, env=None)``
+    (``file_bytes``: RLIMIT_FSIZE, a file system that fills up, with SIGXFSZ ignored so that a write
+    fails with EFBIG instead of killing the process).  The process is a fork of this one, sspm
+    already imported (a new interpreter would spend 0.5-0.8 s starting, per call); it runs
+    :func:`sspm_cli.cli.main` as the console script does and exits with its code.  A call over the time
+    limit fails the test; over the memory limit, Python's MemoryError ends it with a traceback."""
+    import signal
+    import time
+
+    _import_all_of_sspm()
+    folder = tmp_path_factory.mktemp("process")
 
     def run(*args, cwd=None, seconds=TIME_LIMIT_S, megabytes=PROCESS_MEMORY_LIMIT_MB, file_bytes=None, env=None):
-        def limits():
-            resource.setrlimit(resource.RLIMIT_AS, (megabytes * 2**20, megabytes * 2**20))
-            if file_bytes is not None:
-                signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-                resource.setrlimit(resource.RLIMIT_FSIZE, (file_bytes, file_bytes))
-
-        command = [sys.executable, "-c", "import sys; from sspm_cli.cli import main; sys.exit(main(sys.argv[1:]))",
-                   *map(str, args)]
-        environment = dict(os.environ, COLUMNS=COLUMNS, **(env or {}))
-        try:
-            return subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=environment,
-                                  timeout=seconds, preexec_fn=limits)
-        except subprocess.TimeoutExpired:
-            pytest.fail(f"sspm {' '.join(map(str, args))[:200]} took more than {seconds} s")
+        argv = [str(arg) for arg in args]
+        stdout_path, stderr_path = folder / "stdout", folder / "stderr"
+        address_bytes = int(_status_bytes("VmSize")) + megabytes * 2**20
+        environment = {"COLUMNS": COLUMNS, **(env or {})}
+        sys.stdout.flush()
+        sys.stderr.flush()
+        with warnings.catch_warnings():
+            # Python 3.12+ warns of fork() beside other threads (pytest-xdist's): the child only runs
+            # sspm, which takes none of their locks, and ends with os._exit
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+        if pid == 0:
+            _forked_call(argv, cwd, environment, address_bytes, file_bytes, stdout_path, stderr_path)
+        deadline = time.monotonic() + seconds
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() > deadline:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                pytest.fail(f"sspm {' '.join(argv)[:200]} took more than {seconds} s")
+            time.sleep(0.002)
+        return Completed(argv, os.waitstatus_to_exitcode(status), stdout_path.read_text(encoding="utf-8"),
+                         stderr_path.read_text(encoding="utf-8", errors="backslashreplace"))
 
     return run
 
@@ -212,11 +280,13 @@ def rng():
     return np.random.default_rng(20261214)
 
 
-#: The test files that take longest (CPU seconds measured on the development machine), run first: the
-#: workers of pytest-xdist (`--dist loadfile`) take files in collection order, and a long file taken
-#: last leaves the other cores idle while it runs (longest first evens out the end).
-LONGEST_FIRST = ("test_optimize_search.py", "test_optimize.py", "test_bad_input.py", "test_properties.py",
-                 "test_output.py", "test_optimize_objective.py", "test_figures.py", "test_tolerance.py")
+#: The test files that take longest (seconds measured on the development machine, 2026-12-16: 33, 27,
+#: 25, 18, 15, 13, 10, 9, 5, 4, 4, 3, 3), run first: each pytest-xdist worker takes whole files
+#: (`--dist loadfile`) in collection order (`--no-loadscope-reorder`: xdist would otherwise order files
+#: by their number of tests), and a long file taken last leaves the other core idle while it runs.
+LONGEST_FIRST = ("test_bad_input.py", "test_optimize.py", "test_optimize_search.py", "test_optimize_objective.py",
+                 "test_properties.py", "test_output.py", "test_figures.py", "test_tolerance.py", "test_map.py",
+                 "test_process.py", "test_sweep.py", "test_finite_differences.py", "test_readme.py")
 
 
 def pytest_collection_modifyitems(session, config, items):

@@ -146,6 +146,12 @@ def test_hostile_config_files(bounded_process, tmp_path, problem):
     assert len(result.stderr) < 400  # never echoes the input at length
 
 
+def test_a_process_over_its_time_limit_fails_the_test(bounded_process, tmp_path):
+    """The time limit the hostile inputs run under is real (the process is killed, the test fails)."""
+    with pytest.raises(pytest.fail.Exception, match="took more than 0.2 s"):
+        bounded_process("tolerance", "--samples", "3000000", "--out", tmp_path / "slow", seconds=0.2)
+
+
 @pytest.mark.parametrize("command", ["evaluate", "optimize", "map", "tolerance"])
 def test_too_many_struts_is_refused_at_once(bounded_process, tmp_path, command):
     """2000 struts took 21 GB in evaluate; the bound (2p <= 64) refuses it before any computing."""
