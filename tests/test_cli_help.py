@@ -4,11 +4,9 @@ messages in plain words, a closed pipe, log-file progress lines, completion, ssp
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
-import sys
 
 import pytest
 from typer.testing import CliRunner
@@ -23,12 +21,6 @@ CONFIG_COMMANDS = ["optimize", "evaluate", "map", "tolerance", "simulate", "expo
 
 def invoke(*args):
     return runner.invoke(app, list(args), env={"COLUMNS": "100", "TERMINAL_WIDTH": "100"})
-
-
-def sspm_process(*args, cwd=None, env=None, **kwargs):
-    exe = shutil.which("sspm")
-    command = [exe, *args] if exe else [sys.executable, "-m", "sspm_cli.cli", *args]
-    return subprocess.run(command, cwd=cwd, env=dict(os.environ, **(env or {})), timeout=120, **kwargs)
 
 
 def test_command_list_one_line_each_main_job_first():
@@ -106,17 +98,15 @@ def test_a_closed_pipe_ends_quietly_with_exit_0():
         assert stderr == ""
 
 
-def test_progress_lines_in_a_log_file_are_not_wrapped(tmp_path):
+def test_progress_lines_in_a_log_file_are_not_wrapped(bounded_process, tmp_path):
+    """stderr a file (a process of its own writes its streams to files), the terminal 60 columns wide."""
     out = tmp_path / ("a-long-folder-name-" * 4) / "export"
-    with open(tmp_path / "log.txt", "w") as log:
-        result = sspm_process("export", "case_a", "--out", str(out), env={"COLUMNS": "60"}, stderr=log,
-                              stdout=subprocess.DEVNULL)
+    result = bounded_process("export", "case_a", "--out", str(out), env={"COLUMNS": "60"})
     assert result.returncode == 0
-    lines = (tmp_path / "log.txt").read_text().splitlines()
-    assert f"wrote {out / 'controller.json'}" in lines  # one line, longer than 60 columns
+    assert f"wrote {out / 'controller.json'}" in result.stderr.splitlines()  # one line, longer than 60 columns
 
 
-def test_completion_offers_bundled_names_and_yaml_files(tmp_path, monkeypatch):
+def test_completion_offers_bundled_names_and_yaml_files(sspm, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "case_mine.yaml").write_text("x")
     (tmp_path / "notes.txt").write_text("x")
@@ -126,10 +116,11 @@ def test_completion_offers_bundled_names_and_yaml_files(tmp_path, monkeypatch):
         "case_mine.yaml"}
     assert complete_config("rigs/") == ["rigs/second.yaml"]
     assert "notes.txt" not in complete_config("")
-    # through the shell's completion protocol (bash)
-    result = sspm_process(env={"_SSPM_COMPLETE": "complete_bash", "COMP_WORDS": "sspm evaluate cas", "COMP_CWORD": "2"},
-                          capture_output=True, text=True, cwd=tmp_path)
-    assert {"case_a", "case_b", "case_mine.yaml"} <= set(result.stdout.split())
+    # through the shell's completion protocol (bash), which the entry point answers
+    for name, value in {"_SSPM_COMPLETE": "complete_bash", "COMP_WORDS": "sspm evaluate cas", "COMP_CWORD": "2"}.items():
+        monkeypatch.setenv(name, value)
+    result = sspm(cwd=tmp_path)
+    assert result.returncode == 0 and {"case_a", "case_b", "case_mine.yaml"} <= set(result.stdout.split())
 
 
 @pytest.mark.parametrize("name", ["", " ", ".yaml", "rigs/"])

@@ -168,8 +168,11 @@ def _as_a_killed_process(staging):
 
     from sspm_cli.render.output import STAGING_PREFIX
 
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    os.rename(staging, staging.parent / f"{STAGING_PREFIX}{dead.stdout.strip()}-killed")
+    dead = os.fork()  # a process that has ended: its pid names the folder
+    if dead == 0:
+        os._exit(0)
+    os.waitpid(dead, 0)
+    os.rename(staging, staging.parent / f"{STAGING_PREFIX}{dead}-killed")
 
 
 def test_a_run_killed_within_its_renames_is_finished_by_the_next(tmp_path, monkeypatch):
