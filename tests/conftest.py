@@ -1,5 +1,7 @@
-"""Shared fixtures: ``sspm`` runs the command line in this process, ``sspm_process`` in a real one,
-``direct_theta_deg`` builds designs by hand, ``rng`` is a seeded generator."""
+"""Shared fixtures: ``sspm`` runs the command line in this process, ``sspm_process`` in a new
+interpreter (the entry point, ``python -m``), ``forked`` and ``bounded_process`` in a process forked
+from this one (limits, signals, streams that are files), ``direct_theta_deg`` builds designs by hand,
+``rng`` is a seeded generator."""
 
 from __future__ import annotations
 
@@ -166,30 +168,65 @@ def _import_all_of_sspm() -> None:
             importlib.import_module(module.name)
 
 
-def _forked_call(argv, cwd, env, address_bytes, file_bytes, stdout_path, stderr_path):
-    """The child's side of :func:`bounded_process`: the limits, then ``sspm ARGV`` through
-    :func:`sspm_cli.cli.main` with its streams in the two files; never returns."""
-    import resource
-    import signal
+@dataclass
+class Forked:
+    """A process forked from this one by :func:`fork`, its stdout and stderr in two files."""
+
+    pid: int
+    argv: list[str]
+    stdout_path: Path
+    stderr_path: Path
+
+    def wait(self, seconds: float) -> Completed:
+        """Its exit, as :class:`Completed`; over ``seconds`` it is killed and the test fails."""
+        import signal
+        import time
+
+        deadline = time.monotonic() + seconds
+        while True:
+            done, status = os.waitpid(self.pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() > deadline:
+                os.kill(self.pid, signal.SIGKILL)
+                os.waitpid(self.pid, 0)
+                pytest.fail(f"sspm {' '.join(self.argv)[:200]} took more than {seconds} s")
+            time.sleep(0.002)
+        return Completed(self.argv, os.waitstatus_to_exitcode(status), self.stdout_path.read_text(encoding="utf-8"),
+                         self.stderr_path.read_text(encoding="utf-8", errors="backslashreplace"))
+
+
+def fork(folder: Path, work, argv=(), cwd=None, env=None) -> Forked:
+    """Run ``work()`` (returning an exit code) in a process forked from this one, with the streams
+    a process started with two files would have (stdout, stderr in ``folder``), ``env`` added to its
+    environment and ``cwd`` its working directory; the child ends with os._exit of that code (1 and
+    a traceback when ``work`` raises).  sspm is imported here once (every module), not in every
+    child, and no new interpreter starts (0.5-0.8 s a call)."""
     import traceback
 
+    _import_all_of_sspm()
+    stdout_path, stderr_path = folder / "stdout", folder / "stderr"
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with warnings.catch_warnings():
+        # Python 3.12+ warns of fork() beside other threads (pytest-xdist's): the child only runs
+        # sspm, which takes none of their locks, and ends with os._exit
+        warnings.simplefilter("ignore", DeprecationWarning)
+        pid = os.fork()
+    if pid:
+        return Forked(pid, [str(arg) for arg in argv], stdout_path, stderr_path)
     code = 70
     try:
-        os.environ.update(env)
+        os.environ.update({"COLUMNS": COLUMNS, **(env or {})})
         os.chdir(cwd or os.getcwd())
         for fd, path in ((1, stdout_path), (2, stderr_path)):
             handle = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
             os.dup2(handle, fd)
             os.close(handle)
-        # the streams a process started with these files would have
         sys.stdin = open(os.devnull)
         sys.stdout = open(1, "w", encoding="utf-8", closefd=False)
         sys.stderr = open(2, "w", encoding="utf-8", errors="backslashreplace", closefd=False)
-        resource.setrlimit(resource.RLIMIT_AS, (address_bytes, address_bytes))
-        if file_bytes is not None:
-            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-            resource.setrlimit(resource.RLIMIT_FSIZE, (file_bytes, file_bytes))
-        code = main(argv)
+        code = work()
     except SystemExit as exit:
         code = exit.code if isinstance(exit.code, int) else 1
     except BaseException:
@@ -203,47 +240,36 @@ def _forked_call(argv, cwd, env, address_bytes, file_bytes, stdout_path, stderr_
 
 
 @pytest.fixture
-def bounded_process(tmp_path_factory):
-    """``sspm`` in a process of its own whose address space may grow by at most ``megabytes``
-    (RLIMIT_AS) and which is killed after a time limit: ``bounded_process(*args, cwd=None,
-    seconds=TIME_LIMIT_S, megabytes=PROCESS_MEMORY_LIMIT_MB, file_bytes=None, env=None)``
-    (``file_bytes``: RLIMIT_FSIZE, a file system that fills up, with SIGXFSZ ignored so that a write
-    fails with EFBIG instead of killing the process).  The process is a fork of this one, sspm
-    already imported (a new interpreter would spend 0.5-0.8 s starting, per call); it runs
-    :func:`sspm_cli.cli.main` as the console script does and exits with its code.  A call over the time
-    limit fails the test; over the memory limit, Python's MemoryError ends it with a traceback."""
-    import signal
-    import time
+def forked(tmp_path_factory):
+    """:func:`fork` with a folder of the test's own for the streams: ``forked(work, argv=(), cwd=None,
+    env=None)`` returns the running :class:`Forked`."""
+    return lambda work, **kwargs: fork(tmp_path_factory.mktemp("process"), work, **kwargs)
 
-    _import_all_of_sspm()
-    folder = tmp_path_factory.mktemp("process")
+
+@pytest.fixture
+def bounded_process(forked):
+    """``sspm`` in a process of its own (:func:`fork`, through :func:`sspm_cli.cli.main` as the
+    console script runs it) whose address space may grow by at most ``megabytes`` (RLIMIT_AS) and
+    which is killed after a time limit: ``bounded_process(*args, cwd=None, seconds=TIME_LIMIT_S,
+    megabytes=PROCESS_MEMORY_LIMIT_MB, file_bytes=None, env=None)`` (``file_bytes``: RLIMIT_FSIZE, a
+    file system that fills up, with SIGXFSZ ignored so that a write fails with EFBIG instead of
+    killing the process).  A call over the time limit fails the test; over the memory limit,
+    Python's MemoryError ends it with a traceback."""
+    import resource
+    import signal
 
     def run(*args, cwd=None, seconds=TIME_LIMIT_S, megabytes=PROCESS_MEMORY_LIMIT_MB, file_bytes=None, env=None):
         argv = [str(arg) for arg in args]
-        stdout_path, stderr_path = folder / "stdout", folder / "stderr"
         address_bytes = int(_status_bytes("VmSize")) + megabytes * 2**20
-        environment = {"COLUMNS": COLUMNS, **(env or {})}
-        sys.stdout.flush()
-        sys.stderr.flush()
-        with warnings.catch_warnings():
-            # Python 3.12+ warns of fork() beside other threads (pytest-xdist's): the child only runs
-            # sspm, which takes none of their locks, and ends with os._exit
-            warnings.simplefilter("ignore", DeprecationWarning)
-            pid = os.fork()
-        if pid == 0:
-            _forked_call(argv, cwd, environment, address_bytes, file_bytes, stdout_path, stderr_path)
-        deadline = time.monotonic() + seconds
-        while True:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                break
-            if time.monotonic() > deadline:
-                os.kill(pid, signal.SIGKILL)
-                os.waitpid(pid, 0)
-                pytest.fail(f"sspm {' '.join(argv)[:200]} took more than {seconds} s")
-            time.sleep(0.002)
-        return Completed(argv, os.waitstatus_to_exitcode(status), stdout_path.read_text(encoding="utf-8"),
-                         stderr_path.read_text(encoding="utf-8", errors="backslashreplace"))
+
+        def work():
+            resource.setrlimit(resource.RLIMIT_AS, (address_bytes, address_bytes))
+            if file_bytes is not None:
+                signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+                resource.setrlimit(resource.RLIMIT_FSIZE, (file_bytes, file_bytes))
+            return main(argv)
+
+        return forked(work, argv=argv, cwd=cwd, env=env).wait(seconds)
 
     return run
 

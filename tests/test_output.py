@@ -1,6 +1,7 @@
 """Files never half-exist: atomic writes, interrupted writes, JSON without NaN."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -44,21 +45,34 @@ def _interruptible(command, **kwargs):
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs)
 
 
-def test_ctrl_c_exits_130_with_a_message(tmp_path):
-    """SIGINT during a command: exit code 130, a one-line note, no traceback."""
-    code = ("import sys, time, sspm_cli.cli.commands as cli\n"
-            "@cli.app.command()\n@cli.user_errors\ndef slow():\n    print('ready', flush=True)\n    time.sleep(30)\n"
-            "sys.argv = ['sspm', 'slow']; sys.exit(cli.main())\n")
-    process = _interruptible(code, stdout=subprocess.PIPE)
-    assert process.stdout.readline() == "ready\n"  # the command is running
-    process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=30)
-    assert process.returncode == 130
-    assert "interrupted" in err and "Traceback" not in err
+def test_ctrl_c_exits_130_with_a_message(forked):
+    """SIGINT during a command (in a process of its own, forked from this one, with Ctrl-C's default
+    meaning): exit code 130, a one-line note, no traceback."""
+    from sspm_cli.cli import commands
+
+    ready, said = os.pipe()
+
+    def work():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+        @commands.app.command()
+        @commands.user_errors
+        def slow():
+            os.write(said, b"ready")
+            time.sleep(30)
+
+        return commands.main(["slow"])
+
+    process = forked(work, argv=["slow"])
+    os.close(said)
+    assert os.read(ready, 5) == b"ready"  # the command is running
+    os.kill(process.pid, signal.SIGINT)
+    result = process.wait(30)
+    assert result.returncode == 130
+    assert "interrupted" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_files_get_ordinary_permissions(tmp_path):
-    import os
     target = write_text(tmp_path / "result.txt", "x")
     plain = tmp_path / "plain.txt"
     plain.write_text("x")
@@ -164,8 +178,6 @@ def test_an_interrupted_run_leaves_one_complete_run(bounded_sspm, tmp_path, kill
 
 def _as_a_killed_process(staging):
     """Rename a run's staging folder of this process as one of a process that is gone."""
-    import os
-
     from sspm_cli.render.output import STAGING_PREFIX
 
     dead = os.fork()  # a process that has ended: its pid names the folder
@@ -179,7 +191,6 @@ def test_a_run_killed_within_its_renames_is_finished_by_the_next(tmp_path, monke
     """A process killed (SIGKILL) after its commit removed the earlier summary and moved one file,
     before the rest: the next run into the folder finds the killed run's plan and finishes its
     commit, so the folder holds that run complete before the new one starts."""
-    import os
     from sspm_cli.render import output
 
     folder = tmp_path / "out"
