@@ -306,13 +306,13 @@ def rng():
     return np.random.default_rng(20261214)
 
 
-#: The test files that take longest (seconds measured on the development machine, 2026-12-16: 33, 27,
-#: 25, 18, 15, 13, 10, 9, 5, 4, 4, 3, 3), run first: each pytest-xdist worker takes whole files
+#: The test files that take longest (seconds measured on the development machine, 2026-12-16: 34, 33,
+#: 27, 22, 17, 14, 13, 9, 8, 5, 5, 5), run first: each pytest-xdist worker takes whole files
 #: (`--dist loadfile`) in collection order (`--no-loadscope-reorder`: xdist would otherwise order files
 #: by their number of tests), and a long file taken last leaves the other core idle while it runs.
-LONGEST_FIRST = ("test_bad_input.py", "test_optimize.py", "test_optimize_search.py", "test_optimize_objective.py",
-                 "test_properties.py", "test_output.py", "test_figures.py", "test_tolerance.py", "test_map.py",
-                 "test_process.py", "test_sweep.py", "test_finite_differences.py", "test_readme.py")
+LONGEST_FIRST = ("test_optimize.py", "test_optimize_search.py", "test_bad_input.py", "test_optimize_objective.py",
+                 "test_output.py", "test_figures.py", "test_properties.py", "test_tolerance.py", "test_map.py",
+                 "test_readme.py", "test_process.py", "test_sweep.py")
 
 
 def pytest_collection_modifyitems(session, config, items):

@@ -65,7 +65,8 @@ def test_ctrl_c_exits_130_with_a_message(forked):
 
     process = forked(work, argv=["slow"])
     os.close(said)
-    assert os.read(ready, 5) == b"ready"  # the command is running
+    with open(ready, "rb") as reading:
+        assert reading.read(5) == b"ready"  # the command is running
     os.kill(process.pid, signal.SIGINT)
     result = process.wait(30)
     assert result.returncode == 130

@@ -73,8 +73,8 @@ def freeze_layout(figure: Figure) -> None:
 
     The layout engine runs once, here, measuring the tight boxes it needs itself; savefig with an
     engine would draw the whole figure once more only to run it.  The artists added after this call
-    (a million-cell image, contours, markers inside the axes) do not move the axes.  The same pixels
-    as matplotlib's own way (the figures of every command compared byte for byte)."""
+    (a million-cell image, contours, markers inside the axes) do not move the axes.  The pixels are
+    those of matplotlib's own way (tests/test_figures.py compares them)."""
     engine = figure.get_layout_engine()
     if engine is not None:
         engine.execute(figure)
