@@ -116,7 +116,7 @@ def test_completion_offers_bundled_names_and_yaml_files(sspm, tmp_path, monkeypa
         "case_mine.yaml"}
     assert complete_config("rigs/") == ["rigs/second.yaml"]
     assert "notes.txt" not in complete_config("")
-    # through the shell's completion protocol (bash), which the entry point answers
+    # through the shell's completion protocol (bash), which main answers before any command runs
     for name, value in {"_SSPM_COMPLETE": "complete_bash", "COMP_WORDS": "sspm evaluate cas", "COMP_CWORD": "2"}.items():
         monkeypatch.setenv(name, value)
     result = sspm(cwd=tmp_path)
