@@ -6,6 +6,7 @@ from this one (limits, signals, streams that are files), ``direct_theta_deg`` bu
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import json
 import os
@@ -154,10 +155,11 @@ def bounded_sspm(sspm):
     return run
 
 
+@functools.cache
 def _import_all_of_sspm() -> None:
-    """Import every module of sspm_cli (but the ``__main__`` ones, which run): a forked call then
-    starts with them imported instead of importing what it needs (scipy.linalg, matplotlib) again
-    in every child."""
+    """Import every module of sspm_cli (but the ``__main__`` ones, which run), once per test process:
+    a forked call then starts with them imported instead of importing what it needs (scipy.linalg,
+    matplotlib) again in every child."""
     import importlib
     import pkgutil
 
@@ -218,7 +220,8 @@ def fork(folder: Path, work, argv=(), cwd=None, env=None) -> Forked:
     code = 70
     try:
         os.environ.update({"COLUMNS": COLUMNS, **(env or {})})
-        os.chdir(cwd or os.getcwd())
+        if cwd is not None:
+            os.chdir(cwd)
         for fd, path in ((1, stdout_path), (2, stderr_path)):
             handle = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
             os.dup2(handle, fd)
