@@ -46,12 +46,18 @@ RUNS = {
 }
 
 TIME = re.compile(r"\b\d+(\.\d+)? s\b")
-TIME_KEYS = {"seconds", "elapsed", "elapsed_seconds", "wall_seconds"}
+RATE = re.compile(r"[\d,.]+ designs/s")
+#: Table rules and padding whose width follows a time or a rate printed elsewhere in the table.
+PADDING = re.compile(r"[ ─━]+")
+
+
+def _timing(key: str) -> bool:
+    return "second" in key or key in ("elapsed",)
 
 
 def _scrub(value, out: str):
     if isinstance(value, dict):
-        return {k: ("T" if k in TIME_KEYS else _scrub(v, out)) for k, v in value.items()}
+        return {k: ("T" if _timing(k) else _scrub(v, out)) for k, v in value.items()}
     if isinstance(value, list):
         return [_scrub(v, out) for v in value]
     if isinstance(value, str):
@@ -115,6 +121,15 @@ def _diff(a, b, where: str, out: list) -> None:
         out.append(f"{where}: {str(a)[:200]!r} -> {str(b)[:200]!r}")
 
 
+def _normal(record: dict) -> dict:
+    """A saved record with times, rates and the table padding they widen made neutral."""
+    record = _scrub(record, "OUT")
+    for key in ("table", "stderr"):
+        if isinstance(record.get(key), str):
+            record[key] = PADDING.sub(" ", RATE.sub("R designs/s", record[key])).splitlines()
+    return record
+
+
 def compare(before: str, after: str) -> int:
     differences: list[str] = []
     for path in sorted(Path(before).glob("*.json")):
@@ -122,7 +137,7 @@ def compare(before: str, after: str) -> int:
         if not other.exists():
             differences.append(f"{path.stem}: missing after")
             continue
-        _diff(json.loads(path.read_text()), json.loads(other.read_text()), path.stem, differences)
+        _diff(_normal(json.loads(path.read_text())), _normal(json.loads(other.read_text())), path.stem, differences)
     print("\n".join(differences) or "no differences")
     return 1 if differences else 0
 
