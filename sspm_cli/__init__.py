@@ -18,13 +18,13 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 #: Public name -> the module it lives in; imported on first use, so ``import sspm_cli`` (and the
 #: ``sspm`` command) stay fast.
 _EXPORTS = {
     "Config": "sspm_cli.config.schema",
-    "ConfigError": "sspm_cli.config.load",
+    "ConfigError": "sspm_cli.errors",
     "load_config": "sspm_cli.config.load",
     "bundled_configs": "sspm_cli.config.load",
     "design_from_config": "sspm_cli.config.resolve",
@@ -44,9 +44,10 @@ __all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeRu
 
 if TYPE_CHECKING:
     from .api import ConfigEvaluation, coupling_map, evaluate, optimize, tolerance
-    from .config.load import ConfigError, bundled_configs, load_config
+    from .config.load import bundled_configs, load_config
     from .config.resolve import design_from_config
     from .config.schema import Config
+    from .errors import ConfigError
     from .studies.maps import MapResult
     from .studies.optimize import OptimizeRun
     from .studies.tolerance import ToleranceRun

@@ -71,7 +71,8 @@ def test_only_the_cli_imports_typer():
 
 
 #: The modules beside the layers that every layer may import: standard library only.
-SHARED = {"labels.py": set(), "plain_data.py": {"__future__", "math"}}
+SHARED = {"labels.py": set(), "plain_data.py": {"__future__", "math"}, "_version.py": set(),
+          "errors.py": {"__future__", "collections", "dataclasses"}}
 
 
 @pytest.mark.parametrize("name", sorted(SHARED))

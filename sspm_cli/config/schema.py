@@ -1,6 +1,7 @@
 """The config schema: the pydantic models of a design config and its JSON Schema.
 
-Imports pydantic and :mod:`sspm_cli.model` (design and limb rules) only.
+Imports pydantic, :mod:`sspm_cli.model` (design and limb rules) and the config modules below it
+(:mod:`.overrides`, :mod:`.validation`) only.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from ..model.design import FIXED_H, FIXED_L, horizontal_chord_sq
 from ..model.limbs import effective_weights, free_from_weights, tie_violation
+from .overrides import apply_overrides
 from .text import shorten
+from .validation import KeyedError, validate_model
 
 _FIELD = ConfigDict(extra="forbid", strict=True)
 FiniteFloat = Field(allow_inf_nan=False)
@@ -63,14 +66,14 @@ class Geometry(BaseModel):
     @model_validator(mode="after")
     def _alternatives(self):
         if (self.r_a is None) == (self.n is None):
-            raise _KeyError("geometry.r_a", "give exactly one of r_a or n (= r_a / r_b)"
+            raise KeyedError("geometry.r_a", "give exactly one of r_a or n (= r_a / r_b)"
                             + (", not both" if self.r_a is not None else ""))
         held = self.held
         other = "L" if held == "H" else "H"
         if getattr(self, held) is None:
-            raise _KeyError(f"geometry.{held}", f"constraint {self.constraint} needs {held}")
+            raise KeyedError(f"geometry.{held}", f"constraint {self.constraint} needs {held}")
         if getattr(self, other) is not None:
-            raise _KeyError(f"geometry.{other}", f"constraint {self.constraint} holds {held}; remove {other} "
+            raise KeyedError(f"geometry.{other}", f"constraint {self.constraint} holds {held}; remove {other} "
                             f"or set constraint: {'fixed_' + other}")
         return self
 
@@ -173,10 +176,10 @@ class WeightTolerance(BaseModel):
             return self
         value = self.range
         if len(value) != 2 or not all(math.isfinite(v) for v in value) or not 0 <= value[0] < value[1]:
-            raise _KeyError("tolerance.weights.range", f"give [lo, hi] weights with 0 <= lo < hi, for example "
+            raise KeyedError("tolerance.weights.range", f"give [lo, hi] weights with 0 <= lo < hi, for example "
                             f"[0, 1], got {shorten(value, 40)}")
         if self.distribution == "loguniform" and value[0] <= 0:
-            raise _KeyError("tolerance.weights.range", f"a loguniform range needs lo > 0, for example [0.01, 1], "
+            raise KeyedError("tolerance.weights.range", f"a loguniform range needs lo > 0, for example [0.01, 1], "
                             f"got {shorten(value, 40)}")
         return self
 
@@ -207,7 +210,7 @@ class Tolerance(BaseModel):
     def _relative_only_for_positive_quantities(self):
         for key in ABSOLUTE_ONLY_TOLERANCES:
             if getattr(self, key) is not None and getattr(self, key).relative:
-                raise _KeyError(f"tolerance.{key}.relative", f"{key} may be 0 at the nominal, so a relative "
+                raise KeyedError(f"tolerance.{key}.relative", f"{key} may be 0 at the nominal, so a relative "
                                 f"amount means nothing: remove relative and give the amount in "
                                 f"{'m' if key == 'h' else 'rad'}")
         return self
@@ -421,27 +424,27 @@ class Config(BaseModel):
         g = self.geometry
         for key in ("alpha", "beta"):
             if getattr(g, key) >= math.pi / p:
-                raise _KeyError(f"geometry.{key}", f"must be < pi/p = {math.pi / p:.6g} rad so joint pairs "
+                raise KeyedError(f"geometry.{key}", f"must be < pi/p = {math.pi / p:.6g} rad so joint pairs "
                                 f"do not overlap, got {getattr(g, key)}")
         chord = math.sqrt(float(horizontal_chord_sq(p, g.radius_a, g.r_b, g.alpha, g.beta)))
         if g.constraint == FIXED_L and g.L <= chord:
-            raise _KeyError("geometry.L", f"strut length {g.L} is not longer than the strut's horizontal "
+            raise KeyedError("geometry.L", f"strut length {g.L} is not longer than the strut's horizontal "
                             f"chord {chord:.6g} m: no real H; use L > {chord:.6g}")
         if chord <= 1e-9 * max(g.r_b, 1.0):
-            raise _KeyError("geometry.alpha", "the struts are vertical (r_a = r_b and alpha + beta = pi/p): "
+            raise KeyedError("geometry.alpha", "the struts are vertical (r_a = r_b and alpha + beta = pi/p): "
                             "the U-joint axes are undefined; change r_a, alpha or beta")
         if abs(math.sin(math.pi / p - g.alpha - g.beta)) < MIN_PLANAR_SINE:
-            raise _KeyError("geometry.alpha", "alpha + beta = pi/p puts every strut in a plane through the "
+            raise KeyedError("geometry.alpha", "alpha + beta = pi/p puts every strut in a plane through the "
                             "vertical axis: no yaw stiffness, K is singular; make alpha + beta < pi/p")
         w = list(self.damping.weights)
         for i, v in enumerate(w):
             if v is None and not (self.limb == "SPS" and i == 4):
-                raise _KeyError("damping.weights", f"w{i + 1} is null; only SPS may leave w5 null")
+                raise KeyedError("damping.weights", f"w{i + 1} is null; only SPS may leave w5 null")
         problem = tie_violation(self.limb, w)
         if problem:
-            raise _KeyError("damping.weights", problem)
+            raise KeyedError("damping.weights", problem)
         if not any(self.effective_weights()):
-            raise _KeyError("damping.weights", "all weights are zero: nothing dissipates, theta is undefined; "
+            raise KeyedError("damping.weights", "all weights are zero: nothing dissipates, theta is undefined; "
                             "give at least one weight > 0")
         return self
 
@@ -457,12 +460,12 @@ class Config(BaseModel):
             if ratio > MAX_LENGTH_RATIO or (two_sided and ratio < 1 / MAX_LENGTH_RATIO):
                 bounds = (f"from {1 / MAX_LENGTH_RATIO:g} to {MAX_LENGTH_RATIO:g}" if two_sided else
                           f"at most {MAX_LENGTH_RATIO:g}")
-                raise _KeyError(key, f"{label} = {ratio:.3g}: give a design whose {label} is {bounds}")
+                raise KeyedError(key, f"{label} = {ratio:.3g}: give a design whose {label} is {bounds}")
         scale = self.payload.mass * r_b**2
         for axis, moment in zip(("Ixx", "Iyy", "Izz"), self.payload.inertia):
             ratio = moment / scale
             if not 1 / MAX_INERTIA_RATIO <= ratio <= MAX_INERTIA_RATIO:
-                raise _KeyError("payload.inertia", f"{axis} / (mass r_b^2) = {ratio:.3g}: the payload's radius of "
+                raise KeyedError("payload.inertia", f"{axis} / (mass r_b^2) = {ratio:.3g}: the payload's radius of "
                                 f"gyration must lie within {math.sqrt(MAX_INERTIA_RATIO):g}x of r_b either way "
                                 f"(the ratio from {1 / MAX_INERTIA_RATIO:g} to {MAX_INERTIA_RATIO:g}); check the "
                                 f"units of mass, inertia and r_b")
@@ -474,7 +477,7 @@ class Config(BaseModel):
         held = g.held
         other = "L" if held == "H" else "H"
         if getattr(self.tolerance, other) is not None:
-            raise _KeyError(f"tolerance.{other}", f"this design is {g.constraint}: {other} follows from the "
+            raise KeyedError(f"tolerance.{other}", f"this design is {g.constraint}: {other} follows from the "
                             f"geometry, so perturb tolerance.{held} instead (or set geometry.constraint: "
                             f"fixed_{other})")
         return self
@@ -485,14 +488,14 @@ class Config(BaseModel):
         alpha, beta = self.optimize.alpha_beta
         for key, value in (("alpha", alpha), ("beta", beta)):
             if value >= top:
-                raise _KeyError("optimize.alpha_beta", f"{key} = {value:g} must be < pi/p = {top:.6g} rad")
+                raise KeyedError("optimize.alpha_beta", f"{key} = {value:g} must be < pi/p = {top:.6g} rad")
         if abs(math.sin(top - alpha - beta)) < MIN_PLANAR_SINE:
-            raise _KeyError("optimize.alpha_beta", "alpha + beta = pi/p puts every strut in a plane through the "
+            raise KeyedError("optimize.alpha_beta", "alpha + beta = pi/p puts every strut in a plane through the "
                             "vertical axis (singular K); make alpha + beta < pi/p")
         for key in ("alpha", "beta"):
             low = getattr(self.optimize.bounds, key)[0]
             if low >= 0.99 * top:
-                raise _KeyError(f"optimize.bounds.{key}", f"lo = {low:g} must be < 0.99 pi/p = {0.99 * top:.6g} rad")
+                raise KeyedError(f"optimize.bounds.{key}", f"lo = {low:g} must be < 0.99 pi/p = {0.99 * top:.6g} rad")
         return self
 
     @model_validator(mode="after")
@@ -503,7 +506,7 @@ class Config(BaseModel):
         if needs and getattr(getattr(self, section), key) is None:
             example = ("tolerance.weights: {distribution: uniform, range: [0, 1]} (the paper's Fig. 9)"
                        if key == "weights" else "limits.stroke: 0.3 (L +- 0.3 m)")
-            raise _KeyError("optimize.objective", f"{objective} needs {needs}: give it, for example {example}, "
+            raise KeyedError("optimize.objective", f"{objective} needs {needs}: give it, for example {example}, "
                             f"or choose another objective (neutral needs nothing)")
         return self
 
@@ -511,16 +514,16 @@ class Config(BaseModel):
     def _specs_have_their_limits(self):
         stroke = self.limits.stroke_range(self.neutral_strut_length)
         if stroke is not None and not stroke[0] < self.neutral_strut_length < stroke[1]:
-            raise _KeyError("limits.stroke", f"[{stroke[0]:.6g}, {stroke[1]:.6g}] m does not contain the neutral "
+            raise KeyedError("limits.stroke", f"[{stroke[0]:.6g}, {stroke[1]:.6g}] m does not contain the neutral "
                             f"strut length L = {self.neutral_strut_length:.6g} m (the neutral pose would be out "
                             f"of stroke); widen it, or give one number s for L +- s")
         if stroke is not None and stroke[0] <= 0:
-            raise _KeyError("limits.stroke", f"L - s = {stroke[0]:.6g} m: a strut cannot be that short; give "
+            raise KeyedError("limits.stroke", f"L - s = {stroke[0]:.6g} m: a strut cannot be that short; give "
                             f"s < L = {self.neutral_strut_length:.6g} m")
         for name in self.specs.required():
             for limit in Specs.NEEDS.get(name.split(".")[0], ()):
                 if getattr(self.limits, limit) is None:
-                    raise _KeyError(f"specs.{name}", f"needs limits.{limit} (give it in the limits section, "
+                    raise KeyedError(f"specs.{name}", f"needs limits.{limit} (give it in the limits section, "
                                     f"or remove specs.{name})")
         return self
 
@@ -560,8 +563,6 @@ class Config(BaseModel):
         ConfigError
             When the changed config is not valid (the same one-line messages as a config file).
         """
-        from .load import apply_overrides, validate_config
-
         raw = self.model_dump(mode="json", exclude_none=True)
         items = dict(overrides or {})
         for key, value in sections.items():
@@ -569,7 +570,7 @@ class Config(BaseModel):
                 items.update({f"{key}.{inner}": part for inner, part in value.items()})
             else:
                 items[key] = value
-        return validate_config(apply_overrides(raw, items), self.display_name)
+        return validate_model(Config, apply_overrides(raw, items), self.display_name)
 
     @property
     def display_name(self) -> str:
@@ -579,15 +580,6 @@ class Config(BaseModel):
         """w1..w5 after the limb type's ties (SPS: w5 is the series value)."""
         w = [0.0 if v is None else v for v in self.damping.weights]
         return [float(x) for x in effective_weights(self.limb, free_from_weights(self.limb, w))]
-
-
-class _KeyError(ValueError):
-    """Raised inside validators to point at a key other than the one being validated."""
-
-    def __init__(self, key: str, message: str):
-        super().__init__(message)
-        self.key = key
-        self.message = message
 
 
 def config_schema() -> dict:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import Design
+from .samples import workspace_samples
 from .pose import dense, dissipation_rows, gram_entries, joint_rates, leg_rows, pose_rows, strut_state
 from .workspace import MotionLimits, neutral_within, pose_from_vector
 
@@ -265,10 +266,8 @@ class WorkspaceCoupling:
 
 
 def workspace_coupling(design: Design, limits: MotionLimits, samples=None) -> WorkspaceCoupling:
-    """theta over ``samples`` (:func:`sspm_cli.model.specs.workspace_samples`, computed when ``None``)."""
+    """theta over ``samples`` (:func:`sspm_cli.model.samples.workspace_samples`, computed when ``None``)."""
     if samples is None:
-        from .specs import workspace_samples  # specs imports this module for its spec
-
         samples = workspace_samples(design, limits)
     theta = np.degrees(pose_coupling(design, samples.pose).theta)             # (Q, N)
     ok = neutral_within(design, limits) & np.all(np.isfinite(theta), axis=0)

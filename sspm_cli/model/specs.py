@@ -45,11 +45,13 @@ from .joints import cross_components
 from .matrices import leg_jacobian, mass_diagonal, stiffness_unit
 from .modal import MODE_LABELS, modal_basis
 from .pose_coupling import workspace_coupling
+from .samples import PATH_FRACTIONS as PATH_FRACTIONS  # the studies read the sample resolution here
+from .samples import SAMPLE_POLAR, SAMPLE_RADIAL, WorkspaceSamples, workspace_samples
 from .segments import segment_candidates, segment_distance, segment_distance_squared
 from ..labels import AXES
 from .workspace import (LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
-                        binding_limit, design_ray_limits, excursions, neutral_within, pose_from_vector,
-                        radial_rule, sphere_rule, translation_workspace)
+                        binding_limit, excursions, neutral_within, pose_from_vector,
+                        translation_workspace)
 
 AT_LEAST = "at least"
 AT_MOST = "at most"
@@ -156,53 +158,6 @@ def strut_distances(design: Design, c, R):
     b = np.broadcast_to(b, upper.shape)
     i, j = strut_pairs(design.struts)
     return segment_distance(b[..., i, :], upper[..., i, :], b[..., j, :], upper[..., j, :])[0]
-
-
-# ---------------------------------------------------------------------------------------------
-# workspace samples
-
-#: Default sample resolution: polar nodes of the sphere rule, radial nodes per ray, and fractions of
-#: each single-axis excursion.
-SAMPLE_POLAR = 16
-SAMPLE_RADIAL = 3
-PATH_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
-
-
-@dataclass(frozen=True)
-class WorkspaceSamples:
-    """Sample poses of a batch's workspace: ``pose`` (Q, N, 6) pose vectors, ``weight`` (Q, N) volume
-    weights (summing to the workspace volume; 0 for the neutral, boundary and excursion samples)."""
-
-    pose: np.ndarray
-    weight: np.ndarray
-
-    @property
-    def count(self) -> int:
-        return int(self.pose.shape[0])
-
-
-def workspace_samples(design: Design, limits: MotionLimits, excursion_result=None, polar: int = SAMPLE_POLAR,
-                      radial: int = SAMPLE_RADIAL, fractions=PATH_FRACTIONS) -> WorkspaceSamples:
-    """The neutral pose; on every ray ``u`` of :func:`sphere_rule` ``(polar, p)`` the Gauss-Jacobi nodes
-    ``t_j r*(u) u`` (weights ``w_u r*^3 w_j``, :func:`radial_rule`) and the boundary point ``r*(u) u``;
-    and ``fractions`` of each of the twelve single-axis excursions."""
-    u, w = sphere_rule(polar, design.p)
-    reach = design_ray_limits(design, limits, u).reach.T                 # (K, N)
-    t, wt = radial_rule(radial)
-    t = np.append(t, 1.0)
-    wt = np.append(wt, 0.0)
-    positions = t[:, None, None, None] * reach[None, :, :, None] * u[None, :, None, :]   # (J, K, N, 3)
-    weights = wt[:, None, None] * w[None, :, None] * reach[None] ** 3                     # (J, K, N)
-    if excursion_result is None:
-        excursion_result = excursions(design, limits)
-    path = excursion_result.path_poses(fractions)                        # (F, N, 12, 6)
-    path = np.moveaxis(path, 2, 1).reshape(-1, design.size, 6)
-    positions = positions.reshape(-1, design.size, 3)
-    pose = np.concatenate([np.zeros((1, design.size, 6)),
-                           np.concatenate([positions, np.zeros_like(positions)], axis=-1), path])
-    weight = np.concatenate([np.zeros((1, design.size)), weights.reshape(-1, design.size),
-                             np.zeros(path.shape[:2])])
-    return WorkspaceSamples(pose=pose, weight=weight)
 
 
 # ---------------------------------------------------------------------------------------------

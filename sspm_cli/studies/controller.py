@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.schema import Config
-from ..config.load import ConfigError
+from ..errors import ConfigError
 from ..config.resolve import design_from_config
 from .simulate import require_leg_stiffness
 from ..model.matrices import strut_jacobian

@@ -26,7 +26,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
-from ..config.load import InputError, InputRef
+from ..errors import InputError, InputRef
 from ..config.resolve import design_from_config
 from ..labels import AXES, UNITS
 from ..model.joints import PARTS

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config.load import InputError
+from ..errors import InputError
 from ..config.resolve import config_limits, design_from_config
 from ..config.schema import Config
 from ..model.design import Design

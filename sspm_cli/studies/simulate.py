@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..config.schema import Config
-from ..config.load import ConfigError, InputError, InputRef
+from ..errors import ConfigError, InputError, InputRef
 from ..config.resolve import design_from_config
 from ..model.dynamics import DampedModeAnalysis, ModalResponse, damped_modes, modal_free_response
 from ..model.modal import MODE_LABELS

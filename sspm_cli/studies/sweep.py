@@ -34,8 +34,9 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
-from .. import __version__
-from ..config.load import ConfigError, apply_overrides, validate_config
+from .._version import __version__
+from ..config.load import apply_overrides, validate_config
+from ..errors import ConfigError
 from ..config.resolve import design_from_config
 from ..config.schema import Config
 from ..model.evaluate import evaluate

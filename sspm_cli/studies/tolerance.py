@@ -34,7 +34,7 @@ from scipy.special import ndtri
 
 from ..config.schema import WEIGHT_DISTRIBUTIONS as DEFAULT_WEIGHT_RANGES
 from ..config.schema import Config, Perturbation, Tolerance, WeightTolerance
-from ..config.load import InputError, InputRef
+from ..errors import InputError, InputRef
 from ..config.resolve import design_from_config
 from ..model.limbs import FREE_WEIGHTS, effective_weights, free_from_weights
 from ..model.evaluate import evaluate
