@@ -11,9 +11,10 @@ import typing
 from collections.abc import Mapping
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator, model_validator
 
 from ..model.design import FIXED_H, FIXED_L, horizontal_chord_sq
+from ..model.specs import AT_LEAST, QUANTITY, SPEC_QUANTITIES, TIE_BREAKS
 from ..model.limbs import effective_weights, free_from_weights, tie_violation
 from .overrides import apply_overrides
 from .text import shorten
@@ -258,45 +259,34 @@ class Limits(BaseModel):
         return neutral_length - self.stroke, neutral_length + self.stroke
 
 
-class ExcursionSpecs(BaseModel):
-    """Single-axis reach from neutral a design must achieve, m (x, y, z) and rad (rx, ry, rz)."""
+def _spec_fields(group: str | None = None) -> dict[str, Any]:
+    """The config fields of the required quantities (:data:`~sspm_cli.model.specs.SPEC_QUANTITIES`), in the
+    table's order: those inside ``group`` (``"excursions"``), or (``None``) those at the top of ``specs``
+    with each group's name, as ``None``, where its first quantity stands."""
+    out: dict[str, Any] = {}
+    for quantity in SPEC_QUANTITIES:
+        head, _, key = quantity.name.rpartition(".")
+        if group is None and head:
+            out.setdefault(head, None)
+        elif head == (group or ""):
+            out[key] = (float | None, Field(None, allow_inf_nan=False, description=quantity.description,
+                                            **quantity.bounds))
+    return out
+
+
+#: The ``specs.excursions`` section: single-axis reach from neutral, one field per axis.
+ExcursionSpecs = create_model(
+    "ExcursionSpecs", __config__=_FIELD, __module__=__name__, __doc__="Single-axis reach from neutral a design "
+    "must achieve, m (x, y, z) and rad (rx, ry, rz).", **_spec_fields("excursions"))
+
+
+class SpecsSection(BaseModel):
+    """What the ``specs`` section knows beyond its fields: the limits each spec needs, and the specs given."""
     model_config = _FIELD
-    x: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, m")
-    y: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, m")
-    z: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, m")
-    rx: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, rad")
-    ry: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, rad")
-    rz: float | None = Field(None, gt=0, allow_inf_nan=False, description="at least, rad")
 
-
-class Specs(BaseModel):
-    """What a design must achieve (step (e)); each optional."""
-    model_config = _FIELD
-    workspace_volume: float | None = Field(None, gt=0, allow_inf_nan=False,
-                                           description="constant-orientation translational workspace, m^3, at least")
-    excursions: ExcursionSpecs = Field(default_factory=ExcursionSpecs)
-    condition_number: float | None = Field(None, ge=1, allow_inf_nan=False,
-                                           description="homogenised Jacobian at the neutral pose, at most")
-    global_conditioning: float | None = Field(None, gt=0, le=1, allow_inf_nan=False,
-                                              description="mean of 1/cond over the workspace, at least")
-    singularity_margin: float | None = Field(None, gt=0, allow_inf_nan=False,
-                                             description="min over the workspace of sigma_min(J_h), at least")
-    strut_clearance: float | None = Field(None, allow_inf_nan=False,
-                                          description="min strut centre-line distance minus strut_diameter, m, "
-                                                      "at least")
-    frequency_spread: float | None = Field(None, ge=1, allow_inf_nan=False,
-                                           description="omega_max / omega_min of the undamped modes, at most")
-    accuracy: float | None = Field(None, gt=0, allow_inf_nan=False,
-                                   description="max singular value of J_h^-1 at the neutral pose, at most")
-    coupling_over_workspace: float | None = Field(None, gt=0, lt=90, allow_inf_nan=False,
-                                                  description="largest coupling angle theta over the workspace "
-                                                              "samples, deg, at most")
-
-    #: The limits each spec needs (its quantity is computed over the workspace).
+    #: The limits each spec needs (its quantity is computed over the workspace), by its field.
     NEEDS: typing.ClassVar[dict[str, tuple[str, ...]]] = {
-        "workspace_volume": ("stroke",), "excursions": ("stroke",), "global_conditioning": ("stroke",),
-        "singularity_margin": ("stroke",), "strut_clearance": ("stroke", "strut_diameter"),
-        "coupling_over_workspace": ("stroke",)}
+        quantity.name.split(".")[0]: quantity.needs for quantity in SPEC_QUANTITIES if quantity.needs}
 
     def required(self) -> dict[str, float]:
         """The specs given, by their key path (``excursions.x``, ...) -> required value."""
@@ -310,13 +300,20 @@ class Specs(BaseModel):
         return out
 
 
+#: What a design must achieve (step (e)), each optional: one field per quantity of
+#: :data:`~sspm_cli.model.specs.SPEC_QUANTITIES` (the excursions as one section).
+Specs = create_model(
+    "Specs", __base__=SpecsSection, __module__=__name__, __doc__="What a design must achieve (step (e)); each optional.",
+    **{name: (ExcursionSpecs, Field(default_factory=ExcursionSpecs)) if spec is None else spec
+       for name, spec in _spec_fields().items()})
+
+
 #: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs.
 OPTIMIZE_OBJECTIVES = {"neutral": None, "workspace_max": "limits.stroke", "workspace_mean": "limits.stroke",
                        "weights_p90": "tolerance.weights"}
 
 #: Step (e) quantities ``sspm optimize`` can split an alpha + beta line by, and whether more is better.
-OPTIMIZE_TIE_BREAKS = {"strut_clearance": "max", "condition_number": "min", "global_conditioning": "max",
-                       "singularity_margin": "max", "workspace_volume": "max"}
+OPTIMIZE_TIE_BREAKS = {name: "max" if QUANTITY[name].sense == AT_LEAST else "min" for name in TIE_BREAKS}
 
 
 class OptimizeBounds(BaseModel):

@@ -34,6 +34,7 @@ minimum, whose value, pose and tie-break come from the SVD and the five-candidat
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -60,29 +61,48 @@ AT_MOST = "at most"
 @dataclass(frozen=True)
 class Quantity:
     """One step (e) quantity: its name (the ``specs`` key path), label, unit, the sense of its
-    requirement and the limits it needs (``limits`` keys)."""
+    requirement (``None``: reported, never required) and the limits it needs (``limits`` keys).
+
+    ``bounds`` (pydantic's ``gt``, ``ge``, ``lt``, ``le``) and ``description`` make its config field
+    (``specs.<name>``, :class:`sspm_cli.config.schema.Specs`), which is built from this table."""
 
     name: str
     label: str
     unit: str
     sense: str | None
     needs: tuple[str, ...] = ()
+    bounds: Mapping[str, float] = field(default_factory=dict, hash=False)
+    description: str = ""
 
 
 QUANTITIES = (
-    Quantity("workspace_volume", "workspace volume", "m^3", AT_LEAST, ("stroke",)),
-    *(Quantity(f"excursions.{axis}", f"excursion {axis}", "m" if axis in "xyz" else "rad", AT_LEAST, ("stroke",))
+    Quantity("workspace_volume", "workspace volume", "m^3", AT_LEAST, ("stroke",), {"gt": 0},
+             "constant-orientation translational workspace, m^3, at least"),
+    *(Quantity(f"excursions.{axis}", f"excursion {axis}", "m" if axis in "xyz" else "rad", AT_LEAST, ("stroke",),
+               {"gt": 0}, f"at least, {'m' if axis in 'xyz' else 'rad'}")
       for axis in AXES),
-    Quantity("condition_number", "condition number (neutral)", "", AT_MOST),
+    Quantity("condition_number", "condition number (neutral)", "", AT_MOST, (), {"ge": 1},
+             "homogenised Jacobian at the neutral pose, at most"),
     Quantity("manipulability", "manipulability (neutral)", "", None),
-    Quantity("global_conditioning", "global conditioning index", "", AT_LEAST, ("stroke",)),
-    Quantity("singularity_margin", "singularity margin", "", AT_LEAST, ("stroke",)),
-    Quantity("strut_clearance", "strut clearance", "m", AT_LEAST, ("stroke", "strut_diameter")),
-    Quantity("frequency_spread", "frequency spread", "", AT_MOST),
-    Quantity("accuracy", "accuracy (neutral)", "", AT_MOST),
-    Quantity("coupling_over_workspace", "coupling over the workspace", "deg", AT_MOST, ("stroke",)),
+    Quantity("global_conditioning", "global conditioning index", "", AT_LEAST, ("stroke",), {"gt": 0, "le": 1},
+             "mean of 1/cond over the workspace, at least"),
+    Quantity("singularity_margin", "singularity margin", "", AT_LEAST, ("stroke",), {"gt": 0},
+             "min over the workspace of sigma_min(J_h), at least"),
+    Quantity("strut_clearance", "strut clearance", "m", AT_LEAST, ("stroke", "strut_diameter"), {},
+             "min strut centre-line distance minus strut_diameter, m, at least"),
+    Quantity("frequency_spread", "frequency spread", "", AT_MOST, (), {"ge": 1},
+             "omega_max / omega_min of the undamped modes, at most"),
+    Quantity("accuracy", "accuracy (neutral)", "", AT_MOST, (), {"gt": 0},
+             "max singular value of J_h^-1 at the neutral pose, at most"),
+    Quantity("coupling_over_workspace", "coupling over the workspace", "deg", AT_MOST, ("stroke",),
+             {"gt": 0, "lt": 90}, "largest coupling angle theta over the workspace samples, deg, at most"),
 )
 QUANTITY = {q.name: q for q in QUANTITIES}
+#: The quantities a config can require (``specs``): every one with a sense.
+SPEC_QUANTITIES = tuple(q for q in QUANTITIES if q.sense is not None)
+#: The quantities that can split an alpha + beta line in ``sspm optimize`` (``optimize.tie_break``), the
+#: default first; each is best at its largest (at least) or smallest (at most).
+TIE_BREAKS = ("strut_clearance", "condition_number", "global_conditioning", "singularity_margin", "workspace_volume")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -459,71 +479,86 @@ def _joined(parts, limits):
     return SpecEvaluation(**(whole | {"limits": limits}))
 
 
+#: The neutral-pose quantities of the homogenised Jacobian's singular values, by name.
+NEUTRAL_INDICES = {"condition_number": condition_number, "manipulability": manipulability, "accuracy": accuracy}
+
+
+@dataclass
+class _Found:
+    """What one block's evaluation has found so far: name -> value (N,), pose (N, 6) and cause."""
+
+    values: dict = field(default_factory=dict)
+    poses: dict = field(default_factory=dict)
+    causes: dict = field(default_factory=dict)
+    missing: dict = field(default_factory=dict)
+
+    def put(self, name: str, value, pose, cause=None) -> None:
+        self.values[name], self.poses[name] = value, pose
+        if cause is not None:
+            self.causes[name] = cause
+
+    def unknown(self, name: str, n: int, needs=None, cause=None) -> None:
+        """``name`` has no value (NaN): it needs ``needs`` (limits), or was not computed (``cause``)."""
+        self.put(name, np.full(n, np.nan), np.full((n, 6), np.nan), cause)
+        if needs:
+            self.missing[name] = needs
+
+
 def _evaluate_block(design: Design, limits: MotionLimits | None, L_c, required: dict, strut_diameter,
                     volume_polar, sample_polar: int, sample_radial: int,
                     coupling: bool | None = None) -> SpecEvaluation:
     """:func:`evaluate_specs` of one block."""
     n = design.size
     neutral = np.zeros((n, 6))
-    values: dict = {}
-    poses: dict = {}
-    causes: dict[str, dict] = {}
-
-    # neutral pose: condition number, manipulability, accuracy; frequency spread
+    found = _Found()
     sigma0 = singular_values(homogenised(pose_jacobian(design, np.zeros(3), np.eye(3)), L_c))
-    for name, value in (("condition_number", condition_number(sigma0)), ("manipulability", manipulability(sigma0)),
-                        ("accuracy", accuracy(sigma0))):
-        values[name], poses[name], causes[name] = value, neutral, {"text": "at neutral"}
-    values["frequency_spread"], modes = frequency_spread(design)
-    poses["frequency_spread"], causes["frequency_spread"] = neutral, {"modes": modes}
-
-    missing = {}
+    for name, index in NEUTRAL_INDICES.items():
+        found.put(name, index(sigma0), neutral, {"text": "at neutral"})
+    spread, modes = frequency_spread(design)
+    found.put("frequency_spread", spread, neutral, {"modes": modes})
     workspace = excursion_result = samples = None
     if limits is None:
         for q in QUANTITIES:
             if q.needs:
-                values[q.name], poses[q.name] = np.full(n, np.nan), np.full((n, 6), np.nan)
-                missing[q.name] = q.needs
+                found.unknown(q.name, n, q.needs)
     else:
-        ok = neutral_within(design, limits)
-        # workspace volume: limited where the boundary is nearest to neutral
-        workspace = translation_workspace(design, limits, **({"polar": volume_polar} if volume_polar else {}))
-        nearest = np.concatenate([workspace.min_reach[:, None] * workspace.min_reach_direction, np.zeros((n, 3))], -1)
-        values["workspace_volume"], poses["workspace_volume"] = workspace.volume, nearest
-        causes["workspace_volume"] = _binding(design, limits, nearest)
-        # excursions
-        excursion_result = excursions(design, limits)
-        ends = excursion_result.limiting_pose()                                   # (N, 6 axes, 6)
-        binding = _binding(design, limits, np.moveaxis(ends, 1, 0))               # arrays (6, N)
-        rotation_free = excursion_result.unlimited.reshape(n, 2, 6)
-        for k, axis in enumerate(AXES):
-            name = f"excursions.{axis}"
-            values[name], poses[name] = excursion_result.value[:, k], ends[:, k]
-            free = np.where(excursion_result.sign[:, k] > 0, rotation_free[:, 0, k], rotation_free[:, 1, k])
-            causes[name] = {"strut": binding["strut"][k], "limit": binding["limit"][k], "unlimited": free}
-        # indices over the workspace samples
+        workspace, excursion_result = _reach(design, limits, volume_polar, found)
         samples = workspace_samples(design, limits, excursion_result, sample_polar, sample_radial)
-        found = sample_indices(design, samples, L_c, strut_diameter)
-        for name, (value, pose, cause) in found.items():
-            values[name], poses[name], causes[name] = value, pose, cause
+        for name, (value, pose, cause) in sample_indices(design, samples, L_c, strut_diameter).items():
+            found.put(name, value, pose, cause)
         if strut_diameter is None:
-            values["strut_clearance"], poses["strut_clearance"] = np.full(n, np.nan), np.full((n, 6), np.nan)
-            missing["strut_clearance"] = ("strut_diameter",)
+            found.unknown("strut_clearance", n, ("strut_diameter",))
         # theta at the same samples, on the model at a moved pose (docs/model.md)
         if coupling or (coupling is None and "coupling_over_workspace" in required):
             result = workspace_coupling(design, limits, samples)
-            values["coupling_over_workspace"], poses["coupling_over_workspace"] = result.max_deg, result.argmax_pose
-            causes["coupling_over_workspace"] = {"mean_deg": result.mean_deg}
+            found.put("coupling_over_workspace", result.max_deg, result.argmax_pose, {"mean_deg": result.mean_deg})
         else:
-            values["coupling_over_workspace"] = np.full(n, np.nan)
-            poses["coupling_over_workspace"] = np.full((n, 6), np.nan)
-            causes["coupling_over_workspace"] = {"text": "not computed"}
+            found.unknown("coupling_over_workspace", n, cause={"text": "not computed"})
+        ok = neutral_within(design, limits)
         for name in ("global_conditioning", "singularity_margin", "strut_clearance"):
-            values[name] = np.where(ok, values[name], np.nan)
-    return SpecEvaluation(values=values, poses=poses, causes=causes, required=required,
+            found.values[name] = np.where(ok, found.values[name], np.nan)
+    return SpecEvaluation(values=found.values, poses=found.poses, causes=found.causes, required=required,
                           characteristic_length=np.asarray(L_c, dtype=float), limits=limits,
                           strut_diameter=strut_diameter, workspace=workspace, excursions=excursion_result,
-                          samples=samples, missing=missing)
+                          samples=samples, missing=found.missing)
+
+
+def _reach(design: Design, limits: MotionLimits, volume_polar, found: _Found):
+    """The workspace volume (limited where the boundary is nearest to neutral) and the six single-axis
+    excursions, into ``found``; returns the :class:`TranslationWorkspace` and the :class:`Excursions`."""
+    n = design.size
+    workspace = translation_workspace(design, limits, **({"polar": volume_polar} if volume_polar else {}))
+    nearest = np.concatenate([workspace.min_reach[:, None] * workspace.min_reach_direction, np.zeros((n, 3))], -1)
+    found.put("workspace_volume", workspace.volume, nearest, _binding(design, limits, nearest))
+    excursion_result = excursions(design, limits)
+    ends = excursion_result.limiting_pose()                                   # (N, 6 axes, 6)
+    binding = _binding(design, limits, np.moveaxis(ends, 1, 0))               # arrays (6, N)
+    rotation_free = excursion_result.unlimited.reshape(n, 2, 6)
+    for k, axis in enumerate(AXES):
+        free = np.where(excursion_result.sign[:, k] > 0, rotation_free[:, 0, k], rotation_free[:, 1, k])
+        found.put(f"excursions.{axis}", excursion_result.value[:, k], ends[:, k],
+                  {"strut": binding["strut"][k], "limit": binding["limit"][k], "unlimited": free})
+    return workspace, excursion_result
 
 
 def _binding(design: Design, limits: MotionLimits, pose):
