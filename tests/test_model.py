@@ -225,3 +225,22 @@ def test_impossible_geometry_is_masked_not_faked():
     vertical = make_design(p=3, r_a=1.0, r_b=1.0, alpha=np.pi / 6, beta=np.pi / 6, h=0.0, mass=100,
                            Ixx=10, Iyy=10, Izz=15, weights=[1] * 5, constraint="fixed_H", H=1.0)
     assert not evaluate(vertical).valid[0]
+
+
+def test_the_limb_table_gives_the_config_values_the_ties_and_the_pose_rows():
+    """One Limb record per type: the config's allowed values, the ties and the pose model's rows come from it."""
+    import typing
+
+    from sspm_cli.config.schema import Config
+    from sspm_cli.model.limbs import JOINT_MOTIONS, LIMB_TYPES, LIMBS
+    from sspm_cli.model.pose import MOTION_ROWS
+
+    assert typing.get_args(Config.model_fields["limb"].annotation) == LIMB_TYPES == ("UCU", "UPS", "SPU", "SPS")
+    assert tuple(MOTION_ROWS) == JOINT_MOTIONS
+    assert {name: limb.ties for name, limb in LIMBS.items()} == {
+        "UCU": [], "UPS": [(2, 3, 4)], "SPU": [(0, 1, 4)], "SPS": [(0, 1), (2, 3)]}
+    assert [name for name, limb in LIMBS.items() if limb.series] == ["SPS"] and LIMBS["SPS"].series == (4,)
+    for limb in LIMBS.values():
+        assert all(motion in JOINT_MOTIONS and 0 <= index < 5 for index, motion in limb.dissipation)
+        assert len(limb.tied_index) == 5 and {i for i in limb.tied_index if i is not None} == set(
+            range(len(limb.free_weights)))

@@ -386,3 +386,24 @@ def test_varied_batches_evaluate_as_the_reference(monkeypatch):
         ref = reference_specs.evaluate_specs(design, limits, strut_diameter=diameter)
         assert np.any(~design.exists) and np.any(np.isfinite(ref.values["strut_clearance"]))
         assert_as_reference(new, ref)
+
+
+def test_the_quantity_table_gives_the_specs_fields_their_needs_and_the_tie_breaks():
+    """Specs, Specs.NEEDS and OPTIMIZE_TIE_BREAKS are built from QUANTITIES: one entry per spec."""
+    from sspm_cli.config.schema import OPTIMIZE_TIE_BREAKS, ExcursionSpecs, Specs
+    from sspm_cli.model.specs import AT_LEAST, SPEC_QUANTITIES
+
+    top = list(dict.fromkeys(q.name.split(".")[0] for q in SPEC_QUANTITIES))
+    assert list(Specs.model_fields) == top
+    assert [f"excursions.{axis}" for axis in ExcursionSpecs.model_fields] == [
+        q.name for q in SPEC_QUANTITIES if q.name.startswith("excursions.")]
+    assert "manipulability" not in Specs.model_fields  # reported, never required
+    for q in SPEC_QUANTITIES:
+        group, _, key = q.name.rpartition(".")
+        model_field = (ExcursionSpecs if group else Specs).model_fields[key]
+        assert model_field.description == q.description
+        assert Specs.NEEDS.get(q.name.split(".")[0], ()) == q.needs
+    assert Specs.NEEDS["strut_clearance"] == ("stroke", "strut_diameter")
+    assert OPTIMIZE_TIE_BREAKS == {"strut_clearance": "max", "condition_number": "min", "global_conditioning": "max",
+                                   "singularity_margin": "max", "workspace_volume": "max"}
+    assert all((sense == "max") == (QUANTITY[name].sense == AT_LEAST) for name, sense in OPTIMIZE_TIE_BREAKS.items())

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator
 
 from ..model.design import FIXED_H, FIXED_L, horizontal_chord_sq
 from ..model.specs import AT_LEAST, QUANTITY, SPEC_QUANTITIES, TIE_BREAKS
-from ..model.limbs import effective_weights, free_from_weights, tie_violation
+from ..model.limbs import LIMB_TYPES, LIMBS, effective_weights, free_from_weights, null_weights_rule, tie_violation
 from .overrides import apply_overrides
 from .text import shorten
 from .validation import KeyedError, validate_model
@@ -394,7 +394,7 @@ class Config(BaseModel):
 
     model_config = _FIELD
     name: str | None = Field(None, description="a name for tables and titles")
-    limb: Literal["UCU", "UPS", "SPU", "SPS"] = Field(description="limb type")
+    limb: Literal[LIMB_TYPES] = Field(description="limb type")
     struts: int = Field(description="strut count 2p, even, >= 6")
     geometry: Geometry
     payload: Payload
@@ -435,8 +435,8 @@ class Config(BaseModel):
                             "vertical axis: no yaw stiffness, K is singular; make alpha + beta < pi/p")
         w = list(self.damping.weights)
         for i, v in enumerate(w):
-            if v is None and not (self.limb == "SPS" and i == 4):
-                raise KeyedError("damping.weights", f"w{i + 1} is null; only SPS may leave w5 null")
+            if v is None and i not in LIMBS[self.limb].series:
+                raise KeyedError("damping.weights", f"w{i + 1} is null; {null_weights_rule()}")
         problem = tie_violation(self.limb, w)
         if problem:
             raise KeyedError("damping.weights", problem)

@@ -10,25 +10,58 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-LIMB_TYPES = ("UCU", "UPS", "SPU", "SPS")
+#: The relative motions a joint's viscous damping can act on, as the pose model
+#: (:func:`sspm_cli.model.pose.dissipation_rows`) builds their rows: ``q1`` .. ``q5`` the UCU joint rates;
+#: ``upper_sphere`` all of ``omega - omega_1`` (an upper S joint); ``lower_sphere`` the strut's ``w_s + s n``
+#: (a lower S joint, the strut turning with the upper U); ``strut_normal`` ``w_s``, ``platform_normal``
+#: ``(I - n n^T) omega - w_s`` and ``platform_spin`` ``n . omega`` (both joints S, the strut's spin free).
+JOINT_MOTIONS = ("q1", "q2", "q3", "q4", "q5", "upper_sphere", "lower_sphere", "strut_normal", "platform_normal",
+                 "platform_spin")
 
-#: The independent weights of each limb type, and how w1..w5 are built from them (indices).
-FREE_WEIGHTS = {
-    "UCU": ("w1", "w2", "w3", "w4", "w5"),
-    "UPS": ("w1", "w2", "w_up"),
-    "SPU": ("w_low", "w3", "w4"),
-    "SPS": ("w_low", "w_up"),
-}
 
-_TIED_INDEX = {
-    "UCU": (0, 1, 2, 3, 4),
-    "UPS": (0, 1, 2, 2, 2),
-    "SPU": (0, 0, 1, 2, 0),
-    "SPS": (0, 0, 1, 1, None),  # w5 is the series value
-}
+@dataclass(frozen=True)
+class Limb:
+    """One limb type: what the config, the weight draws and the pose model need of it.
+
+    ``free_weights`` names the independent weights; ``tied_index`` builds w1..w5 from them (an index into
+    ``free_weights``, or ``None`` for the series value of the first two, the SPS strut spin);
+    ``dissipation`` the ``(weight index into w1..w5, joint motion of JOINT_MOTIONS)`` pairs that the pose
+    model damps (at the neutral pose every limb type gives eq. 23)."""
+
+    name: str
+    free_weights: tuple[str, ...]
+    tied_index: tuple[int | None, ...]
+    dissipation: tuple[tuple[int, str], ...]
+
+    @property
+    def ties(self) -> list[tuple[int, ...]]:
+        """The groups of weights (indices into w1..w5) that the limb type holds equal."""
+        groups = [tuple(i for i, index in enumerate(self.tied_index) if index == k)
+                  for k in range(len(self.free_weights))]
+        return [group for group in groups if len(group) > 1]
+
+    @property
+    def series(self) -> tuple[int, ...]:
+        """The weights (indices into w1..w5) that are the series value of the first two free ones."""
+        return tuple(i for i, index in enumerate(self.tied_index) if index is None)
+
+
+LIMBS = {limb.name: limb for limb in (
+    Limb("UCU", ("w1", "w2", "w3", "w4", "w5"), (0, 1, 2, 3, 4),
+         tuple((j, f"q{j + 1}") for j in range(5))),
+    Limb("UPS", ("w1", "w2", "w_up"), (0, 1, 2, 2, 2), ((0, "q1"), (1, "q2"), (2, "upper_sphere"))),
+    Limb("SPU", ("w_low", "w3", "w4"), (0, 0, 1, 2, 0), ((0, "lower_sphere"), (2, "q3"), (3, "q4"))),
+    Limb("SPS", ("w_low", "w_up"), (0, 0, 1, 1, None),
+         ((0, "strut_normal"), (2, "platform_normal"), (4, "platform_spin"))),
+)}
+#: The limb types (the config's ``limb`` values), in the table's order.
+LIMB_TYPES = tuple(LIMBS)
+#: The independent weights of each limb type.
+FREE_WEIGHTS = {name: limb.free_weights for name, limb in LIMBS.items()}
 
 
 def series_weight(w_low, w_up):
@@ -44,7 +77,7 @@ def effective_weights(limb: str, free) -> np.ndarray:
     """w1..w5 (..., 5) from the limb type's independent weights (..., len(FREE_WEIGHTS[limb]))."""
     free = np.asarray(free, dtype=float)
     columns = []
-    for index in _TIED_INDEX[limb]:
+    for index in LIMBS[limb].tied_index:
         columns.append(series_weight(free[..., 0], free[..., 1]) if index is None else free[..., index])
     return np.stack(columns, axis=-1)
 
@@ -54,22 +87,29 @@ def free_from_weights(limb: str, weights) -> np.ndarray:
     weights = np.asarray(weights, dtype=float)
     picks = []
     for k in range(len(FREE_WEIGHTS[limb])):
-        picks.append(weights[..., _TIED_INDEX[limb].index(k)])
+        picks.append(weights[..., LIMBS[limb].tied_index.index(k)])
     return np.stack(picks, axis=-1)
 
 
 def tie_violation(limb: str, weights: Sequence[float | None]) -> str | None:
     """Why ``weights`` (5 numbers, w5 may be None for SPS) contradict ``limb``'s ties, or None."""
-    ties: dict[str, list[tuple[int, ...]]] = {"UPS": [(2, 3, 4)], "SPU": [(0, 1, 4)], "SPS": [(0, 1), (2, 3)]}
-    groups = ties.get(limb, [])
-    for group in groups:
+    for group in LIMBS[limb].ties:
         values = [weights[i] for i in group]
         if any(v != values[0] for v in values):
             names = " = ".join(f"w{i + 1}" for i in group)
             return f"{limb} ties {names}, got {', '.join(f'w{i + 1}={weights[i]}' for i in group)}"
-    if limb == "SPS" and weights[4] is not None:
-        expected = float(series_weight(weights[0], weights[2]))
-        if not np.isclose(weights[4], expected, rtol=1e-9, atol=1e-12):
-            return (f"SPS sets w5 to the series value w1*w3/(w1+w3) = {expected:g}, got w5={weights[4]}; "
-                    "give that value or null")
+    for i in LIMBS[limb].series:
+        low, up = LIMBS[limb].tied_index.index(0), LIMBS[limb].tied_index.index(1)
+        if weights[i] is not None:
+            expected = float(series_weight(weights[low], weights[up]))
+            if not np.isclose(weights[i], expected, rtol=1e-9, atol=1e-12):
+                return (f"{limb} sets w{i + 1} to the series value w{low + 1}*w{up + 1}/(w{low + 1}+w{up + 1}) = "
+                        f"{expected:g}, got w{i + 1}={weights[i]}; give that value or null")
     return None
+
+
+def null_weights_rule() -> str:
+    """Which weights a config may leave null (the series ones), in words: "only SPS may leave w5 null"."""
+    allowed = [f"{name} may leave {', '.join(f'w{i + 1}' for i in limb.series)} null"
+               for name, limb in LIMBS.items() if limb.series]
+    return "only " + "; only ".join(allowed)

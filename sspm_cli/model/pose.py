@@ -48,6 +48,7 @@ import numpy as np
 from .design import Design
 from .geometry import joint_points
 from .kinematics import neutral_frames
+from .limbs import LIMBS
 from .workspace import pose_from_vector
 
 # --- vectors as component tuples -----------------------------------------------------------------
@@ -180,27 +181,48 @@ def joint_rates(state: StrutState) -> JointRates:
     return JointRates(q=(q1, q2, q3, q4, q5), r1=r1, r2=r2, n=n, spin=spin, state=state)
 
 
+def _unit_axes(q):
+    zero, one = np.zeros_like(q[0][0]), np.ones_like(q[0][0])
+    return (one, zero, zero), (zero, one, zero), (zero, zero, one)
+
+
+def _upper_sphere(rates: JointRates):
+    """All of ``omega - omega_1``, ``omega_1 = q1' r1 + q2' r2`` (an upper S joint)."""
+    q = rates.q
+    return [_row_difference(_rotation_row(e), tuple(r1k * x + r2k * y for x, y in zip(q[0], q[1])))
+            for e, r1k, r2k in zip(_unit_axes(q), rates.r1, rates.r2)]
+
+
+def _lower_sphere(rates: JointRates):
+    """The strut's angular velocity ``w_s + s n`` (a lower S joint; the strut turns with the upper U)."""
+    return [tuple(x + nk * y for x, y in zip(w, rates.spin)) for w, nk in zip(rates.w_s(), rates.n)]
+
+
+def _platform_normal(rates: JointRates):
+    """``(I - n n^T) omega - w_s``: the platform against the strut, the strut's free spin eliminated."""
+    n = rates.n
+    return [_row_difference(_rotation_row(tuple(e[j] - n[k] * n[j] for j in range(3))), w)
+            for k, (e, w) in enumerate(zip(_unit_axes(rates.q), rates.w_s()))]
+
+
+#: The rows of each joint motion of :data:`sspm_cli.model.limbs.JOINT_MOTIONS` (module docstring).
+MOTION_ROWS = {
+    **{f"q{j + 1}": (lambda rates, j=j: [rates.q[j]]) for j in range(5)},
+    "upper_sphere": _upper_sphere,
+    "lower_sphere": _lower_sphere,
+    "strut_normal": lambda rates: list(rates.w_s()),
+    "platform_normal": _platform_normal,
+    "platform_spin": lambda rates: [_rotation_row(rates.n)],
+}
+
+
 def dissipation_rows(rates: JointRates, limb: str):
     """The damping of one limb type as ``(weight index, rows)`` pairs: ``B = sum w_index g g^T`` over
-    the rows ``g`` and the struts (module docstring; weight indices into w1..w5)."""
-    q = rates.q
-    if limb == "UCU":
-        return [(j, [q[j]]) for j in range(5)]
-    zero, one = np.zeros_like(q[0][0]), np.ones_like(q[0][0])
-    axes = ((one, zero, zero), (zero, one, zero), (zero, zero, one))
-    if limb == "UPS":   # the upper S joint: all of omega - omega_1, omega_1 = q1' r1 + q2' r2
-        relative = [_row_difference(_rotation_row(e), tuple(r1k * x + r2k * y for x, y in zip(q[0], q[1])))
-                    for e, r1k, r2k in zip(axes, rates.r1, rates.r2)]
-        return [(0, [q[0]]), (1, [q[1]]), (2, relative)]
-    if limb == "SPU":   # the lower S joint: the strut turns with w_s + s n
-        strut = [tuple(x + nk * y for x, y in zip(w, rates.spin)) for w, nk in zip(rates.w_s(), rates.n)]
-        return [(0, strut), (2, [q[2]]), (3, [q[3]])]
-    if limb == "SPS":   # both S joints, the strut's free spin eliminated (series w5)
-        n, w_s = rates.n, rates.w_s()
-        normal = [_row_difference(_rotation_row(tuple(e[j] - n[k] * n[j] for j in range(3))), w)
-                  for k, (e, w) in enumerate(zip(axes, w_s))]
-        return [(0, list(w_s)), (2, normal), (4, [_rotation_row(n)])]
-    raise ValueError(f"unknown limb type {limb!r}")
+    the rows ``g`` and the struts (module docstring; weight indices into w1..w5), from the limb type's
+    :attr:`~sspm_cli.model.limbs.Limb.dissipation`."""
+    if limb not in LIMBS:
+        raise ValueError(f"unknown limb type {limb!r}")
+    return [(index, MOTION_ROWS[motion](rates)) for index, motion in LIMBS[limb].dissipation]
 
 
 def gram_entries(groups, weights=None):
