@@ -71,7 +71,8 @@ def phases(args: list[str]) -> list[tuple[str, float, float]]:
         mark[:] = [wall, cpu]
 
     from sspm_cli.config.load import load_config  # noqa: E402  (timed: the imports are a phase)
-    from sspm_cli.studies.maps import coupling_map, map_report, refine_map
+    from sspm_cli.reports.map import map_report
+    from sspm_cli.studies.maps import coupling_map
     from sspm_cli.render.output import RunFolder
     from sspm_cli.render.map_files import write_map_files
     done("imports: pydantic, the model, the map study")
@@ -80,7 +81,7 @@ def phases(args: list[str]) -> list[tuple[str, float, float]]:
     done(f"model: {result.points:,} designs")
     import scipy.optimize  # noqa: F401
     done("import scipy.optimize (the refinement's SLSQP)")
-    report = map_report(result, refine_map(result), 10.0)
+    report = map_report(result, 10.0)
     done("refinement of the optimum")
     from sspm_cli.render import map_plot  # noqa: F401
     done("import matplotlib (the figure)")

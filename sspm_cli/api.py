@@ -111,7 +111,8 @@ def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
     Returns
     -------
     MapResult
-        ``theta_deg`` over the grid (``axes``), the mask ``reason`` and the ranges.
+        ``theta_deg`` over the grid (``axes``), the mask ``reason`` and the ranges; ``refined`` the
+        refined optimum (``refined.theta_deg``, ``refined.point``; computed on first use).
     """
     from .studies.maps import coupling_map as study
 

@@ -56,7 +56,8 @@ def test_pose_map_masks_outside_the_limits(tmp_path):
     limits are masked, and the grid's own largest value is what the report calls largest."""
     from sspm_cli.config.load import load_config
     from sspm_cli.model.workspace import within_limits, pose_from_vector
-    from sspm_cli.studies.maps import coupling_map, map_report
+    from sspm_cli.reports.map import map_report
+    from sspm_cli.studies.maps import coupling_map
     from sspm_cli.config.resolve import config_limits
 
     config = load_config("case_a", [])
@@ -70,7 +71,7 @@ def test_pose_map_masks_outside_the_limits(tmp_path):
     assert 0 < result.masked < result.points
     expected = np.degrees(pose_coupling(design, pose.reshape(-1, 6)).theta[:, 0])
     np.testing.assert_allclose(result.theta_deg.ravel()[inside], expected[inside], atol=1e-12)
-    report = map_report(result, None, 10.0)
+    report = map_report(result, 10.0)
     assert report["largest"]["theta_deg"] == np.nanmax(result.theta_deg)
     assert report["theta_at_config_deg"] == pytest.approx(45.34757247, abs=1e-6)
 

@@ -117,6 +117,29 @@ def test_alpha_beta_optimum_is_a_line(direct_theta_deg):
     s_fine = np.linspace(s - 1e-4, s + 1e-4, 2001)
     fine = evaluate_points(config, ("alpha", "beta"), [s_fine / 2, s_fine / 2]).theta_deg
     assert np.nanmin(fine) >= best["theta_deg"] - 1e-12
+    # the map's typed refined optimum is the same line
+    refined = result.refined
+    assert refined is not None and refined.theta_deg == best["theta_deg"] and refined.alpha_plus_beta == s
+    assert refined.line is not None and (refined.line.start, refined.line.end) == (line["from"], line["to"])
+    assert refined.point == {"alpha": best["alpha"], "beta": best["beta"]}
+
+
+def test_a_map_gives_its_refined_optimum_typed():
+    """``coupling_map(...).refined``: the refined optimum as a frozen dataclass, the same as refine_map's;
+    a pose map has none (the largest theta matters there)."""
+    import dataclasses
+
+    result = coupling_map(load_config("case_a"), ("n", "h"), resolution=21)
+    best = refine_map(result)
+    refined = result.refined
+    assert refined is result.refined  # computed once
+    assert refined.theta_deg == best["theta_deg"] and refined.start_theta_deg == best["start_theta_deg"]
+    assert refined.point == {"n": best["n"], "h": best["h"]} and refined.line is None
+    assert refined.grid_point | {"theta_deg": refined.grid_theta_deg} == best["grid"]
+    assert refined.theta_deg <= refined.grid_theta_deg == float(np.nanmin(result.theta_deg))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        refined.theta_deg = 0.0
+    assert coupling_map(load_config("case_a"), ("x", "z"), resolution=5).refined is None
 
 
 def off_diagonal_pair_sums(config, params, x):
@@ -295,9 +318,9 @@ def test_equal_inertia_gives_curves_of_zeros_and_says_so():
         result = coupling_map(config, ("h",), {"h": (-1.5, -0.6)}, resolution=401)
         best = refine_map(result)
         assert best["theta_deg"] < 1e-9 < result.theta_deg.min()
-    from sspm_cli.studies.maps import map_report
+    from sspm_cli.reports.map import map_report
     config = load_config("simona")
     result = coupling_map(config, ("H", "h"), resolution=21)
-    report = map_report(result, refine_map(result), 10.0)
+    report = map_report(result, 10.0)
     assert report["zero_curves"] and "Ixx = Iyy" in report["note"]
-    assert not map_report(coupling_map(load_config("case_a"), ("n", "h"), resolution=11), None, 10.0)["zero_curves"]
+    assert not map_report(coupling_map(load_config("case_a"), ("n", "h"), resolution=11), 10.0)["zero_curves"]

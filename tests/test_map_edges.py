@@ -13,12 +13,14 @@ from sspm_cli.config.load import load_config
 from sspm_cli.render import map_files, map_plot
 from sspm_cli.render.fit import print_tables
 from sspm_cli.render.tables import map_tables
-from sspm_cli.studies.maps import PARAMETERS, config_point, coupling_map, default_range, map_report, refine_map
+from sspm_cli.reports.map import map_report
+from sspm_cli.studies.map_space import PARAMETERS, config_point, default_range
+from sspm_cli.studies.maps import coupling_map
 
 
 def report_of(config, params, ranges=None, resolution=(41, 41)):
     result = coupling_map(config, params, ranges or {}, resolution)
-    return result, map_report(result, refine_map(result), 10.0)
+    return result, map_report(result, 10.0)
 
 
 def table_text(report) -> str:

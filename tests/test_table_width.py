@@ -34,11 +34,12 @@ def evaluate_report(name, *overrides):
 
 
 def map_report():
-    from sspm_cli.studies.maps import coupling_map, map_report as summary, refine_map
+    from sspm_cli.reports.map import map_report as summary
+    from sspm_cli.studies.maps import coupling_map
 
     cfg = load_config("case_a", [])
     result = coupling_map(cfg, ["n", "h"], {}, (41, 41))
-    report = summary(result, refine_map(result), 10.0)
+    report = summary(result, 10.0)
     report["file_details"] = [{"path": f"{LONG_FOLDER}/{name}", "kind": "file"} for name in
                               ("map.png", "map-grid.csv", "map-grid.npz", "map.json")]
     report["files"] = [entry["path"] for entry in report["file_details"]]

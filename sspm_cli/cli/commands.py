@@ -584,7 +584,7 @@ def export(
     emit(report, as_json, lambda r: [export_table(r)])
 
 
-from ..studies.maps import PARAMETERS as MAP_PARAMETERS  # noqa: E402  (names and default ranges for --help)
+from ..studies.map_space import PARAMETERS as MAP_PARAMETERS  # noqa: E402  (names and default ranges for --help)
 
 _MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if p.unit else "")
                                 for p in MAP_PARAMETERS.values())
@@ -621,8 +621,9 @@ def map_(
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from ..studies.maps import (check_params, check_parts, check_points, check_resolution, coupling_map, map_report,
-                                refine_map, resolve_ranges)
+    from ..reports.map import map_report
+    from ..studies.map_space import check_params, check_parts, check_points, check_resolution, resolve_ranges
+    from ..studies.maps import coupling_map
     from ..render.map_files import MAP_SUMMARY, write_map_files
     from ..render.tables import map_tables
     from .options import parse_range, parse_resolution
@@ -666,7 +667,7 @@ def map_(
         result = coupling_map(cfg, names, ranges, shape, parts=parts)
     if result.masked == result.points:
         say("warning: every grid point is masked (no machine exists there); change --range")
-    report = map_report(result, refine_map(result), threshold)
+    report = map_report(result, threshold)
     with folder:
         details = write_map_files(folder, result, report, parts, surface)
     say_run(folder, f"wrote {len(details)} files into {folder.folder}")

@@ -301,11 +301,16 @@ class SpecsSection(BaseModel):
 
 
 #: What a design must achieve (step (e)), each optional: one field per quantity of
-#: :data:`~sspm_cli.model.specs.SPEC_QUANTITIES` (the excursions as one section).
-Specs = create_model(
-    "Specs", __base__=SpecsSection, __module__=__name__, __doc__="What a design must achieve (step (e)); each optional.",
-    **{name: (ExcursionSpecs, Field(default_factory=ExcursionSpecs)) if spec is None else spec
-       for name, spec in _spec_fields().items()})
+#: :data:`~sspm_cli.model.specs.SPEC_QUANTITIES` (the excursions as one section).  Type checkers see the
+#: section's methods (its fields are made at run time).
+if typing.TYPE_CHECKING:
+    Specs = SpecsSection
+else:
+    Specs = create_model(
+        "Specs", __base__=SpecsSection, __module__=__name__,
+        __doc__="What a design must achieve (step (e)); each optional.",
+        **{name: (ExcursionSpecs, Field(default_factory=ExcursionSpecs)) if spec is None else spec
+           for name, spec in _spec_fields().items()})
 
 
 #: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs.

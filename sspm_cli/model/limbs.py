@@ -100,11 +100,12 @@ def tie_violation(limb: str, weights: Sequence[float | None]) -> str | None:
             return f"{limb} ties {names}, got {', '.join(f'w{i + 1}={weights[i]}' for i in group)}"
     for i in LIMBS[limb].series:
         low, up = LIMBS[limb].tied_index.index(0), LIMBS[limb].tied_index.index(1)
-        if weights[i] is not None:
+        given = weights[i]
+        if given is not None:
             expected = float(series_weight(weights[low], weights[up]))
-            if not np.isclose(weights[i], expected, rtol=1e-9, atol=1e-12):
+            if not np.isclose(given, expected, rtol=1e-9, atol=1e-12):
                 return (f"{limb} sets w{i + 1} to the series value w{low + 1}*w{up + 1}/(w{low + 1}+w{up + 1}) = "
-                        f"{expected:g}, got w{i + 1}={weights[i]}; give that value or null")
+                        f"{expected:g}, got w{i + 1}={given}; give that value or null")
     return None
 
 

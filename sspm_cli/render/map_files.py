@@ -10,7 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..studies.maps import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, MapResult, config_point
+from ..studies.map_space import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, config_point
+from ..studies.maps import MapResult
 from ..labels import PART_NAMES, PARTS
 from .output import RunFolder, atomic_path, write_summary, write_text
 from .text import figure_text

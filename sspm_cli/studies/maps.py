@@ -18,6 +18,7 @@ what is reported.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -25,85 +26,17 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
-from ..errors import InputError, InputRef
 from ..config.resolve import design_from_config
-from ..labels import AXES, UNITS
-from ..model.joints import PARTS
+from ..config.schema import Config
 from ..model.evaluate import evaluate
-from .pose import default_pose_range, pose_point_theta
+from ..model.joints import PARTS
+from .map_space import (MASK_REASONS, POSE_PARAMETERS, check_params, check_parts, check_points, check_resolution,
+                        config_point, resolve_ranges)
+from .map_space import MASK_DESCRIPTIONS as MASK_DESCRIPTIONS  # the map's vocabulary, read here by its callers
+from .map_space import PARAMETERS as PARAMETERS
+from .pose import pose_point_theta
 
 
-class MapInputError(InputError):
-    """A bad map request (parameters, ranges, resolution): :class:`~sspm_cli.config.load.InputError`."""
-
-
-#: ``parts=True``, as a map's messages point at it.
-PARTS_INPUT = InputRef("parts", "parts=True")
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """A design parameter that a map can vary."""
-
-    name: str
-    symbol: str       # for axis labels (matplotlib mathtext)
-    description: str
-    default: str      # the default range, as stated in --help
-
-    @property
-    def plain_unit(self) -> str:
-        """The unit as plain text (:data:`sspm_cli.labels.UNITS`; "" when dimensionless)."""
-        return UNITS[self.name]
-
-    @property
-    def unit(self) -> str:
-        """The unit in matplotlib mathtext (``kg m$^2$``)."""
-        return self.plain_unit.replace("^2", "$^2$")
-
-    @property
-    def axis_label(self) -> str:
-        return f"{self.symbol} ({self.unit})" if self.unit else self.symbol
-
-
-PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    Parameter("n", r"$n = r_a / r_b$", "radius ratio (r_b held, r_a = n r_b)", "[0.2, 1]"),
-    Parameter("h", r"$h$", "payload COG height above the upper joint plane", "[-|H|/2, +|H|/2]"),
-    Parameter("alpha", r"$\alpha$", "half central angle of the upper joint pairs",
-              "[0, 0.5] (below pi/p)"),
-    Parameter("beta", r"$\beta$", "half central angle of the lower joint pairs",
-              "[0, 0.5] (below pi/p)"),
-    Parameter("r_a", r"$r_a$", "upper joint circle radius", "[0.2, 1] x r_b"),
-    Parameter("r_b", r"$r_b$", "lower joint circle radius", "[0.5, 1.5] x config"),
-    Parameter("H", r"$H$", "joint-plane height (fixed_H designs)", "[0.5, 1.5] x config"),
-    Parameter("L", r"$L$", "strut length (fixed_L designs)", "[0.5, 1.5] x config"),
-    Parameter("mass", r"$m$", "payload mass", "[0.5, 2] x config"),
-    Parameter("Ixx", r"$I_{xx}$", "payload moment of inertia about x", "[0.5, 2] x config"),
-    Parameter("Iyy", r"$I_{yy}$", "payload moment of inertia about y", "[0.5, 2] x config"),
-    Parameter("Izz", r"$I_{zz}$", "payload moment of inertia about z", "[0.5, 2] x config"),
-)}
-
-#: Pose coordinates a map can vary (theta on the model at a moved pose, :mod:`sspm_cli.studies.pose`):
-#: any two, or one with one design parameter.
-POSE_PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    *(Parameter(axis, f"${axis}$", f"COG displacement along {axis} (pose)",
-                "+-1.1 x the excursion (limits), else +-0.2") for axis in AXES[:3]),
-    *(Parameter(f"r{axis}", f"$r_{axis}$", f"rotation vector, {axis} component (pose)",
-                "+-1.1 x the excursion (limits), else +-0.3") for axis in AXES[:3]),
-)}
-PARAMETERS |= POSE_PARAMETERS
-
-#: Why a grid point has no value, in order of precedence.
-MASK_DESCRIPTIONS = {
-    "no_geometry": "strut shorter than its horizontal chord (no real H)",
-    "vertical_strut": "vertical strut: U-joint axes undefined",
-    "singular_K": "singular stiffness K",
-    "not_rigid_body": "inertia violates the triangle inequality",
-    "outside_limits": "pose outside the stroke or joint-angle limits",
-    "undefined": "theta undefined",
-}
-#: Mask codes: 0 is a valid point, code k is ``MASK_REASONS[k - 1]``.
-MASK_REASONS = tuple(MASK_DESCRIPTIONS)
 #: K counts as singular when its smallest eigenvalue is below this fraction of its largest (all
 #: eigenvalues of K u = lambda M u are in 1/kg, so the ratio is dimensionless).  At alpha + beta =
 #: pi/p the yaw eigenvalue is round-off (~1e-32 relative); any real design is far above 1e-14.
@@ -113,118 +46,6 @@ SINGULAR_RCOND = 1e-14
 CHUNK = 8192
 #: Refinement tolerance in each parameter, relative to the span of its range.
 XTOL = 1e-9
-MAX_POINTS = 25_000_000
-MAX_POINTS_PARTS = 5_000_000
-
-
-# ---------------------------------------------------------------------------------------------
-# parameters and ranges
-
-def config_point(config: Config) -> dict[str, float]:
-    """Every mappable parameter's value in the config's own (resolved) design."""
-    design = design_from_config(config)
-    values = {name: float(getattr(design, name)[0]) for name in
-              ("h", "alpha", "beta", "r_a", "r_b", "H", "L", "mass", "Ixx", "Iyy", "Izz")}
-    values["n"] = values["r_a"] / values["r_b"]
-    return values | dict.fromkeys(POSE_PARAMETERS, 0.0)  # the config's design at its neutral pose
-
-
-def check_params(config: Config, params) -> tuple[str, ...]:
-    """Validate the mapped parameter names (one or two, distinct, allowed for this config)."""
-    params = tuple(params)
-    if not 1 <= len(params) <= 2:
-        raise MapInputError("params", f"give one or two parameter names, e.g. ('n', 'h') (got {len(params)})")
-    for name in params:
-        if name not in PARAMETERS:
-            raise MapInputError("params", f"unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
-    if len(set(params)) != len(params):
-        raise MapInputError("params", f"{params[0]} twice; give two different parameters")
-    held = config.held
-    for name in params:
-        if name in ("H", "L") and name != held:
-            value = config_point(config)[name]
-            raise MapInputError("params", (
-                f"{config.display_name} is a {config.geometry.constraint} design (it holds {held}, {name} "
-                f"follows from it); to map {name}, make it the held length with ",
-                InputRef("overrides", "the override"), f" geometry.{name}={value:.6g}"), value=name)
-    return params
-
-
-#: How far a default range reaches past the config's own value when it has to be widened to hold it,
-#: as a fraction of the value's distance from the range's middle.
-CONTAIN_MARGIN = 0.1
-
-
-def default_range(config: Config, name: str) -> tuple[float, float]:
-    """The default range of a parameter for this config (the paper's, where it has one), widened
-    where needed so that it always holds the config's own value (the white point is on its map)."""
-    if name in POSE_PARAMETERS:
-        return default_pose_range(config, name)
-    point = config_point(config)
-    angle_top = min(0.5, 0.99 * math.pi / config.p)
-    if name == "n":
-        low, high = 0.2, 1.0
-    elif name == "r_a":
-        low, high = 0.2 * point["r_b"], 1.0 * point["r_b"]
-    elif name == "h":
-        half = max(abs(point["H"]) / 2, (1 + CONTAIN_MARGIN) * abs(point["h"]))  # symmetric about h = 0
-        return -half, half
-    elif name in ("alpha", "beta"):
-        low, high = 0.0, angle_top
-    elif name in ("r_b", "H", "L"):
-        low, high = 0.5 * point[name], 1.5 * point[name]
-    else:
-        low, high = 0.5 * point[name], 2.0 * point[name]
-    value = point[name]
-    middle = (low + high) / 2
-    if value > high:
-        high = value + CONTAIN_MARGIN * (value - middle)
-        if name in ("alpha", "beta"):  # stay below pi/p, where the joint pairs would overlap
-            high = min(high, max(value, 0.99 * math.pi / config.p))
-    elif value < low:
-        low = max(value - CONTAIN_MARGIN * (middle - value), value / 2)  # n, r_a stay > 0
-    return low, high
-
-
-def check_range(config: Config, name: str, low: float, high: float) -> tuple[float, float]:
-    """Validate one range; the error (parameter ``ranges``) shows the range and says what is allowed."""
-    given = f"{name}={low:g}:{high:g}"
-    if not (math.isfinite(low) and math.isfinite(high)) or not low < high:
-        raise MapInputError("ranges", "give finite numbers lo:hi with lo < hi", value=given)
-    if name in ("alpha", "beta"):
-        top = math.pi / config.p
-        if low < 0 or high >= top:
-            raise MapInputError("ranges", f"{name} must lie in [0, pi/p) = [0, {top:.6g}) so that joint pairs do "
-                                "not overlap", value=given)
-    elif name != "h" and name not in POSE_PARAMETERS and low <= 0:
-        raise MapInputError("ranges", f"{name} must be > 0", value=given)
-    # as in a config (README "Limits"): a moment of inertia at most MAX_INERTIA_RATIO mass r_b^2
-    inertia = MAX_INERTIA_RATIO * config.payload.mass * config.geometry.r_b**2
-    bound = {"n": MAX_LENGTH_RATIO, "mass": MAX_MASS, "Ixx": inertia, "Iyy": inertia, "Izz": inertia}.get(
-        name, MAX_LENGTH if PARAMETERS[name].unit == "m" else math.inf)
-    if max(abs(low), abs(high)) > bound:
-        raise MapInputError("ranges", f"{name} must lie within +-{bound:g} {PARAMETERS[name].plain_unit}".rstrip()
-                            + ", the bound of a config's values", value=given)
-    return float(low), float(high)
-
-
-def resolve_ranges(config: Config, params, ranges=None) -> tuple[tuple[float, float], ...]:
-    """The range of each mapped parameter: ``ranges[name]`` where given, else the default."""
-    ranges = dict(ranges or {})
-    for name in ranges:
-        if name not in params:
-            raise MapInputError("ranges", f"{name} is not a mapped parameter ({', '.join(params)})", value=name)
-    return tuple(check_range(config, name, *ranges[name]) if name in ranges else default_range(config, name)
-                 for name in params)
-
-
-def check_resolution(resolution: int | tuple[int, ...], dims: int = 2) -> tuple[int, ...]:
-    """Points along each of ``dims`` axes: one count for every axis, or one count per axis (each >= 2)."""
-    counts = (resolution,) * dims if isinstance(resolution, (int, np.integer)) else tuple(resolution)
-    if len(counts) != dims or any(isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 2
-                                  for c in counts):
-        raise MapInputError("resolution", f"give one whole number or {dims} of them, each >= 2 (got {resolution!r})")
-    return tuple(int(c) for c in counts)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -266,13 +87,6 @@ def evaluate_points(config: Config, params, columns, parts: bool = False) -> Poi
     if parts:
         theta_parts = np.where(ok[:, None], np.degrees(result.theta_parts), np.nan)
     return PointValues(theta_deg=theta, theta_parts_deg=theta_parts, reason=reason)
-
-
-def check_parts(params, parts: bool) -> None:
-    """``parts`` (each joint part alone) is a neutral-pose map: not with pose coordinates."""
-    if parts and set(params) & set(POSE_PARAMETERS):
-        raise MapInputError("parts", ("each joint part alone is a neutral-pose map; map pose coordinates without ",
-                                      PARTS_INPUT))
 
 
 def evaluate_pose_points(config: Config, params, columns, parts: bool = False) -> PointValues:
@@ -373,16 +187,64 @@ class MapResult:
     def spacing(self) -> tuple[float, ...]:
         return tuple(float(axis[1] - axis[0]) for axis in self.axes)
 
+    def largest_index(self) -> tuple[int, ...] | None:
+        """The grid point of the largest theta (what matters over poses); None when every point is masked."""
+        if self.masked == self.points:
+            return None
+        return tuple(int(i) for i in np.unravel_index(np.nanargmax(self.theta_deg), self.theta_deg.shape))
 
-def check_points(shape, parts: bool = False) -> tuple[int, ...]:
-    """``shape``, if a grid of that many points (with ``parts``: and its five part maps) fits in memory."""
-    total = math.prod(shape)
-    limit = MAX_POINTS_PARTS if parts else MAX_POINTS
-    if total > limit:
-        raise MapInputError("resolution", (f"{total:,} points is more than the {limit:,} this command holds in memory",
-                                           *((" with ", PARTS_INPUT) if parts else ()), "; lower the resolution"),
-                            value="x".join(map(str, shape)))
-    return tuple(shape)
+    @functools.cached_property
+    def refined(self) -> RefinedOptimum | None:
+        """The refined optimum (:func:`refine_map`), computed on first use: None when every grid point is
+        masked, and over poses (where the largest theta matters, not a refined minimum)."""
+        best = refine_map(self)
+        return None if best is None else RefinedOptimum.of(best, self.params)
+
+    @functools.cached_property
+    def at_config(self) -> PointValues:
+        """theta and each joint part's theta (deg) of the config's own design (pose maps: at neutral)."""
+        point = config_point(self.config)
+        design_params = [name for name in self.params if name not in POSE_PARAMETERS]
+        return evaluate_points(self.config, design_params, [np.atleast_1d(point[name]) for name in design_params],
+                               parts=True)
+
+
+@dataclass(frozen=True)
+class RefinedOptimum:
+    """The refined optimum of a map (:func:`refine_map`): ``point`` the mapped parameters' values there and
+    ``theta_deg``; ``grid_point`` and ``grid_theta_deg`` the best grid point, where the refinement started
+    (``start_theta_deg``, theta there).  On an (alpha, beta) map the optimum is the line alpha + beta =
+    ``alpha_plus_beta`` (docs/model.md, the alpha + beta theorem): ``point`` is the line's point nearest
+    the config's own (alpha, beta) and ``line`` the line's two ends inside the box."""
+
+    point: dict[str, float]
+    theta_deg: float
+    start_theta_deg: float
+    grid_point: dict[str, float]
+    grid_theta_deg: float
+    alpha_plus_beta: float | None = None
+    line: AlphaBetaLine | None = None
+
+    @classmethod
+    def of(cls, best: dict, params) -> RefinedOptimum:
+        """From :func:`refine_map`'s answer for a map of ``params``."""
+        grid = dict(best["grid"])
+        grid_theta = grid.pop("theta_deg")
+        line = best.get("line")
+        return cls(point={name: best[name] for name in params}, theta_deg=best["theta_deg"],
+                   start_theta_deg=best["start_theta_deg"], grid_point=grid, grid_theta_deg=grid_theta,
+                   alpha_plus_beta=best.get("alpha_plus_beta"),
+                   line=None if line is None else AlphaBetaLine(line["alpha_plus_beta"], line["from"], line["to"]))
+
+
+@dataclass(frozen=True)
+class AlphaBetaLine:
+    """The optimal line ``alpha + beta = alpha_plus_beta`` of an (alpha, beta) map, from ``start`` to ``end``
+    (each ``{"alpha": ..., "beta": ...}``) inside the map's box."""
+
+    alpha_plus_beta: float
+    start: dict[str, float]
+    end: dict[str, float]
 
 
 def grid_axes(ranges, resolution) -> tuple[np.ndarray, ...]:
@@ -704,20 +566,6 @@ def refine_map(result: MapResult, starts: int = REFINE_STARTS) -> dict | None:
 # ---------------------------------------------------------------------------------------------
 # the acceptable region and the report
 
-EQUAL_INERTIA_NOTE = ("Ixx = Iyy: the (y, rx) and (x, ry) blocks are alike, both off-diagonal pairs of D vanish "
-                      "together and theta = 0 along whole curves (the valleys): the refined optimum is one point "
-                      "of many")
-ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (docs/model.md, the alpha + beta "
-                   "theorem): the map is constant along alpha + beta = const and its optimum is the line "
-                   "alpha + beta = s*, not a point")
-
-
-POSE_MAP_NOTE = ("theta on the model at a moved pose (README); points outside the stroke or joint limits are "
-                 "masked; 'largest' is the largest theta inside them")
-POSE_MAP_NO_LIMITS_NOTE = ("theta on the model at a moved pose (README); the config gives no limits.stroke, so no "
-                           "pose is masked")
-
-
 def acceptable_region(result: MapResult, threshold_deg: float) -> dict:
     """Where theta <= threshold: the fraction of grid points (masked points count as not acceptable),
     the fraction of the valid ones, and the extent along each axis (None when empty)."""
@@ -739,7 +587,7 @@ def acceptable_region(result: MapResult, threshold_deg: float) -> dict:
 EDGE_TOLERANCE = 1e-6
 
 
-def optimum_at_edge(result: MapResult, best: dict) -> list[str]:
+def optimum_at_edge(result: MapResult, best: RefinedOptimum) -> list[str]:
     """The parameters whose range ends where the refined optimum lies: widening that range may move
     the optimum, so it is the best inside the map, not a minimum.  The lower end 0 of alpha and
     beta is the geometry's own limit and does not count.  On an (alpha, beta) map the optimum is
@@ -747,67 +595,16 @@ def optimum_at_edge(result: MapResult, best: dict) -> list[str]:
     if set(result.params) == {"alpha", "beta"}:
         (a_low, a_high), (b_low, b_high) = result.ranges
         low, high = a_low + b_low, a_high + b_high
-        s = best["alpha_plus_beta"]
+        s = best.alpha_plus_beta
         near = EDGE_TOLERANCE * (high - low)
+        if s is None:
+            return []
         return ["alpha_plus_beta"] if (s >= high - near or (low > 0 and s <= low + near)) else []
     edges = []
     for name, (low, high) in zip(result.params, result.ranges):
         near = EDGE_TOLERANCE * (high - low)
-        value = best[name]
+        value = best.point[name]
         hard_low = name in ("alpha", "beta") and low == 0
         if value >= high - near or (value <= low + near and not hard_low):
             edges.append(name)
     return edges
-
-
-def map_report(result: MapResult, best: dict | None, threshold_deg: float) -> dict:
-    """The plain-data summary of a map (the ``sspm map --json`` object, ``files`` added by the caller)."""
-    config = result.config
-    point = config_point(config)
-    config_values = {name: point[name] for name in result.params}
-    design_params = [name for name in result.params if name not in POSE_PARAMETERS]  # poses: neutral
-    at_config = evaluate_points(config, design_params, [np.atleast_1d(config_values[name]) for name in design_params],
-                                parts=True)
-    theta_config = float(at_config.theta_deg[0])
-    assert at_config.theta_parts_deg is not None  # evaluated with parts
-    inside = all(low <= config_values[name] <= high for name, (low, high) in zip(result.params, result.ranges))
-    line = set(result.params) == {"alpha", "beta"}
-    ixx, iyy, _ = config.payload.inertia
-    equal_inertia = ixx == iyy and not {"Ixx", "Iyy"} & set(result.params)
-    report = {
-        "name": config.display_name,
-        "limb": config.limb,
-        "struts": config.struts,
-        "constraint": config.geometry.constraint,
-        "params": list(result.params),
-        "units": {name: PARAMETERS[name].plain_unit for name in result.params},
-        "ranges": {name: list(r) for name, r in zip(result.params, result.ranges)},
-        "resolution": list(result.resolution),
-        "points": result.points,
-        "threshold_deg": threshold_deg,
-        "theta_at_config_deg": theta_config,
-        "theta_parts_at_config_deg": {part: float(at_config.theta_parts_deg[0, k]) for k, part in enumerate(PARTS)},
-        "config_point": config_values | {"inside_map": inside},
-        "grid_best": None if best is None else best["grid"],
-        "best": None if best is None else ({name: best[name] for name in result.params}
-                                           | {"theta_deg": best["theta_deg"]}
-                                           | ({"alpha_plus_beta": best["alpha_plus_beta"]} if line else {})
-                                           | {"at_edge": optimum_at_edge(result, best)}),
-        "optimum_is_line": line,
-        "alpha_plus_beta_line": best.get("line") if (line and best) else None,
-        "zero_curves": equal_inertia,
-        "note": "; ".join(note for note, applies in ((ALPHA_BETA_NOTE, line), (EQUAL_INERTIA_NOTE, equal_inertia))
-                          if applies) or None,
-        "masked": result.masked,
-        "masked_by_reason": result.masked_by_reason(),
-        "seconds": result.seconds,
-        "designs_per_second": result.points / result.seconds if result.seconds > 0 else None,
-    }
-    report |= acceptable_region(result, threshold_deg)
-    report["largest"] = None
-    if set(result.params) & set(POSE_PARAMETERS) and result.masked < result.points:
-        index = np.unravel_index(np.nanargmax(result.theta_deg), result.theta_deg.shape)
-        report["largest"] = result.point(index) | {"theta_deg": float(result.theta_deg[index])}
-        pose_note = POSE_MAP_NOTE if config.limits.stroke is not None else POSE_MAP_NO_LIMITS_NOTE
-        report["note"] = f"{report['note']}; {pose_note}" if report["note"] else pose_note
-    return report

@@ -41,7 +41,8 @@ from ..config.resolve import design_from_config
 from ..config.schema import Config
 from ..model.evaluate import evaluate
 from ..model.specs import AT_LEAST, AT_MOST, QUANTITIES, QUANTITY
-from .maps import MASK_DESCRIPTIONS, MASK_REASONS, mask_codes
+from .map_space import MASK_DESCRIPTIONS, MASK_REASONS
+from .maps import mask_codes
 
 
 class SweepError(ConfigError):
