@@ -166,7 +166,8 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
     -------
     ToleranceRun
         ``theta_deg`` and ``status`` of every sample; ``run.summary(threshold_deg)`` gives the share
-        at or below a threshold with its 95 % interval.
+        at or below a threshold with its 95 % interval (a ``ToleranceSummary``: ``fraction_below``,
+        ``fraction_below_ci95``, ``stats``, ``worst``).
     """
     from .studies.tolerance import Draws, chosen_weight_sampling, run_tolerance
 

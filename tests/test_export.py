@@ -111,3 +111,20 @@ def test_export_cli_default_folder_and_table(sspm, tmp_path):
 ])
 def test_export_cli_bad_input(sspm, tmp_path, args, message):
     assert_bad_input(sspm("export", *args, "--out", str(tmp_path / "out")), message, tmp_path / "out")
+
+
+def test_the_export_is_typed_and_its_header_is_made_from_it():
+    """``controller_export(config)`` holds the design's numbers and matrices; the header adds the conventions."""
+    from sspm_cli.config.load import load_config
+    from sspm_cli.config.resolve import design_from_config
+    from sspm_cli.reports.export import config_controller_matrices, export_header
+    from sspm_cli.studies.controller import controller_export
+
+    config = load_config("case_a", [f"legs.stiffness={K_LEG}"])
+    result = controller_export(config)
+    assert (result.name, result.limb, result.struts, result.leg_stiffness) == ("Case A", "UCU", 6, K_LEG)
+    assert set(result.matrices) == set(MATRICES)
+    np.testing.assert_array_equal(result.matrices["U"], controller_matrices(evaluate(design_from_config(config)), K_LEG)["U"])
+    header, matrices = config_controller_matrices(config)
+    assert header == export_header(result) and header["theta_deg"] == result.theta_deg
+    assert header["normalization"].startswith("stiffness") and set(matrices) == set(MATRICES)

@@ -139,7 +139,7 @@ def test_weights_p90_is_sspm_tolerances_percentile(runs):
     run = runs["weights_p90"]
     final, _ = _answer(run)
     tolerance = run_tolerance(final, config_weight_sampling(final.tolerance.weights), final.tolerance, Draws(DRAWS, 0))
-    assert run.objective["value_deg"] == pytest.approx(tolerance.summary()["stats"]["p90"], rel=1e-9)
+    assert run.objective["value_deg"] == pytest.approx(tolerance.summary().stats["p90"], rel=1e-9)
 
 
 def _grid(config, stride=1):

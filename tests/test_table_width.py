@@ -47,7 +47,8 @@ def map_report():
 
 
 def tolerance_report():
-    from sspm_cli.studies.tolerance import Draws, run_tolerance_designs, tolerance_report as summary, weight_sampling
+    from sspm_cli.reports.tolerance import tolerance_report as summary
+    from sspm_cli.studies.tolerance import Draws, run_tolerance_designs, weight_sampling
 
     configs = [load_config("case_b", ["tolerance.h={uniform: 0.05}"]), load_config("case_a", [])]
     runs = run_tolerance_designs(configs, ["case_b", "case_a"], weight_sampling("uniform"), Draws(2000))
@@ -62,7 +63,7 @@ def simulate_report():
 
 
 def export_report():
-    from sspm_cli.studies.controller import config_controller_matrices, export_report as summary
+    from sspm_cli.reports.export import config_controller_matrices, export_report as summary
 
     header, matrices = config_controller_matrices(load_config("case_a", []))
     return summary(header, "json", matrices, [f"{LONG_FOLDER}/controller.json"])

@@ -351,3 +351,25 @@ def test_no_buildable_sample_gives_empty_statistics_not_a_crash(sspm, tmp_path):
     header, rows = read_csv(tmp_path / "samples.csv")
     alpha = load_config("case_b").geometry.alpha + rows[0, header.index("d_alpha")]
     assert abs(alpha) >= np.pi / 3 and rows[0, header.index("status")] == 2
+
+
+def test_the_summary_is_typed_and_the_report_is_made_from_it():
+    """``run.summary(threshold)`` is a frozen ToleranceSummary; ``sspm tolerance --json`` shows its numbers."""
+    import dataclasses
+
+    from sspm_cli.reports.tolerance import tolerance_report
+    from sspm_cli.studies.tolerance import ToleranceSummary, run_tolerance, weight_sampling
+
+    config = load_config("case_b", ["tolerance.r_a={uniform: 0.01}"])
+    run = run_tolerance(config, weight_sampling(), config.tolerance, Draws(400, 3))
+    summary = run.summary(15.0)
+    assert isinstance(summary, ToleranceSummary) and dataclasses.is_dataclass(summary)
+    valid = run.theta_deg[run.status == 0]
+    assert summary.evaluated == valid.size and summary.count_below == int(np.sum(valid <= 15.0))
+    assert summary.fraction_below == summary.count_below / valid.size
+    assert summary.worst is not None and summary.worst.theta_deg == float(np.nanmax(run.theta_deg))
+    report = tolerance_report([run], 15.0)
+    assert (report["evaluated"], report["count_below"], report["fraction_below"]) == (
+        summary.evaluated, summary.count_below, summary.fraction_below)
+    assert report["fraction_below_ci95"] == list(summary.fraction_below_ci95)
+    assert report["worst"]["index"] == summary.worst.index and report["stats"] == summary.stats

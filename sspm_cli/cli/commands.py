@@ -467,8 +467,9 @@ def tolerance(
     Example: sspm tolerance case_b --samples 1e5 --compare case_a
     """
     from ..render.tables import tolerance_tables
+    from ..reports.tolerance import run_summaries, tolerance_report
     from ..studies.tolerance import (MAX_SAMPLES, Draws, check_seed, check_threshold, check_tolerance_applies,
-                                     chosen_weight_sampling, run_summaries, run_tolerance_designs, tolerance_report)
+                                     chosen_weight_sampling, run_tolerance_designs)
     from ..render.tolerance_files import TOLERANCE_SUMMARY, write_tolerance_files
     from .options import parse_samples, parse_weight_range
 
@@ -572,7 +573,7 @@ def export(
     Example: sspm export case_a --format csv --out controller/
     """
     from ..render.controller_files import EXPORT_FILES, EXPORT_SUMMARY, write_controller_files
-    from ..studies.controller import config_controller_matrices, export_report
+    from ..reports.export import config_controller_matrices, export_report
     from ..render.tables import export_table
 
     config_file = open_config(chosen_config(config_argument, config_option))

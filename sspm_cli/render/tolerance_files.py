@@ -11,7 +11,8 @@ from pathlib import Path
 from .output import RunFolder, write_json
 from .text import figure_text
 from .samples import samples_file_name, write_table
-from ..studies.tolerance import ToleranceRun, run_summaries, sample_column, sample_columns
+from ..reports.tolerance import run_summaries
+from ..studies.tolerance import ToleranceRun, sample_column, sample_columns
 
 #: The samples file of each design: the config's, then the --compare one's.
 SAMPLE_STEMS = ("samples", "samples_compare")

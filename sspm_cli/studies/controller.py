@@ -94,30 +94,28 @@ def controller_matrices(evaluation: Evaluation, leg_stiffness: float) -> dict[st
     }
 
 
-def config_controller_matrices(config: Config) -> tuple[dict, dict[str, np.ndarray]]:
-    """One config's design: the header of every exported file (design, leg stiffness, theta, the
-    normalisation and the pose and strut orders) and its :func:`controller_matrices`."""
+@dataclass(frozen=True)
+class ControllerExport:
+    """What ``sspm export`` writes of one config's design: its name, limb type, strut count, leg stiffness
+    ``k`` (N/m) and theta (deg), and its :func:`controller_matrices` (a batch of one)."""
+
+    name: str
+    limb: str
+    struts: int
+    leg_stiffness: float
+    theta_deg: float
+    matrices: dict[str, np.ndarray]
+
+
+def controller_export(config: Config) -> ControllerExport:
+    """The :class:`ControllerExport` of a config's design (its legs.stiffness is needed, and valid modes)."""
     k = require_leg_stiffness(config, "export")
     evaluation = evaluate(design_from_config(config))
     if not evaluation.valid[0]:
         raise ConfigError(f"{config.display_name}: the design has no valid modes (no geometry or a singular K)")
-    matrices = controller_matrices(evaluation, k)
-    header = {"name": config.display_name, "limb": config.limb, "struts": config.struts, "leg_stiffness": k,
-              "theta_deg": float(evaluation.theta[0] * 180.0 / 3.141592653589793),
-              "normalization": "stiffness (U^T J^T J U = I, eq. 14)",
-              "pose_order": "x, y, z, rx, ry, rz (m, rad); origin at the payload COG at the neutral pose",
-              "strut_order": "s0 .. s(2p-1): strut 2k from the upper joint at azimuth 2 pi k/p + alpha, "
-                             "strut 2k+1 its mirror image (docs/model.md)"}
-    return header, matrices
-
-
-def export_report(header: dict, fmt: str, matrices: dict[str, np.ndarray], paths) -> dict:
-    """The ``sspm export`` report: the header, the format, each matrix's shape, unit and definition,
-    and the files written."""
-    return header | {"format": fmt,
-                     "matrices": {name: {"shape": list(matrices[name].shape[1:]), "unit": info.unit,
-                                         "definition": info.definition} for name, info in MATRICES.items()},
-                     "files": [str(path) for path in paths]}
+    return ControllerExport(name=config.display_name, limb=config.limb, struts=config.struts, leg_stiffness=k,
+                            theta_deg=float(evaluation.theta[0] * 180.0 / 3.141592653589793),
+                            matrices=controller_matrices(evaluation, k))
 
 
 def matrix_records(matrices: dict[str, np.ndarray], index: int = 0) -> dict[str, dict]:

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from scipy.special import ndtri
@@ -296,10 +295,10 @@ class ToleranceRun:
     def block(self, block: int) -> SampleBlock:
         return sample_block(self.config, self.weights, self.tolerance, self.draws, block)
 
-    def summary(self, threshold_deg: float = DEFAULT_THRESHOLD_DEG) -> dict:
+    def summary(self, threshold_deg: float = DEFAULT_THRESHOLD_DEG) -> ToleranceSummary:
         """The share of samples with theta <= ``threshold_deg`` (with its 95 % interval), theta's
-        statistics and the worst sample: this design's entry of the ``sspm tolerance`` report."""
-        return run_summary(self, threshold_deg)
+        statistics and the worst sample (this design's entry of the ``sspm tolerance`` report)."""
+        return summarise(self, threshold_deg)
 
 
 def run_tolerance(config: Config, weights: WeightSampling, tolerance: Tolerance, draws: Draws,
@@ -365,8 +364,21 @@ def theta_statistics(theta_deg) -> dict[str, float | None]:
             "p90": float(p90), "p99": float(p99), "max": float(theta_deg.max())}
 
 
-def worst_sample(run: ToleranceRun) -> dict | None:
-    """The evaluated sample with the largest theta: its index, theta, weights and perturbations."""
+@dataclass(frozen=True)
+class WorstSample:
+    """The evaluated sample with the largest theta: its index, theta, weights w1..w5 and the limb type's
+    free weights, and its parameters' offsets and perturbed values."""
+
+    index: int
+    theta_deg: float
+    weights: list[float]
+    free_weights: dict[str, float]
+    offsets: dict[str, float]
+    values: dict[str, float]
+
+
+def worst_sample(run: ToleranceRun) -> WorstSample | None:
+    """The evaluated sample with the largest theta (None when no sample was evaluated)."""
     if not run.valid.any():
         return None
     index = int(np.nanargmax(run.theta_deg))
@@ -375,64 +387,43 @@ def worst_sample(run: ToleranceRun) -> dict | None:
     names = FREE_WEIGHTS[run.config.limb]
     free = free_from_weights(run.config.limb, block.weights[row])
     nominal = nominal_values(run.config)
-    return {"index": index, "theta_deg": float(run.theta_deg[index]),
-            "weights": [float(w) for w in block.weights[row]],
-            "free_weights": {name: float(w) for name, w in zip(names, free)},
-            "offsets": {key: float(value[row]) for key, value in block.offsets.items()},
-            "values": {key: float(nominal[key] + value[row]) for key, value in block.offsets.items()}}
+    return WorstSample(index=index, theta_deg=float(run.theta_deg[index]),
+                       weights=[float(w) for w in block.weights[row]],
+                       free_weights={name: float(w) for name, w in zip(names, free)},
+                       offsets={key: float(value[row]) for key, value in block.offsets.items()},
+                       values={key: float(nominal[key] + value[row]) for key, value in block.offsets.items()})
 
 
-def run_summary(run: ToleranceRun, threshold_deg: float) -> dict:
-    """The statistics of one design's run (the per-design part of the ``--json`` report)."""
+@dataclass(frozen=True)
+class ToleranceSummary:
+    """The statistics of one design's run at a threshold: ``evaluated`` samples (the others are not
+    buildable, counted by reason), ``count_below`` and ``fraction_below`` with theta <= ``threshold_deg``
+    and its 95 % Wilson interval (None without samples), theta's :func:`theta_statistics` and the worst
+    sample."""
+
+    threshold_deg: float
+    evaluated: int
+    not_buildable: int
+    not_buildable_reasons: dict[str, int]
+    count_below: int
+    fraction_below: float | None
+    fraction_below_ci95: tuple[float | None, float | None]
+    stats: dict[str, float | None]
+    worst: WorstSample | None
+
+
+def summarise(run: ToleranceRun, threshold_deg: float) -> ToleranceSummary:
+    """:class:`ToleranceSummary` of one design's run."""
     valid = run.valid
     theta = run.theta_deg[valid]
     below = int(np.count_nonzero(theta <= threshold_deg))
     low, high = wilson_interval(below, theta.size) if theta.size else (None, None)
     codes, counts = np.unique(run.status[~valid], return_counts=True)
-    g = run.config.geometry
-    return {
-        "name": run.config.display_name,
-        "config": run.source,
-        "limb": run.config.limb,
-        "constraint": g.constraint,
-        "free_weights": list(FREE_WEIGHTS[run.config.limb]),
-        "nominal": nominal_values(run.config),
-        "evaluated": int(theta.size),
-        "not_buildable": {"count": int(run.status.size - theta.size),
-                          "reasons": {NOT_BUILDABLE[c - 1]: int(n) for c, n in zip(codes, counts)}},
-        "stats": theta_statistics(theta),
-        "count_below": below,
-        "fraction_below": below / theta.size if theta.size else None,
-        "fraction_below_ci95": [low, high],
-        "worst": worst_sample(run),
-    }
-
-
-def tolerance_report(runs: list[ToleranceRun], threshold_deg: float) -> dict:
-    """The ``sspm tolerance --json`` object: the first run's summary at the top level, the second
-    (``--compare``) under ``compare``."""
-    first = runs[0]
-    report: dict[str, Any] = {
-        "command": "tolerance",
-        "samples": first.draws.samples,
-        "seed": first.draws.seed,
-        "threshold_deg": threshold_deg,
-        "weights": {"distribution": first.weights.distribution, "range": [first.weights.low, first.weights.high]},
-        "tolerance": {key: {"distribution": p.distribution, "amount": p.amount, "relative": p.relative}
-                      for key, p in first.tolerance.items()},
-        "ci_method": "Wilson score interval, 95 %",
-        "percentile_method": "linear interpolation between order statistics (numpy default)",
-    }
-    report.update(run_summary(first, threshold_deg))
-    report["compare"] = run_summary(runs[1], threshold_deg) if len(runs) > 1 else None
-    if report["compare"] is not None and report["compare"]["name"] == report["name"]:
-        report["compare"]["name"] += " (compare)"  # two columns, two curves: keep them apart
-    return report
-
-
-def run_summaries(report: dict) -> list[dict]:
-    """The per-design summaries of a :func:`tolerance_report`: the first design's, then the compared one's."""
-    return [report] + ([report["compare"]] if report["compare"] else [])
+    return ToleranceSummary(
+        threshold_deg=threshold_deg, evaluated=int(theta.size), not_buildable=int(run.status.size - theta.size),
+        not_buildable_reasons={NOT_BUILDABLE[c - 1]: int(n) for c, n in zip(codes, counts)}, count_below=below,
+        fraction_below=below / theta.size if theta.size else None, fraction_below_ci95=(low, high),
+        stats=theta_statistics(theta), worst=worst_sample(run))
 
 
 # ---------------------------------------------------------------------------------------------
