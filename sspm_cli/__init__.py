@@ -28,7 +28,7 @@ _EXPORTS = {
     "load_config": "sspm_cli.config.load",
     "bundled_configs": "sspm_cli.config.load",
     "design_from_config": "sspm_cli.config.resolve",
-    "ConfigEvaluation": "sspm_cli.api",
+    "ConfigEvaluation": "sspm_cli.studies.evaluate",
     "evaluate": "sspm_cli.api",
     "coupling_map": "sspm_cli.api",
     "optimize": "sspm_cli.api",
@@ -43,11 +43,12 @@ __all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeRu
            "tolerance"]
 
 if TYPE_CHECKING:
-    from .api import ConfigEvaluation, coupling_map, evaluate, optimize, tolerance
+    from .api import coupling_map, evaluate, optimize, tolerance
     from .config.load import bundled_configs, load_config
     from .config.resolve import design_from_config
     from .config.schema import Config
     from .errors import ConfigError
+    from .studies.evaluate import ConfigEvaluation
     from .studies.maps import MapResult
     from .studies.optimize import OptimizeRun
     from .studies.tolerance import ToleranceRun

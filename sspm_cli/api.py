@@ -1,4 +1,4 @@
-"""The Python API: configs in, studies out, with typed arguments (see ``sspm_cli.__all__``).
+"""The Python API: configs in, typed study results out, with typed arguments (see ``sspm_cli.__all__``).
 
 Each function is a thin door onto a study; the CLI uses the same studies.
 """
@@ -6,58 +6,14 @@ Each function is a thin door onto a study; the CLI uses the same studies.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from .config.schema import Config
-from .model.evaluate import Evaluation
+from .studies.evaluate import ConfigEvaluation, evaluate_config
 from .studies.maps import MapResult
 from .studies.optimize import OptimizeRun
 from .studies.tolerance import DEFAULT_SAMPLES, MAX_SAMPLES, ToleranceRun
-
-
-@dataclass(frozen=True)
-class ConfigEvaluation:
-    """What ``sspm evaluate`` reports about one config, as numbers and arrays.
-
-    Attributes
-    ----------
-    config : Config
-        The evaluated config.
-    theta_deg : float
-        The damping coupling angle theta (paper eq. 17), degrees.
-    delta : float
-        The coupling ratio delta (eq. 4).
-    theta_parts_deg : dict of str to float
-        theta with the damping of one joint part alone (``cd1``, ``cd2``, ``cd3``, ``cr``, ...).
-    M, K_unit, B, U, D : ndarray, shape (6, 6)
-        Mass matrix, stiffness per unit leg stiffness ``J^T J``, task-space damping (eq. 23), modal
-        matrix (eq. 14) and modal damping matrix ``D = U^T B U`` (eq. 15).
-    modes : list of dict
-        Per mode: ``label``, eigenvalue ``lambda`` and, with ``legs.stiffness``, ``frequency_hz``
-        and ``damping_ratio``.
-    specs : dict
-        The step (e) specifications, each with its value, limit and verdict.
-    report : dict
-        The whole ``sspm evaluate --json`` object.
-    evaluation : Evaluation
-        The model's result (a batch of one), for the full arrays.
-    """
-
-    config: Config
-    theta_deg: float
-    delta: float
-    theta_parts_deg: dict[str, float]
-    M: np.ndarray = field(repr=False)
-    K_unit: np.ndarray = field(repr=False)
-    B: np.ndarray = field(repr=False)
-    U: np.ndarray = field(repr=False)
-    D: np.ndarray = field(repr=False)
-    modes: list[dict] = field(repr=False)
-    specs: dict = field(repr=False)
-    report: dict = field(repr=False)
-    evaluation: Evaluation = field(repr=False)
 
 
 def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluation:
@@ -73,17 +29,12 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
     Returns
     -------
     ConfigEvaluation
+        Built from the model's results; the ``sspm evaluate --json`` object is made from it
+        (:func:`sspm_cli.reports.evaluate.evaluation_report`).
     """
-    from .reports.evaluate import evaluation_and_report
-
     if normalization not in ("stiffness", "mass"):
         raise ValueError(f"normalization: 'stiffness' or 'mass', got {normalization!r}")
-    evaluation, report = evaluation_and_report(config, normalization)
-    return ConfigEvaluation(
-        config=config, theta_deg=report["theta_deg"], delta=report["delta"],
-        theta_parts_deg=report["theta_parts_deg"], M=report["M"], K_unit=report["K_unit"], B=report["B"],
-        U=report["U"], D=report["D"], modes=report["modes"], specs=report.get("specs", {}), report=report,
-        evaluation=evaluation)
+    return evaluate_config(config, normalization)
 
 
 def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),

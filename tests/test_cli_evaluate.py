@@ -169,3 +169,24 @@ def test_failing_specification_is_reported_and_check_makes_it_exit_3(sspm):
         assert "fails its specifications: condition_number" in result.stderr
     passing = sspm("evaluate", "case_a", "--check")
     assert passing.returncode == 0 and "fails" not in passing.stderr
+
+
+def test_the_report_is_made_from_the_typed_evaluation():
+    """``sspm.evaluate`` builds a ConfigEvaluation from the model; the ``--json`` object is made from it."""
+    import numpy as np
+
+    import sspm_cli as sspm
+    from sspm_cli.model.specs import SpecEvaluation
+    from sspm_cli.reports.evaluate import evaluate_report, evaluation_report
+
+    config = sspm.load_config("case_a", ["legs.stiffness=2e6", "specs.condition_number=20"])
+    result = sspm.evaluate(config)
+    assert isinstance(result, sspm.ConfigEvaluation) and isinstance(result.specs, SpecEvaluation)
+    report = evaluation_report(result)
+    again = evaluate_report(config)
+    assert report.keys() == again.keys()
+    assert (report["theta_deg"], report["delta"], report["modes"]) == (result.theta_deg, result.delta, result.modes)
+    assert report["theta_deg"] == again["theta_deg"] and report["specs"] == again["specs"]
+    np.testing.assert_array_equal(report["D"], result.D)
+    assert report["specs"]["condition_number"]["ok"] == bool(result.specs.passed[0])
+    assert report["damped_modes"] == result.dynamics["damped_modes"] is not None

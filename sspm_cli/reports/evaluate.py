@@ -7,16 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..config.resolve import config_specs, design_from_config
 from ..config.schema import Config
-from ..config.resolve import design_from_config
-from ..studies.simulate import dynamics_keys
-from ..model.joints import PARTS
-from ..model.matrices import mass_matrix
-from ..model.modal import MODE_LABELS
-from ..model.evaluate import Evaluation, damping_ratios, evaluate, natural_frequencies_hz
-from ..model.pose_coupling import pose_modes
 from ..labels import AXES
+from ..model.evaluate import Evaluation, evaluate
+from ..model.pose_coupling import pose_modes
+from ..studies.evaluate import ConfigEvaluation, evaluate_config
 from ..studies.pose import PoseInputError, check_pose, pose_text
+from .specs import specs_report
 
 
 def design_parameters(evaluation: Evaluation, index: int = 0) -> dict:
@@ -30,58 +28,36 @@ def design_parameters_of(d, index: int = 0) -> dict:
         "n": float(d.n[index])} | {key: float(getattr(d, key)[index]) for key in ("alpha", "beta", "h", "H", "L")}
 
 
-def mode_rows(evaluation: Evaluation, leg_stiffness: float | None, index: int = 0) -> list[dict]:
-    """Per mode: label, eigenvalue lambda of K/k u = lambda M u, and with ``k`` given the natural
-    frequency (Hz) and damping ratio ``D_ii / (2 omega_i)``."""
-    lam = evaluation.eigenvalues[index]
-    if leg_stiffness:
-        frequency = natural_frequencies_hz(lam, leg_stiffness)
-        ratio = damping_ratios(evaluation.D, evaluation.eigenvalues, leg_stiffness)[index]
-    rows = []
-    for i, label in enumerate(MODE_LABELS):
-        rows.append({"label": label, "lambda": float(lam[i]),
-                     "frequency_hz": float(frequency[i]) if leg_stiffness else None,
-                     "damping_ratio": float(ratio[i]) if leg_stiffness else None})
-    return rows
-
-
-def model_report(config: Config, evaluation: Evaluation, index: int = 0) -> dict:
-    """The model's keys of the ``sspm evaluate --json`` object (all but the step (e) ``specs``) for
-    member ``index`` of an evaluation of ``config``."""
-    e = evaluation
-    ixx, iyy, izz = (float(getattr(e.design, k)[index]) for k in ("Ixx", "Iyy", "Izz"))
+def model_report(result: ConfigEvaluation) -> dict:
+    """The model's keys of the ``sspm evaluate --json`` object (all but the step (e) ``specs``)."""
+    config, e = result.config, result.evaluation
+    ixx, iyy, izz = (float(getattr(e.design, k)[0]) for k in ("Ixx", "Iyy", "Izz"))
     return {
         "name": config.display_name,
         "limb": config.limb,
         "struts": config.struts,
         "constraint": config.geometry.constraint,
         "normalization": e.basis.normalization,
-        "design": design_parameters(e, index),
-        "payload": {"mass": float(e.design.mass[index]), "inertia": [ixx, iyy, izz]},
-        "weights": [float(w) for w in e.design.weights[index]],
+        "design": design_parameters(e),
+        "payload": {"mass": float(e.design.mass[0]), "inertia": [ixx, iyy, izz]},
+        "weights": [float(w) for w in e.design.weights[0]],
         "leg_stiffness": config.legs.stiffness,
-        "theta_deg": float(np.degrees(e.theta[index])),
-        "delta": float(e.delta[index]),
-        "theta_parts_deg": {name: float(np.degrees(e.theta_parts[index, j])) for j, name in enumerate(PARTS)},
-        "M": mass_matrix(e.design)[index],
-        "K_unit": e.K_unit.dense()[index],
-        "B": e.B.dense()[index],
-        "U": e.basis.U[index],
-        "D": e.D.dense()[index],
-        "modes": mode_rows(e, config.legs.stiffness, index),
-        **dynamics_keys(e, config.legs.stiffness, index),  # damped_modes, commutator
+        "theta_deg": result.theta_deg,
+        "delta": result.delta,
+        "theta_parts_deg": dict(result.theta_parts_deg),
+        "M": result.M,
+        "K_unit": result.K_unit,
+        "B": result.B,
+        "U": result.U,
+        "D": result.D,
+        "modes": result.modes,
+        **result.dynamics,  # damped_modes, commutator
     }
 
 
-def evaluation_and_report(config: Config, normalization: str = "stiffness") -> tuple[Evaluation, dict]:
-    """The model's evaluation of a config (a batch of one) and its report, with step (e): ``specs``,
-    ``specs_summary``."""
-    from ..config.resolve import config_specs
-    from .specs import specs_report
-
-    design = design_from_config(config)
-    evaluation = evaluate(design, normalization)
-    return evaluation, model_report(config, evaluation) | specs_report(config, config_specs(config, design))
+def evaluation_report(result: ConfigEvaluation) -> dict:
+    """The ``sspm evaluate --json`` object of an evaluated config, with step (e): ``specs``, ``specs_summary``."""
+    return model_report(result) | specs_report(result.config, result.specs)
 
 
 def evaluate_report(config: Config, normalization: str = "stiffness", pose=None) -> dict:
@@ -89,7 +65,7 @@ def evaluate_report(config: Config, normalization: str = "stiffness", pose=None)
     floats x, y, z, rx, ry, rz) the report at that pose (:func:`pose_report`)."""
     if pose is not None:
         return pose_report(config, pose, normalization)
-    return evaluation_and_report(config, normalization)[1]
+    return evaluation_report(evaluate_config(config, normalization))
 
 
 def pose_mode_rows(eigenvalues, D, leg_stiffness: float | None) -> list[dict]:
@@ -107,9 +83,6 @@ def pose_report(config: Config, pose, normalization: str = "stiffness") -> dict:
     """The ``sspm evaluate --pose`` object: the neutral report's design, payload and specs keys, and
     theta, delta, ``M``, ``K_unit``, ``B``, ``U``, ``D`` and the modes at the pose (``pose``: six
     floats).  The joint parts and the damped-mode analysis are neutral-pose quantities (``None``)."""
-    from ..config.resolve import config_specs
-    from .specs import specs_report
-
     pose = tuple(float(v) for v in pose)
     design = design_from_config(config)
     warning = check_pose(config, design, pose)

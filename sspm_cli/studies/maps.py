@@ -272,7 +272,7 @@ def coupling_map(config: Config, params, ranges=None, resolution=201, parts: boo
                  chunk: int = CHUNK, progress: Callable[[int, int], None] | None = None) -> MapResult:
     """theta (deg) of ``config`` over a grid of ``params`` (one or two names of :data:`PARAMETERS`).
 
-    ``ranges``: ``{name: (low, high)}`` overriding the defaults (:func:`default_range`);
+    ``ranges``: ``{name: (low, high)}`` overriding the defaults (:func:`~sspm_cli.studies.map_space.default_range`);
     ``resolution``: points per axis (an int, or a tuple of one per axis); ``parts``: also theta of each
     joint part alone (the paper's Figs. 3, 4).  The grid is evaluated in batches of ``chunk`` designs;
     ``progress(done, total)`` is called after each.
