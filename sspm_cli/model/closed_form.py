@@ -82,6 +82,37 @@ def part_coefficients(design: Design):
         dict(lx=lx, ly=ly, lz=lz, ax=ax, ay=ay, az=az)
 
 
+def _modal_matrix(design: Design, strut, v1):
+    """U (eq. 14) in closed form from the strut components ``strut = (lx, ly, lz)`` and ``v1 = l x a``:
+    the coupled pairs (y, rx) and (x, ry) turned by the angles phi and psi."""
+    p, m = design.p, design.mass
+    lx, ly, lz = strut
+    v1x, v1y, v1z = v1
+    mux, muy = m / design.Ixx, m / design.Iyy
+    t1 = 0.5 * (mux * (v1x**2 - v1y**2) + ly**2 - lx**2
+                + np.sqrt((mux * (v1y**2 - v1x**2) + lx**2 - ly**2) ** 2
+                          + 4 * (mux * v1y * v1x - lx * ly) ** 2)) / (-mux * v1y * v1x + lx * ly)
+    t2 = 0.5 * (muy * (v1x**2 - v1y**2) + ly**2 - lx**2
+                + np.sqrt((muy * (v1x**2 + v1y**2) + ly**2 + lx**2) ** 2
+                          - 4 * muy * (lx * v1x + ly * v1y) ** 2)) / (muy * v1y * v1x - lx * ly)
+    cos_phi, sin_phi = t1 / np.sqrt(t1**2 + 1), 1 / np.sqrt(t1**2 + 1)
+    cos_psi, sin_psi = t2 / np.sqrt(t2**2 + 1), 1 / np.sqrt(t2**2 + 1)
+
+    s = 1.0 / (np.sqrt(p) * lz * v1z)
+    U = np.zeros(design.r_a.shape + (6, 6))
+    U[:, 5, 0] = lz / np.sqrt(2) * s
+    U[:, 1, 1] = (v1y * sin_phi - v1x * cos_phi) * s
+    U[:, 1, 2] = (v1y * cos_phi + v1x * sin_phi) * s
+    U[:, 3, 1] = (ly * cos_phi + lx * sin_phi) * s
+    U[:, 3, 2] = (lx * cos_phi - ly * sin_phi) * s
+    U[:, 2, 3] = v1z / np.sqrt(2) * s
+    U[:, 0, 4] = (-v1y * sin_psi - v1x * cos_psi) * s
+    U[:, 0, 5] = (v1x * sin_psi - v1y * cos_psi) * s
+    U[:, 4, 4] = (lx * sin_psi - ly * cos_psi) * s
+    U[:, 4, 5] = (lx * cos_psi + ly * sin_psi) * s
+    return U
+
+
 def closed_form(design: Design) -> ClosedForm:
     """B_t (B6 with erratum 4), the eigenvalues (13), U (14), D (16) and theta (17) in closed form."""
     p = design.p
@@ -112,28 +143,7 @@ def closed_form(design: Design) -> ClosedForm:
     lam4 = 2 * p * lz**2 / m
     lam5, lam6 = pair_eigenvalues(Iyy)
 
-    mux, muy = m / Ixx, m / Iyy
-    t1 = 0.5 * (mux * (v1x**2 - v1y**2) + ly**2 - lx**2
-                + np.sqrt((mux * (v1y**2 - v1x**2) + lx**2 - ly**2) ** 2
-                          + 4 * (mux * v1y * v1x - lx * ly) ** 2)) / (-mux * v1y * v1x + lx * ly)
-    t2 = 0.5 * (muy * (v1x**2 - v1y**2) + ly**2 - lx**2
-                + np.sqrt((muy * (v1x**2 + v1y**2) + ly**2 + lx**2) ** 2
-                          - 4 * muy * (lx * v1x + ly * v1y) ** 2)) / (muy * v1y * v1x - lx * ly)
-    cos_phi, sin_phi = t1 / np.sqrt(t1**2 + 1), 1 / np.sqrt(t1**2 + 1)
-    cos_psi, sin_psi = t2 / np.sqrt(t2**2 + 1), 1 / np.sqrt(t2**2 + 1)
-
-    s = 1.0 / (np.sqrt(p) * lz * v1z)
-    U = np.zeros(design.r_a.shape + (6, 6))
-    U[:, 5, 0] = lz / np.sqrt(2) * s
-    U[:, 1, 1] = (v1y * sin_phi - v1x * cos_phi) * s
-    U[:, 1, 2] = (v1y * cos_phi + v1x * sin_phi) * s
-    U[:, 3, 1] = (ly * cos_phi + lx * sin_phi) * s
-    U[:, 3, 2] = (lx * cos_phi - ly * sin_phi) * s
-    U[:, 2, 3] = v1z / np.sqrt(2) * s
-    U[:, 0, 4] = (-v1y * sin_psi - v1x * cos_psi) * s
-    U[:, 0, 5] = (v1x * sin_psi - v1y * cos_psi) * s
-    U[:, 4, 4] = (lx * sin_psi - ly * cos_psi) * s
-    U[:, 4, 5] = (lx * cos_psi + ly * sin_psi) * s
+    U = _modal_matrix(design, (lx, ly, lz), (v1x, v1y, v1z))
 
     U61, U22, U23, U42, U43 = U[:, 5, 0], U[:, 1, 1], U[:, 1, 2], U[:, 3, 1], U[:, 3, 2]
     U34, U15, U16, U55, U56 = U[:, 2, 3], U[:, 0, 4], U[:, 0, 5], U[:, 4, 4], U[:, 4, 5]

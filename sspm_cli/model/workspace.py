@@ -359,6 +359,18 @@ def _cone_exit(s, length, tan_gamma):
         return np.where(slope > 0, length * tan_gamma / np.where(slope > 0, slope, 1.0), np.inf)
 
 
+def _first_cone_exit(s, length, gamma: float):
+    """The struts' first joint-cone crossing (n, K) along each ray, from ``s = d . u`` (n, m, K) and the
+    strut length (n, 1): the crossing falls as ``s`` rises to ``-L sin(gamma)`` and rises after it, so
+    the first is that of the nearest ``s`` on one side or the other."""
+    turn = (-length * np.sin(gamma))[:, :, None]
+    below = np.max(np.where(s <= turn, s, -np.inf), axis=1)
+    above = np.min(np.where(s >= turn, s, np.inf), axis=1)
+    with np.errstate(invalid="ignore"):
+        return np.minimum(np.where(below > -np.inf, _cone_exit(below, length, np.tan(gamma)), np.inf),
+                          np.where(above < np.inf, _cone_exit(above, length, np.tan(gamma)), np.inf))
+
+
 def ray_reach(design: Design, limits: MotionLimits, u, measure: bool = True):
     """``r*(u)`` (N, K) of :func:`design_ray_limits` and (with ``measure``) :meth:`RayLimits.measure`,
     computed block by block from the extreme struts of each ray.
@@ -392,15 +404,7 @@ def ray_reach(design: Design, limits: MotionLimits, u, measure: bool = True):
             short_from = np.where(opens, p / (np.sqrt(s_min * s_min - p) - s_min), np.inf)
         block = np.minimum(end, short_from)
         if gamma is not None:
-            # the cone crossing falls as s rises to -L sin(gamma) and rises after it: the struts' first is
-            # that of the nearest s on one side or the other
-            length = np.sqrt(length_sq[:, :1])
-            turn = (-length * np.sin(gamma))[:, :, None]
-            below = np.max(np.where(s <= turn, s, -np.inf), axis=1)
-            above = np.min(np.where(s >= turn, s, np.inf), axis=1)
-            with np.errstate(invalid="ignore"):
-                cone = np.minimum(np.where(below > -np.inf, _cone_exit(below, length, np.tan(gamma)), np.inf),
-                                  np.where(above < np.inf, _cone_exit(above, length, np.tan(gamma)), np.inf))
+            cone = _first_cone_exit(s, np.sqrt(length_sq[:, :1]), gamma)
             block = np.minimum(block, cone)
             end = np.minimum(end, cone)
         reach[rows] = block

@@ -100,6 +100,22 @@ def edge_note(report: dict) -> str | None:
 MAP_SUMMARY = "map.json"
 
 
+def _optimum_line_and_note(report: dict, p1: str, p2: str):
+    """The optimal alpha + beta line of the map's figure (its two ends as (p1, p2) points, or None) with its
+    label, and the figure's note (None when nothing needs saying)."""
+    line, line_label = None, ""
+    if report["alpha_plus_beta_line"]:
+        ends = report["alpha_plus_beta_line"]
+        line = tuple((end[p1], end[p2]) for end in (ends["from"], ends["to"]))
+        line_label = f"α + β = {ends['alpha_plus_beta']:.6g} rad"
+    notes = [text for text, applies in (
+        ("θ depends on α + β only (constant along α + β = const): the optimum is a line", report["optimum_is_line"]),
+        ("Ixx = Iyy: θ = 0 along whole curves (the valleys); the red point is one of many", report["zero_curves"]),
+        (edge_note(report), edge_note(report) is not None))
+        if applies]
+    return line, line_label, "\n".join(notes) or None
+
+
 def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool, surface: bool) -> list[dict]:
     """Write the figures and data files of a 2-parameter map into ``out`` and last ``map.json`` (the
     report, listing them all); returns one ``{"path", "kind", ...}`` entry per file (figures carry
@@ -122,17 +138,7 @@ def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool
         files.append({"path": str(out.final(name)), "kind": f"{kind} figure (PNG)", "width": width, "height": height})
         return out.file(name)
 
-    line, line_label = None, ""
-    if report["alpha_plus_beta_line"]:
-        ends = report["alpha_plus_beta_line"]
-        line = tuple((end[p1], end[p2]) for end in (ends["from"], ends["to"]))
-        line_label = f"α + β = {ends['alpha_plus_beta']:.6g} rad"
-    notes = [text for text, applies in (
-        ("θ depends on α + β only (constant along α + β = const): the optimum is a line", report["optimum_is_line"]),
-        ("Ixx = Iyy: θ = 0 along whole curves (the valleys); the red point is one of many", report["zero_curves"]),
-        (edge_note(report), edge_note(report) is not None))
-        if applies]
-    note = "\n".join(notes) or None
+    line, line_label, note = _optimum_line_and_note(report, p1, p2)
     markers = [marker for marker in (config_marker, optimum_marker) if marker is not None]
     subtitle = _subtitle(result)
     plots_map.map_figure(figure("map", "map.png"), x, y, result.theta_deg, mask, title=title, subtitle=subtitle,

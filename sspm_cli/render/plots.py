@@ -24,6 +24,33 @@ TOLERANCE_SCATTER_MAX = 2000
 
 
 @canvas.styled
+def _tolerance_axes(axes, threshold_deg: float, threshold_style: dict, upper: float, shown: int, samples: int):
+    """The threshold line, limits, labels and titles of the tolerance figure's three panels."""
+    ax_samples, ax_histogram, ax_cdf = axes
+    ax_samples.axhline(threshold_deg, **threshold_style)
+    ax_samples.set_xlim(0, shown + 1)
+    ax_samples.set_ylim(0, upper)
+    ax_samples.set_xlabel("sample" + (f" (the first {shown:,} of {samples:,})" if shown < samples else ""))
+    ax_samples.set_ylabel(r"coupling angle $\theta$ (deg)")
+    ax_samples.set_title(r"(a) $\theta$ per sample", loc="left")
+
+    ax_histogram.axvline(threshold_deg, **threshold_style)
+    ax_histogram.set_xlim(0, upper)
+    ax_histogram.set_xlabel(r"$\theta$ (deg)")
+    ax_histogram.set_ylabel("fraction of evaluated samples per bin")
+    ax_histogram.set_title("(b) histogram", loc="left")
+
+    ax_cdf.axvline(threshold_deg, **threshold_style)
+    ax_cdf.set_xlim(0, upper)
+    ax_cdf.set_ylim(0, 1.02)
+    ax_cdf.set_xlabel(r"$\theta$ (deg)")
+    ax_cdf.set_ylabel(r"fraction of samples with $\theta$ at or below")
+    ax_cdf.set_title("(c) empirical CDF", loc="left")
+
+    for axis in (ax_samples, ax_histogram, ax_cdf):
+        axis.grid(True)
+
+
 def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str) -> Figure:
     """The spirit of the paper's Fig. 9: theta per sample with the threshold, its histogram and its
     empirical CDF, one colour per design.
@@ -63,28 +90,7 @@ def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str)
         handles.append(matplotlib.lines.Line2D([], [], color=color, marker="o", linewidth=1.6, label=label))
     handles.append(matplotlib.lines.Line2D([], [], **threshold_style, label=f"threshold {threshold_deg:g} deg"))
 
-    ax_samples.axhline(threshold_deg, **threshold_style)
-    ax_samples.set_xlim(0, shown + 1)
-    ax_samples.set_ylim(0, upper)
-    ax_samples.set_xlabel("sample" + (f" (the first {shown:,} of {samples:,})" if shown < samples else ""))
-    ax_samples.set_ylabel(r"coupling angle $\theta$ (deg)")
-    ax_samples.set_title(r"(a) $\theta$ per sample", loc="left")
-
-    ax_histogram.axvline(threshold_deg, **threshold_style)
-    ax_histogram.set_xlim(0, upper)
-    ax_histogram.set_xlabel(r"$\theta$ (deg)")
-    ax_histogram.set_ylabel("fraction of evaluated samples per bin")
-    ax_histogram.set_title("(b) histogram", loc="left")
-
-    ax_cdf.axvline(threshold_deg, **threshold_style)
-    ax_cdf.set_xlim(0, upper)
-    ax_cdf.set_ylim(0, 1.02)
-    ax_cdf.set_xlabel(r"$\theta$ (deg)")
-    ax_cdf.set_ylabel(r"fraction of samples with $\theta$ at or below")
-    ax_cdf.set_title("(c) empirical CDF", loc="left")
-
-    for axis in (ax_samples, ax_histogram, ax_cdf):
-        axis.grid(True)
+    _tolerance_axes((ax_samples, ax_histogram, ax_cdf), threshold_deg, threshold_style, upper, shown, samples)
     figure.suptitle(title, fontsize=11, x=0.01, ha="left")
     figure.tight_layout(rect=(0, 0.09 + 0.035 * (len(handles) - 2), 1, 1))
     figure.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.01, 0.0), fontsize=9, frameon=False,

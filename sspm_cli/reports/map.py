@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from ..model.joints import PARTS
 from ..studies.map_space import PARAMETERS, POSE_PARAMETERS, config_point
-from ..studies.maps import AlphaBetaLine, MapResult, RefinedOptimum, acceptable_region, optimum_at_edge
+from ..studies.map_optimum import AlphaBetaLine, RefinedOptimum
+from ..studies.maps import MapResult, acceptable_region, optimum_at_edge
 
 EQUAL_INERTIA_NOTE = ("Ixx = Iyy: the (y, rx) and (x, ry) blocks are alike, both off-diagonal pairs of D vanish "
                       "together and theta = 0 along whole curves (the valleys): the refined optimum is one point "

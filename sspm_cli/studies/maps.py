@@ -34,6 +34,7 @@ from .map_space import (MASK_REASONS, POSE_PARAMETERS, check_params, check_parts
                         config_point, resolve_ranges)
 from .map_space import MASK_DESCRIPTIONS as MASK_DESCRIPTIONS  # the map's vocabulary, read here by its callers
 from .map_space import PARAMETERS as PARAMETERS
+from .map_optimum import RefinedOptimum
 from .pose import pose_point_theta
 
 
@@ -207,44 +208,6 @@ class MapResult:
         design_params = [name for name in self.params if name not in POSE_PARAMETERS]
         return evaluate_points(self.config, design_params, [np.atleast_1d(point[name]) for name in design_params],
                                parts=True)
-
-
-@dataclass(frozen=True)
-class RefinedOptimum:
-    """The refined optimum of a map (:func:`refine_map`): ``point`` the mapped parameters' values there and
-    ``theta_deg``; ``grid_point`` and ``grid_theta_deg`` the best grid point, where the refinement started
-    (``start_theta_deg``, theta there).  On an (alpha, beta) map the optimum is the line alpha + beta =
-    ``alpha_plus_beta`` (docs/model.md, the alpha + beta theorem): ``point`` is the line's point nearest
-    the config's own (alpha, beta) and ``line`` the line's two ends inside the box."""
-
-    point: dict[str, float]
-    theta_deg: float
-    start_theta_deg: float
-    grid_point: dict[str, float]
-    grid_theta_deg: float
-    alpha_plus_beta: float | None = None
-    line: AlphaBetaLine | None = None
-
-    @classmethod
-    def of(cls, best: dict, params) -> RefinedOptimum:
-        """From :func:`refine_map`'s answer for a map of ``params``."""
-        grid = dict(best["grid"])
-        grid_theta = grid.pop("theta_deg")
-        line = best.get("line")
-        return cls(point={name: best[name] for name in params}, theta_deg=best["theta_deg"],
-                   start_theta_deg=best["start_theta_deg"], grid_point=grid, grid_theta_deg=grid_theta,
-                   alpha_plus_beta=best.get("alpha_plus_beta"),
-                   line=None if line is None else AlphaBetaLine(line["alpha_plus_beta"], line["from"], line["to"]))
-
-
-@dataclass(frozen=True)
-class AlphaBetaLine:
-    """The optimal line ``alpha + beta = alpha_plus_beta`` of an (alpha, beta) map, from ``start`` to ``end``
-    (each ``{"alpha": ..., "beta": ...}``) inside the map's box."""
-
-    alpha_plus_beta: float
-    start: dict[str, float]
-    end: dict[str, float]
 
 
 def grid_axes(ranges, resolution) -> tuple[np.ndarray, ...]:
