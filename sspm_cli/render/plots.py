@@ -23,7 +23,6 @@ from .numbers import percent
 TOLERANCE_SCATTER_MAX = 2000
 
 
-@canvas.styled
 def _tolerance_axes(axes, threshold_deg: float, threshold_style: dict, upper: float, shown: int, samples: int):
     """The threshold line, limits, labels and titles of the tolerance figure's three panels."""
     ax_samples, ax_histogram, ax_cdf = axes
@@ -51,6 +50,7 @@ def _tolerance_axes(axes, threshold_deg: float, threshold_style: dict, upper: fl
         axis.grid(True)
 
 
+@canvas.styled
 def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str) -> Figure:
     """The spirit of the paper's Fig. 9: theta per sample with the threshold, its histogram and its
     empirical CDF, one colour per design.
