@@ -5,7 +5,7 @@ The Python API::
     import sspm_cli as sspm
     cfg = sspm.load_config("case_a", {"geometry.alpha": 0.0, "geometry.beta": 0.0})
     r = sspm.evaluate(cfg)                       # r.theta_deg, r.delta, r.D, r.modes, ...
-    m = sspm.coupling_map(cfg, params=("n", "h"), resolution=201)
+    m = sspm.coupling_map(cfg, params=("n", "h"), resolution=201)   # m.theta_deg, m.refined.theta_deg, ...
     run = sspm.optimize(cfg)
     t = sspm.tolerance(cfg, samples=1000)
 

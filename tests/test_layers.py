@@ -121,7 +121,7 @@ def option_words(source: str) -> list[str]:
 
 @pytest.mark.parametrize("layer", BELOW_THE_CLI)
 def test_no_option_name_below_the_cli(layer):
-    """Studies raise :class:`~sspm_cli.config.load.InputError` naming a parameter (``ranges``); only the
+    """Studies raise :class:`~sspm_cli.errors.InputError` naming a parameter (``ranges``); only the
     CLI (sspm_cli/cli/options.py) spells it as an option (``--range``)."""
     found = [f"{path.relative_to(PACKAGE)} {word}" for path in modules(layer)
              for word in option_words(path.read_text(encoding="utf-8"))]
@@ -154,10 +154,10 @@ def _input_names(path: Path) -> set[str]:
 def test_every_parameter_a_message_names_has_an_option():
     """A parameter without an option would show under its Python name on the command line."""
     from sspm_cli.cli.options import OPTION_FLAGS
-    from sspm_cli.config.load import InputError
-    from sspm_cli.studies import maps, pose, tolerance
+    from sspm_cli.errors import InputError
+    from sspm_cli.studies import map_space, pose, tolerance
 
-    assert all(issubclass(cls, InputError) for cls in (maps.MapInputError, pose.PoseInputError,
+    assert all(issubclass(cls, InputError) for cls in (map_space.MapInputError, pose.PoseInputError,
                                                         tolerance.ToleranceError))
     names = set().union(*(_input_names(path) for layer in BELOW_THE_CLI for path in modules(layer)))
     # require_leg_stiffness takes the name of the overrides' parameter

@@ -7,11 +7,12 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class RefinedOptimum:
-    """The refined optimum of a map (:func:`~sspm_cli.studies.maps.refine_map`): ``point`` the mapped parameters' values there and
-    ``theta_deg``; ``grid_point`` and ``grid_theta_deg`` the best grid point, where the refinement started
-    (``start_theta_deg``, theta there).  On an (alpha, beta) map the optimum is the line alpha + beta =
-    ``alpha_plus_beta`` (docs/model.md, the alpha + beta theorem): ``point`` is the line's point nearest
-    the config's own (alpha, beta) and ``line`` the line's two ends inside the box."""
+    """The refined optimum of a map (:func:`~sspm_cli.studies.maps.refine_map`): ``point`` the mapped
+    parameters' values there and ``theta_deg``; ``grid_point`` and ``grid_theta_deg`` the best grid point,
+    where the refinement started (``start_theta_deg``, theta there).  On an (alpha, beta) map the optimum
+    is the line alpha + beta = ``alpha_plus_beta`` (docs/model.md, the alpha + beta theorem): ``point`` is
+    the line's point nearest the config's own (alpha, beta) and ``line`` the line's two ends inside the
+    box."""
 
     point: dict[str, float]
     theta_deg: float
