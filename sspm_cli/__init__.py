@@ -34,11 +34,12 @@ _EXPORTS = {
     "optimize": "sspm_cli.api",
     "tolerance": "sspm_cli.api",
     "MapResult": "sspm_cli.studies.maps",
+    "OptimizeResult": "sspm_cli.studies.optimize",
     "OptimizeRun": "sspm_cli.studies.optimize",
     "ToleranceRun": "sspm_cli.studies.tolerance",
 }
 
-__all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeRun", "ToleranceRun", "__version__",
+__all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeResult", "OptimizeRun", "ToleranceRun", "__version__",
            "bundled_configs", "coupling_map", "design_from_config", "evaluate", "load_config", "optimize",
            "tolerance"]
 
@@ -48,7 +49,7 @@ if TYPE_CHECKING:
     from .config.resolve import design_from_config
     from .config.schema import Config
     from .studies.maps import MapResult
-    from .studies.optimize import OptimizeRun
+    from .studies.optimize import OptimizeResult, OptimizeRun
     from .studies.tolerance import ToleranceRun
 
 

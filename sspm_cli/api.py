@@ -13,7 +13,7 @@ import numpy as np
 from .config.schema import Config
 from .model.evaluate import Evaluation
 from .studies.maps import MapResult
-from .studies.optimize import OptimizeRun
+from .studies.optimize import OptimizeResult
 from .studies.tolerance import DEFAULT_SAMPLES, MAX_SAMPLES, ToleranceRun
 
 
@@ -118,7 +118,7 @@ def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
     return study(config, params, ranges, resolution, parts, progress=progress)
 
 
-def optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeRun:
+def optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeResult:
     """The paper's design procedure (section 5.2, steps a-e) with the config's ``optimize`` section.
 
     Parameters
@@ -130,9 +130,11 @@ def optimize(config: Config, progress: Callable[[str], None] | None = None) -> O
 
     Returns
     -------
-    OptimizeRun
-        The steps, the maps and the final design (``run.final``), and whether every
-        specification is met (``run.specs_ok``).
+    OptimizeResult
+        The steps by key (``run.steps["d"]``, ``run.steps["e:final"]``), the maps, the answer
+        (``run.final``: its parameters, ``theta_deg``, margins and ``config``, a ``Config`` to
+        evaluate or save), the search, whether every specification is met (``run.specs_ok``);
+        ``run.to_dict()`` is the plain data of ``sspm optimize --json``.
     """
     from .studies.optimize import run_optimize
 

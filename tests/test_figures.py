@@ -162,7 +162,8 @@ def test_tables_read_round_off_as_zero_as_the_figures_do():
     """A theta below 1e-9 deg is an exact zero's round-off: the tables say "≈ 0" as the figures do, and keep
     the computed value beside it; other values are printed as before."""
     from sspm_cli.render.numbers import ROUND_OFF_DEG, degrees
-    from sspm_cli.render.tables import _map_theta, _optimize_theta
+    from sspm_cli.render.optimize_tables import _optimize_theta
+    from sspm_cli.render.tables import _map_theta
 
     for format_theta in (_map_theta, _optimize_theta):
         assert format_theta(2.2e-15) == "≈ 0 deg (2.2e-15, round-off)" and degrees(2.2e-15) == "≈ 0°"

@@ -13,8 +13,11 @@ import pytest
 
 from helpers import QUICK_OPTIMIZE, assert_bad_input
 from sspm_cli.config.load import bundled_configs, load_config, parse_yaml
-from sspm_cli.studies.optimize import (MERGE_DISTANCE, NAN_MARGIN, SETTLED_DEG, _Stopped, _Stops, best_split,
-                                      line_splits, violation)
+from sspm_cli.studies.optimize.problem import Entry
+from sspm_cli.studies.optimize.refine import MERGE_DISTANCE, SETTLED_DEG, _Stopped, _Stops
+from sspm_cli.studies.optimize.settings import line_splits
+from sspm_cli.studies.optimize.space import NAN_MARGIN, violation
+from sspm_cli.studies.optimize.steps import best_split
 from sspm_cli.reports.optimize import optimised_config_text
 from sspm_cli.config.resolve import config_specs
 
@@ -246,8 +249,9 @@ def test_line_splits_stay_in_the_box():
 
 
 def _entry(theta_deg, margins):
-    """An entry of epigraph_entries as the stop rules read it: margins at [1], objective at [6]."""
-    return (None, np.asarray(margins, dtype=float), None, theta_deg, None, 0.0, theta_deg)
+    """An entry of the search problem as the stop rules read it: its margins and objective."""
+    return Entry(G=np.full(2, np.nan), margin_vector=np.asarray(margins, dtype=float), point={}, theta_deg=theta_deg,
+                 margins={}, tie_value=0.0, objective=theta_deg)
 
 
 def test_refinements_stop_when_they_meet_or_reach_zero():

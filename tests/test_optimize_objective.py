@@ -21,7 +21,7 @@ from sspm_cli.config.resolve import config_limits, config_specs, design_from_con
 from sspm_cli.model.evaluate import evaluate
 from sspm_cli.model.pose_coupling import pose_coupling
 from sspm_cli.model.specs import evaluate_specs, workspace_samples
-from sspm_cli.reports.optimize import optimised_config
+from sspm_cli.reports.optimize import guarantee, optimised_config
 from sspm_cli.studies.optimize import run_optimize
 from sspm_cli.studies.tolerance import Draws, block_weights, config_weight_sampling, run_tolerance
 
@@ -131,7 +131,7 @@ def test_the_reported_objective_is_the_answers_own(runs, name):
     for key, measure in run.objective["measures"].items():
         assert measure["final_deg"] == pytest.approx(independent[key], rel=1e-9, abs=1e-12), key
     assert run.objective["value_deg"] == run.objective["measures"][name]["final_deg"]
-    assert run.search["best"]["final"]["objective_deg"] == pytest.approx(independent[name], rel=1e-9)
+    assert run.search.best["final"]["objective_deg"] == pytest.approx(independent[name], rel=1e-9)
 
 
 def test_weights_p90_is_sspm_tolerances_percentile(runs):
@@ -162,7 +162,7 @@ def test_the_grid_stage_finds_the_grids_best_by_its_objective(runs, name):
     """The grid stage's claim: its best is the best grid design meeting every spec by the objective
     (workspace_max stopped on its lower bound, weights_p90 in its own order, workspace_mean every design)."""
     run = runs[name]
-    grid = run.search["grid"]
+    grid = run.search.to_dict()["grid"]
     design = _grid(run.config)
     values = measures(run.config, design.take(np.flatnonzero(meets_every_spec(run.config, design))),
                       [name.split("_")[0] if name.startswith("workspace") else name])[name]
@@ -174,29 +174,29 @@ def test_the_grid_stage_finds_the_grids_best_by_its_objective(runs, name):
         assert grid["objective_evaluations"] < grid["full_evaluations"]
     assert grid["order"] == {"workspace_max": "bound", "workspace_mean": "all", "weights_p90": "exact"}[name]
     # the guarantee states the objective, what it is computed over and how the grid was searched
-    sentence = run.search["guarantee"]
+    sentence = guarantee(run)
     assert {"workspace_max": "until the best found was at most the next bound", "workspace_mean": "no cheap bound",
             "weights_p90": f"{DRAWS} draws of tolerance.weights"}[name] in sentence
-    assert run.search["objective"] == name
+    assert run.search.objective == name
 
 
 def test_a_budget_that_runs_out_is_stated():
     """workspace_max with too few full evaluations to close the bound: the sentence says the answer is
     not the grid's best."""
     run = run_optimize(_config("workspace_max", "optimize.full_evaluations=6", "optimize.refine_starts=0"))
-    assert run.search["grid"]["budget_exhausted"]
-    assert "not necessarily the grid's best" in run.search["guarantee"]
-    assert "optimize.full_evaluations budget of 6 ran out" in run.search["guarantee"]
+    assert run.search.to_dict()["grid"]["budget_exhausted"]
+    assert "not necessarily the grid's best" in guarantee(run)
+    assert "optimize.full_evaluations budget of 6 ran out" in guarantee(run)
 
 
 def test_workspace_mean_coarsens_the_grid_to_its_budget_and_says_so():
     """With objective_evaluations too small for the grid, workspace_mean takes every k-th grid point of
     each axis, and its best is the best of that coarser grid."""
     run = run_optimize(_config("workspace_mean", "optimize.objective_evaluations=60", "optimize.refine_starts=0"))
-    grid = run.search["grid"]
+    grid = run.search.to_dict()["grid"]
     stride = grid["stride"]
     assert stride > 1 and not grid["budget_exhausted"] and grid["objective_evaluations"] <= 60
-    assert f"every {stride}" in run.search["guarantee"] and "optimize.objective_evaluations" in run.search["guarantee"]
+    assert f"every {stride}" in guarantee(run) and "optimize.objective_evaluations" in guarantee(run)
     assert grid["axes"]["n"]["points"] == len(range(0, run.config.optimize.grid_points, stride))
     design = _grid(run.config, stride)
     values = measures(run.config, design.take(np.flatnonzero(meets_every_spec(run.config, design))),

@@ -16,7 +16,7 @@ from sspm_cli.config.resolve import design_from_config
 from sspm_cli.model.evaluate import evaluate
 from sspm_cli.model.families import FAMILY_TOLERANCE, family_residuals
 from sspm_cli.model.specs import evaluate_specs
-from sspm_cli.reports.optimize import optimised_config
+from sspm_cli.reports.optimize import guarantee, optimised_config
 from sspm_cli.config.resolve import config_specs
 from sspm_cli.studies.optimize import run_optimize
 
@@ -98,7 +98,7 @@ def test_the_answer_beats_a_brute_force_and_meets_every_spec(runs, name, variant
     evaluation = config_specs(final)
     assert evaluation.passed[0], {k: v[0] for k, v in evaluation.values.items()}
     theta = float(np.degrees(evaluate(design_from_config(final), parts=False).theta[0]))
-    assert theta == run.steps[-1]["theta_deg"]
+    assert theta == run.steps["e:final"].theta_deg == run.final.theta_deg
     # no design of the brute force's grid meets every spec at a theta more than 1 % below the answer
     best, evaluated = brute_force(config, variant, theta / 1.01)
     assert theta <= best * 1.01 + 1e-12, (theta, best, evaluated)
@@ -110,9 +110,9 @@ def test_simona_h_free_reaches_zero_coupling_with_every_spec_met(runs):
     """The regression of issue 11: the h-free run ended at 13.78 deg though designs of ~0 deg meet
     every spec inside its bounds."""
     config, run = runs["simona", "free"]
-    final = run.steps[-1]
+    final = run.steps["e:final"]
     assert run.specs_ok and all(entry["ok"] for entry in final["specs"].values())
-    assert final["theta_deg"] < 0.01
+    assert final.theta_deg < 0.01
 
 
 def test_the_answer_is_never_worse_than_a_design_of_the_run(runs):
@@ -120,11 +120,11 @@ def test_the_answer_is_never_worse_than_a_design_of_the_run(runs):
     vs 8.60 deg before), and no design of steps (c), (d) or the grid that meets every spec beats it."""
     for name in ("case_a", "case_b", "simona"):
         held, free = runs[name, "held"][1], runs[name, "free"][1]
-        assert free.steps[-1]["theta_deg"] <= held.steps[-1]["theta_deg"] * (1 + 1e-9) + 1e-12
+        assert free.final.theta_deg <= held.final.theta_deg * (1 + 1e-9) + 1e-12
         for run in (held, free):
-            answer = run.search["best"]["final"]["theta_deg"]
+            answer = run.search.best["final"]["theta_deg"]
             for stage in ("procedure", "global", "refinement"):
-                best = run.search["best"][stage]
+                best = run.search.best[stage]
                 if best is not None and best["violation"] == 0:
                     assert answer <= best["theta_deg"] * (1 + 1e-9) + 1e-12
 
@@ -135,20 +135,20 @@ def test_refinements_that_stop_early_lose_nothing(runs):
     best design any refinement visited, and the brute-force test above holds it to the grid."""
     for name, reason in (("case_b", "met every spec at zero"), ("case_a", "joined refinement")):
         run = runs[name, "held"][1]
-        starts = run.search["refinement"]["starts"]
+        starts = run.search.refinement.starts
         assert any(reason in (start["stopped"] or "") for start in starts), starts
         visited = [start["best_visited_objective_deg"] for start in starts if start["best_visited_objective_deg"]
                    is not None]
-        assert run.search["best"]["final"]["objective_deg"] <= min(visited) * (1 + 1e-9) + 1e-15
-    assert runs["case_b", "held"][1].search["best"]["final"]["theta_deg"] <= 1e-12
+        assert run.search.best["final"]["objective_deg"] <= min(visited) * (1 + 1e-9) + 1e-15
+    assert runs["case_b", "held"][1].search.best["final"]["theta_deg"] <= 1e-12
 
 
 def test_bounds_and_special_families_are_reported(runs):
     """SIMONA h free ends at n = 1, h = -H/2 = -1.1 (both on a bound) with equal weights: family A,
     whose residual is checked here from K and B built for that design from scratch."""
     config, run = runs["simona", "free"]
-    final = run.steps[-1]
-    point = run.final
+    final = run.steps["e:final"]
+    point = run.final.point
     assert "n = 1 (upper bound)" in run.at_bounds and "h = -1.1 (lower bound)" in run.at_bounds
     assert point["n"] == 1.0 and point["h"] == -1.1
     families = [f["family"] for f in final["special_family"]]
@@ -163,7 +163,7 @@ def test_bounds_and_special_families_are_reported(runs):
     assert residual["A"][0] < FAMILY_TOLERANCE < residual["A"][1]
     # a design of the held variant away from both families reports none
     held = runs["case_a", "held"][1]
-    assert held.steps[-1]["special_family"] == [] and held.at_bounds == []
+    assert held.steps["e:final"]["special_family"] == [] and held.at_bounds == ()
 
 
 def test_differential_evolution_is_a_seeded_second_global_method():
@@ -172,11 +172,11 @@ def test_differential_evolution_is_a_seeded_second_global_method():
     config = load_config("case_b", ["optimize.search=differential_evolution", "optimize.full_evaluations=300",
                                     "optimize.resolution=31", "optimize.refine_starts=1"])
     run = run_optimize(config)
-    evolution = run.search["evolution"]
-    assert run.search["method"] == "differential_evolution" and "grid" not in run.search
+    evolution = run.search.to_dict()["evolution"]
+    assert run.search.method == "differential_evolution" and "grid" not in run.search.to_dict()
     assert 0 < evolution["evaluations"] <= 300 and evolution["seed"] == 0
-    assert "differential evolution" in run.search["guarantee"] and "no grid guarantee" in run.search["guarantee"]
+    assert "differential evolution" in guarantee(run) and "no grid guarantee" in guarantee(run)
     assert run.specs_ok
     if evolution["best"] is not None:
-        assert run.steps[-1]["theta_deg"] <= evolution["best"]["theta_deg"] * (1 + 1e-9) + 1e-12
+        assert run.final.theta_deg <= evolution["best"]["theta_deg"] * (1 + 1e-9) + 1e-12
     assert run_optimize(config).final == run.final

@@ -696,7 +696,7 @@ def optimize(
     from ..render.optimize_files import OPTIMIZE_SUMMARY, optimised_config_path, write_optimize_files
     from ..reports.optimize import optimised_config, optimize_report
     from ..reports.evaluate import evaluate_report
-    from ..render.tables import optimize_tables
+    from ..render.optimize_tables import optimize_tables
 
     config_file = open_config(chosen_config(config_argument, config_option))
     cfg = load_config(config_file, set_)
@@ -707,6 +707,7 @@ def optimize(
 
     text, final = optimised_config(run, raw, config_file.source, optimised_config_path(folder))
     report = optimize_report(run, evaluate_report(cfg), final)
+    say(f"step (e): {report['search']['guarantee']}")  # the guarantee is the report's words
     with folder:
         details = write_optimize_files(folder, run, report, text)
     say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "

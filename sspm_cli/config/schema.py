@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from ..model.design import FIXED_H, FIXED_L, horizontal_chord_sq
 from ..model.limbs import effective_weights, free_from_weights, tie_violation
+from ..model.objectives import OBJECTIVES
 from .text import shorten
 
 _FIELD = ConfigDict(extra="forbid", strict=True)
@@ -307,9 +308,9 @@ class Specs(BaseModel):
         return out
 
 
-#: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs.
-OPTIMIZE_OBJECTIVES = {"neutral": None, "workspace_max": "limits.stroke", "workspace_mean": "limits.stroke",
-                       "weights_p90": "tolerance.weights"}
+#: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs: from the
+#: objectives registry, :data:`sspm_cli.model.objectives.OBJECTIVES`.
+OPTIMIZE_OBJECTIVES = {name: objective.needs for name, objective in OBJECTIVES.items()}
 
 #: Step (e) quantities ``sspm optimize`` can split an alpha + beta line by, and whether more is better.
 OPTIMIZE_TIE_BREAKS = {"strut_clearance": "max", "condition_number": "min", "global_conditioning": "max",

@@ -13,7 +13,7 @@ from ..config.schema import Config
 from ..labels import UNITS
 from ..studies.maps import MASK_DESCRIPTIONS, PARAMETERS
 from .map_files import SYMBOLS
-from ..studies.optimize import OptimizeRun
+from ..studies.optimize import OptimizeResult
 from .numbers import share, theta_label
 from .output import RunFolder, write_summary, write_text
 from .text import figure_text
@@ -40,7 +40,7 @@ def _fixed_text(config: Config, params: dict, mapped) -> str:
     return f"{config.limb}, {config.struts} struts, {config.geometry.constraint}; " + ", ".join(parts)
 
 
-def _map_png(path: Path, run: OptimizeRun, key: str, design: dict, title: str, markers, note: str,
+def _map_png(path: Path, run: OptimizeResult, key: str, design: dict, title: str, markers, note: str,
              **line) -> Path:
     """One map of the run (``run.maps[key]``) through :func:`sspm_cli.render.map_plot.map_figure`."""
     from .map_plot import map_figure
@@ -71,14 +71,14 @@ def _final_marker(final: dict, mapped, plane: dict):
     return Marker(params[mapped[0]], params[mapped[1]], final["theta_deg"], label, "final")
 
 
-def write_map_figures(out: RunFolder, run: OptimizeRun, report: dict) -> list[str]:
+def write_map_figures(out: RunFolder, run: OptimizeResult, report: dict) -> list[str]:
     """map-n-h.png (step c: the start's (n, h), both refined optima, the final design) and
     map-alpha-beta.png (step d: the start's (alpha, beta), the chosen split, the optimal line, the
     final design); the points are named as the tables name them."""
     from .map_plot import Marker
 
     start, settings = run.start, run.settings
-    steps = {step["step"]: step for step in run.steps}
+    steps = {step["step"]: step for step in report["steps"]}
     alpha0, beta0 = settings.alpha_beta
     carried = steps[f"c:h-{settings.h}"]
     other_h = "free" if settings.h == "held" else "held"
@@ -120,7 +120,7 @@ def _drawn(drawing: dict, label: str, theta_deg: float) -> dict:
     return {"label": label, "subtitle": subtitle} | g
 
 
-def write_mechanism_figure(out: RunFolder, run: OptimizeRun, report: dict) -> str:
+def write_mechanism_figure(out: RunFolder, run: OptimizeResult, report: dict) -> str:
     from .mechanism_plot import mechanism_figure
 
     path = out.file("mechanism.png")
@@ -131,7 +131,7 @@ def write_mechanism_figure(out: RunFolder, run: OptimizeRun, report: dict) -> st
     return str(out.final("mechanism.png"))
 
 
-def write_optimize_files(out: RunFolder, run: OptimizeRun, report: dict,
+def write_optimize_files(out: RunFolder, run: OptimizeResult, report: dict,
                          yaml_text: str) -> list[dict]:
     """Write every file, last ``optimize.json`` (the report, listing them all); returns one
     ``{"path", "kind"}`` entry per file."""

@@ -1,4 +1,6 @@
-"""Plain-data report and the optimised config of ``sspm optimize`` (no rendering library here).
+"""Plain-data report and the optimised config of ``sspm optimize`` (no rendering library here): the
+typed :class:`~sspm_cli.studies.optimize.OptimizeResult`'s ``to_dict()`` with the words people read
+(each step's title, the tie-break's choice, what the global search guarantees).
 
 The optimised design is written as a copy of the input config's data (after ``--set``) with only
 ``geometry`` replaced, floats in full precision (``repr``), so ``sspm evaluate`` of the file gives
@@ -15,7 +17,10 @@ from ..config.schema import Config
 from ..config.load import parse_yaml, validate_config
 from ..config.text import visible
 from ..model.design import FIXED_H
-from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeRun
+from ..model.objectives import OBJECTIVES
+from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeResult, StepResult
+from ..studies.optimize.evolution import EvolutionSearch
+from ..studies.optimize.grid import ORDER_ALL, ORDER_BOUND, ORDER_EXACT, GridSearch
 from .evaluate import evaluate_report
 
 NEUTRAL_IN_STROKE_LABEL = "neutral strut length within limits.stroke"
@@ -54,11 +59,11 @@ def load_optimised(text: str, source: str) -> Config:
     return validate_config(parse_yaml(text, source), source)
 
 
-def optimised_config(run: OptimizeRun, raw: dict, source: str, yaml_path) -> tuple[str, Config]:
+def optimised_config(run: OptimizeResult, raw: dict, source: str, yaml_path) -> tuple[str, Config]:
     """The optimised design as a config: its YAML text (``raw``, the input's data after ``--set``, at
     the run's final point, under a header naming ``source`` and how to check the file at
     ``yaml_path``) and that text loaded back."""
-    data = optimised_config_data(raw, run.config, run.final)
+    data = optimised_config_data(raw, run.config, run.final.point)
     # YAML comments: a name or path with a line break or control character must not end the comment
     header = [f"{visible(data['name'])}: written by sspm optimize from {visible(source)} (section 5.2, steps a-e).",
               f"Check it with: sspm evaluate {visible(yaml_path)}"]
@@ -73,11 +78,11 @@ def spec_shortfalls(specs: dict) -> list[dict]:
             for name, entry in specs.items() if not entry["ok"]]
 
 
-def optimize_report(run: OptimizeRun, start_report: dict, final_config: Config) -> dict:
+def optimize_report(run: OptimizeResult, start_report: dict, final_config: Config) -> dict:
     """The ``sspm optimize --json`` object (``files`` added by the caller)."""
     s = run.settings
     final_report = evaluate_report(final_config)
-    last_specs = next((step["specs"] for step in reversed(run.steps) if "specs" in step), {})
+    last_specs = run.steps["e:final"]["specs"]
     binding = [name for name, entry in last_specs.items()
                if entry["ok"] and entry["margin"] is not None and entry["margin"] < 1e-3]
     verdict = ("all specifications met" if run.specs_ok and last_specs else
@@ -86,7 +91,7 @@ def optimize_report(run: OptimizeRun, start_report: dict, final_config: Config) 
                    f"{f['label']} {_format(f['value'])} vs required {_format(f['required'])} "
                    f"(margin {100 * f['margin']:.3g} %)" if f["margin"] is not None else
                    f"{f['label']} cannot be computed" for f in spec_shortfalls(last_specs)))
-    tie_break = next(step["tie_break"] for step in run.steps if step["step"] == "d")
+    tie_break = run.steps["d"]["tie_break"]
     return {
         "name": run.config.display_name,
         "limb": run.config.limb,
@@ -109,8 +114,8 @@ def optimize_report(run: OptimizeRun, start_report: dict, final_config: Config) 
         "objective_about": run.objective["about"],
         "objective_value_deg": run.objective["value_deg"],
         "measures": run.objective["measures"],
-        "steps": run.steps,
-        "search": run.search,
+        "steps": [step_record(step, run) for step in run.steps.values()],
+        "search": run.search.to_dict() | {"guarantee": guarantee(run)},
         "at_bounds": run.at_bounds,
         "special_family": run.special_family,
         "specs_ok": run.specs_ok,
@@ -123,3 +128,161 @@ def optimize_report(run: OptimizeRun, start_report: dict, final_config: Config) 
 
 def _format(value) -> str:
     return "-" if value is None else f"{value:.4g}"
+
+
+# ---------------------------------------------------------------------------------------------
+# the words of the report
+
+def step_title(step: StepResult, run: OptimizeResult) -> str:
+    """What step ``step`` did, in words."""
+    key = step.key
+    if key == "a":
+        return "limb type and joint weights"
+    if key == "b":
+        held = step["held"]
+        return f"optimisation constraint: option {'a' if held == 'H' else 'b'} ({held} held)"
+    if key.startswith("c:"):
+        alpha0, beta0 = run.settings.alpha_beta
+        params = step["free"]
+        scanned = f"along {params[0]}" if len(params) == 1 else f"over ({', '.join(params)})"
+        variant = key.split("-", 1)[1]
+        return (f"theta {scanned} at alpha = {alpha0:g}, beta = {beta0:g} rad, h {variant}"
+                + (f" at {run.start['h']:.6g} m" if variant == "held" else ""))
+    if key == "d":
+        return "theta over (alpha, beta): the optimal line alpha + beta = s*, split by the tie-break"
+    if key == "e":
+        return "step (e) specifications at the step (d) design"
+    objective = OBJECTIVES[run.objective["name"]]
+    return ("the answer: the best design evaluated in the run, split by the tie-break" if objective.split_free
+            else f"the answer: the best design evaluated in the run by the {objective.label}")
+
+
+def tie_break_choice(tie_break: dict) -> str:
+    """How step (d) chose its split, in words."""
+    if tie_break["applied"]:
+        return f"best {tie_break['quantity'].replace('_', ' ')}"
+    corner = tie_break["splits"][0]
+    if corner["alpha"] == 0 and corner["beta"] == 0:
+        return ("the corner alpha = beta = 0, the line's only point inside the bounds (the two struts of "
+                "each pair share their joints there)")
+    return "the line's only point inside the bounds"
+
+
+def _inserted(data: dict, after: str, key: str, value) -> dict:
+    """``data`` with ``key: value`` placed right after the key ``after``."""
+    out = {}
+    for name, item in data.items():
+        out[name] = item
+        if name == after:
+            out[key] = value
+    return out
+
+
+def step_record(step: StepResult, run: OptimizeResult) -> dict:
+    """A step of the ``--json`` report: its data with its title (and the tie-break's choice, the
+    guarantee) in words."""
+    data = step.to_dict()
+    record = {"step": data.pop("step"), "title": step_title(step, run)} | data
+    if step.key == "d":
+        record["tie_break"] = _inserted(record["tie_break"], "applied", "choice", tie_break_choice(step["tie_break"]))
+    if step.key == "e:final":
+        record = _inserted(record, "at_bounds", "guarantee", guarantee(run))
+    return record
+
+
+def _ordinal(k: int) -> str:
+    return f"{k}{'th' if 10 <= k % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(k % 10, 'th')}"
+
+
+def _grid_resolution(grid: GridSearch) -> str:
+    steps = ", ".join(f"{'alpha + beta' if name == 's' else name} {values[1] - values[0]:.3g}"
+                      + (" m" if name == "h" else " rad" if name == "s" else "")
+                      for name, values in grid.axes.items() if name != "f" and values.size > 1)
+    return f"grid steps {steps}, {grid.axes['f'].size} splits per alpha + beta line"
+
+
+def _first_pass(grid: GridSearch) -> str:
+    if not grid.first_pass_cells:
+        return ""
+    where = f"at every {_ordinal(grid.stride)} point of each axis" if grid.stride > 1 else "at every point"
+    return f"first every design of the grid {where} ({grid.first_pass_cells:,} cells), "
+
+
+def _neutral_grid_claim(grid: GridSearch, specs: bool, resolution: str) -> str:
+    if not specs:
+        return f"least theta of the {grid.designs:,} grid designs ({resolution})"
+    if grid.best is not None:
+        return f"best of the {grid.designs:,} grid designs meeting every spec ({resolution})"
+    if grid.exhausted:
+        return (f"no grid design met every spec among the {grid.full_evaluations:,} of lowest theta "
+                f"evaluated (optimize.full_evaluations; {grid.cells_passing_neutral:,} cells passed the "
+                f"neutral-pose checks, {resolution})")
+    return f"no design of the {grid.designs:,}-design grid meets every spec ({resolution})"
+
+
+def _grid_order_words(grid: GridSearch) -> str:
+    """How the grid stage took its cells, in words."""
+    short = grid.objective.short
+    if grid.order == ORDER_EXACT:
+        return f"the cells in increasing {short}, the first design meeting every spec the best"
+    if grid.order == ORDER_BOUND:
+        return (f"the objective evaluated for {grid.objective_evaluations:,} designs, {_first_pass(grid)}then "
+                f"in increasing theta at neutral, a lower bound of it (the neutral pose is a sample), "
+                + ("until the best found was at most the next bound" if grid.closed else
+                   "wherever it was below the best found, to the last cell"))
+    assert grid.order == ORDER_ALL
+    return (f"every one of the {grid.full_evaluations:,} grid designs that pass the neutral-pose and "
+            f"clearance checks evaluated (no cheap bound)"
+            + (f"; the grid taken at every {_ordinal(grid.stride)} point of each axis to fit the "
+               f"{grid.budget_key} budget of {grid.budget_value:,}" if grid.stride > 1 else ""))
+
+
+def grid_claim(grid: GridSearch, specs: bool) -> str:
+    """What the grid stage guarantees, in words (``specs``: the config requires some)."""
+    resolution = _grid_resolution(grid)
+    if grid.objective.name == "neutral":
+        return _neutral_grid_claim(grid, specs, resolution)
+    label = f"{grid.objective.short} ({grid.objective.label}, {grid.about})"
+    meeting = " meeting every spec" if specs else ""
+    if grid.exhausted:
+        stop = (f"the {grid.budget_key} budget of {grid.budget_value:,} ran out after {grid.cells_evaluated:,} "
+                f"of {grid.cells_passing_neutral:,} cells, {_first_pass(grid)}then in increasing theta at neutral")
+        if grid.best is None:
+            return f"no grid design{meeting} was found: {stop} ({resolution})"
+        return (f"best by the {label} of the {grid.full_evaluations:,} grid designs evaluated, not necessarily "
+                f"the grid's best: {stop}" + (f", the next bound {grid.next_bound:.4g} deg below the best found"
+                                              if grid.next_bound is not None else "") + f" ({resolution})")
+    if grid.best is None:
+        return f"no design of the {grid.designs:,}-design grid meets every spec ({resolution})"
+    return f"best of the {grid.designs:,} grid designs{meeting} by the {label}: {_grid_order_words(grid)} ({resolution})"
+
+
+def evolution_claim(evolution: EvolutionSearch, specs: bool) -> str:
+    """What differential evolution found, in words (no grid guarantee)."""
+    found = "meeting every spec" if specs else ""
+    what = (f"best design {found} found" if evolution.best is not None else "no design meeting every spec found")
+    return (f"{what.replace('  ', ' ')} by differential evolution (SciPy, seed {evolution.seed}, "
+            f"{evolution.evaluations:,} designs in {evolution.generations} generations of {evolution.population}, "
+            f"every spec a constraint; a stochastic search: no grid guarantee)")
+
+
+def guarantee(run: OptimizeResult) -> str:
+    """One sentence of what the answer is guaranteed to be: the global stage's own claim, the
+    refinement, and that the answer is the best design of the run by the objective."""
+    search, settings = run.search, run.settings
+    specs = bool(run.steps["e:final"]["specs"])
+    stage = search.stage
+    claim = grid_claim(stage, specs) if isinstance(stage, GridSearch) else evolution_claim(stage, specs)
+    objective = OBJECTIVES[search.objective]
+    neutral = objective.name == "neutral"
+    starts = search.refinement.starts
+    if starts:
+        refined = (f", then refined locally with {settings.minimizer} from {len(starts)} start"
+                   f"{'s' if len(starts) != 1 else ''} (every spec a constraint)")
+    elif stage.best is not None and settings.refine_starts:
+        refined = f"; {'theta' if neutral else objective.short} is zero up to round-off, so no refinement"
+    else:
+        refined = ""
+    by = "" if neutral else f" by the {objective.short}"
+    return f"{claim}{refined}; never worse{by} than any of the {search.designs_evaluated:,} designs evaluated in the run"
+

@@ -30,6 +30,7 @@ from ..config.load import InputError, InputRef
 from ..config.resolve import design_from_config
 from ..labels import AXES, UNITS
 from ..model.joints import PARTS
+from ..model.epigraph import SINGULAR_RCOND, coupling_pieces, epigraph_constraints, grid_axes as linspace_axes
 from ..model.evaluate import evaluate
 from .pose import default_pose_range, pose_point_theta
 
@@ -104,10 +105,6 @@ MASK_DESCRIPTIONS = {
 }
 #: Mask codes: 0 is a valid point, code k is ``MASK_REASONS[k - 1]``.
 MASK_REASONS = tuple(MASK_DESCRIPTIONS)
-#: K counts as singular when its smallest eigenvalue is below this fraction of its largest (all
-#: eigenvalues of K u = lambda M u are in 1/kg, so the ratio is dimensionless).  At alpha + beta =
-#: pi/p the yaw eigenvalue is round-off (~1e-32 relative); any real design is far above 1e-14.
-SINGULAR_RCOND = 1e-14
 #: Designs per batch: large enough that per-call overhead is negligible, small enough that the
 #: temporaries of one batch stay in cache (measured fastest on the development machine).
 CHUNK = 8192
@@ -386,7 +383,7 @@ def check_points(shape, parts: bool = False) -> tuple[int, ...]:
 
 
 def grid_axes(ranges, resolution) -> tuple[np.ndarray, ...]:
-    return tuple(np.linspace(low, high, count) for (low, high), count in zip(ranges, resolution))
+    return linspace_axes(ranges, resolution)
 
 
 def _grid_chunks(axes, shape, chunk):
@@ -487,10 +484,7 @@ class _Objective:
     def pieces(self, u):
         """G (M, 2): tan(theta) = |G_1| + |G_2| (NaN where masked)."""
         result, reason = self._result(u)
-        coupling = result.D.coupling
-        total = result.D.diagonal.sum(axis=-1)
-        G = np.stack([coupling[:, 0] + coupling[:, 1], coupling[:, 2] + coupling[:, 3]], axis=-1) / total[:, None]
-        return np.where((reason == 0)[:, None], G, np.nan)
+        return np.where((reason == 0)[:, None], coupling_pieces(result), np.nan)
 
 
 def _zoom_search(objective: _Objective, start, half, tolerance=ZOOM_TOL):
@@ -543,8 +537,7 @@ def _epigraph_polish(objective: _Objective, start):
 
     def constraints(z):
         G, _ = jacobian_batch(z[:dims])
-        t = z[dims:]
-        return np.concatenate([t - G, t + G])
+        return epigraph_constraints(G, z[dims:])
 
     def constraints_jacobian(z):
         _, dG = jacobian_batch(z[:dims])
