@@ -104,10 +104,13 @@ class Objective:
     from_specs: Callable[[SpecEvaluation], np.ndarray] | None = None
     #: theta at the neutral pose is a lower bound of it (the neutral pose is one of its samples)
     bounded_by_neutral: bool = False
+    #: it is theta at neutral, so the refinement minimises it on the smooth epigraph of eq. 17's two
+    #: blocks (:mod:`sspm_cli.model.epigraph`); any other objective is minimised as it is
+    epigraph: bool = False
 
 
 OBJECTIVES: dict[str, Objective] = {objective.name: objective for objective in (
-    Objective("neutral", "theta at the neutral pose", "neutral theta", None, True, False, neutral_deg),
+    Objective("neutral", "theta at the neutral pose", "neutral theta", None, True, False, neutral_deg, epigraph=True),
     Objective("workspace_max", "largest theta over the workspace samples", "workspace max", "limits.stroke",
               False, True, workspace_max_deg, _spec_max_deg, True),
     Objective("workspace_mean", "mean theta over the workspace samples (volume-weighted)", "workspace mean",

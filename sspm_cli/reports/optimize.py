@@ -17,7 +17,7 @@ from ..config.schema import Config
 from ..config.load import parse_yaml, validate_config
 from ..config.text import visible
 from ..model.design import FIXED_H
-from ..model.objectives import OBJECTIVES
+from ..model.objectives import NEUTRAL, OBJECTIVES
 from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeResult, StepResult
 from ..studies.optimize.evolution import EvolutionSearch
 from ..studies.optimize.grid import ORDER_ALL, ORDER_BOUND, ORDER_EXACT, GridSearch
@@ -240,7 +240,7 @@ def _grid_order_words(grid: GridSearch) -> str:
 def grid_claim(grid: GridSearch, specs: bool) -> str:
     """What the grid stage guarantees, in words (``specs``: the config requires some)."""
     resolution = _grid_resolution(grid)
-    if grid.objective.name == "neutral":
+    if grid.objective is NEUTRAL:
         return _neutral_grid_claim(grid, specs, resolution)
     label = f"{grid.objective.short} ({grid.objective.label}, {grid.about})"
     meeting = " meeting every spec" if specs else ""
@@ -274,7 +274,7 @@ def guarantee(run: OptimizeResult) -> str:
     stage = search.stage
     claim = grid_claim(stage, specs) if isinstance(stage, GridSearch) else evolution_claim(stage, specs)
     objective = OBJECTIVES[search.objective]
-    neutral = objective.name == "neutral"
+    neutral = objective is NEUTRAL
     starts = search.refinement.starts
     if starts:
         refined = (f", then refined locally with {settings.minimizer} from {len(starts)} start"

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...model.epigraph import epigraph_constraints
+from ...model.objectives import NEUTRAL
 from ...plain_data import finite_or_none
 from .archive import Archive, evaluate_into
 from .problem import INVALID_OBJECTIVE_DEG, Entry, SearchProblem
@@ -210,7 +211,7 @@ def constrained_minimum(local: _Local, start: dict, method: str, rho: float) -> 
     ``start`` (SciPy ``COBYLA`` or ``COBYQA``), with an initial step ``rho`` in normalised coordinates:
     theta on its epigraph, any other objective as it is."""
     u0 = local.problem.u(start)
-    minimum = _epigraph_minimum if local.problem.space.objective.name == "neutral" else _direct_minimum
+    minimum = _epigraph_minimum if local.problem.space.objective.epigraph else _direct_minimum
     return local.problem.point(np.clip(minimum(local, u0, method, rho), 0.0, 1.0))
 
 
@@ -325,7 +326,7 @@ def refine(problem: SearchProblem, archive: Archive, starts: list[int], say) -> 
     rho = 0.5 / max(settings.grid_points - 1, 1)
     # SciPy runs one COBYQA at a time (a global lock), so only COBYLA's starts can share batches
     lockstep = settings.minimizer == "COBYLA" and len(starts) > 1
-    what = "theta" if space.objective.name == "neutral" else space.objective.short
+    what = "theta" if space.objective is NEUTRAL else space.objective.short
     say(f"step (e): {len(starts)} refinement{'s' if len(starts) != 1 else ''} with {settings.minimizer}"
         + (", in lockstep," if lockstep else "") + f" from {what} = "
         + ", ".join(f"{archive.objective[index]:.4g}" for index in starts) + " deg")
