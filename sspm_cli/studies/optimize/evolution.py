@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .archive import Archive, evaluate_into
+from . import progress
 from .grid import best_record
 from .problem import INVALID_OBJECTIVE_DEG, SearchProblem
 from .settings import ORDER
@@ -81,8 +82,7 @@ def run(problem: SearchProblem, archive: Archive, say) -> EvolutionSearch:
     d = problem.dimension
     population = POPULATION_PER_COORDINATE * d
     generations = max(1, settings.full_evaluations // population - 1)
-    say(f"step (e): differential evolution over {', '.join(settings.coordinates)}: {population} designs per "
-        f"generation, at most {generations} generations (seed {settings.seed})")
+    progress.evolution_e(say, settings.coordinates, population, generations, settings.seed)
     batches = _Batches(problem, archive)
     with np.errstate(invalid="ignore", divide="ignore"):
         result = differential_evolution(batches.objective, [(0.0, 1.0)] * d, maxiter=generations,

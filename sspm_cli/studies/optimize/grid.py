@@ -15,6 +15,7 @@ from ...model.epigraph import usable_theta_deg
 from ...model.objectives import NEUTRAL, Objective
 from ...plain_data import finite_or_none
 from .archive import Archive, evaluate_into
+from . import progress
 from .problem import SearchProblem
 from .settings import ORDER, Settings, grid_axes, split_line
 from .space import DesignSpace, objective_values
@@ -274,9 +275,8 @@ def run(problem: SearchProblem, archive: Archive, say) -> GridSearch:
     axes, order, how = plan.axes, plan.order, plan.how
     designs = int(plan.usable.size * axes["f"].size)
     what = "theta" if space.objective is NEUTRAL else space.objective.short if how == ORDER_EXACT else "theta at neutral"
-    say(f"step (e): grid of {designs:,} designs ({' x '.join(str(axes[k].size) for k in settings.coordinates)}"
-        f" over {', '.join(settings.coordinates)}); {order.size:,} of {plan.usable.size:,} cells pass the "
-        f"neutral-pose checks; full specs in increasing {what} order")
+    progress.grid_e(say, designs, [axes[k].size for k in settings.coordinates], settings.coordinates, order.size,
+                    plan.usable.size, what)
     walk = _walk(problem, archive, plan)
     reached = walk.position >= order.size and not walk.trimmed
     exhausted = (walk.best is None and not reached) if how == ORDER_EXACT else not (reached or walk.closed)

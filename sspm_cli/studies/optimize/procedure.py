@@ -15,6 +15,7 @@ from ...model.families import FAMILIES, FAMILY_TOLERANCE, family_residuals
 from ...model.objectives import OBJECTIVES
 from ...plain_data import finite_or_none
 from . import evolution, grid
+from . import progress
 from .evolution import EvolutionSearch
 from .grid import GridSearch
 from .archive import Archive, evaluate_into
@@ -140,8 +141,7 @@ def _procedure(config: Config, space: DesignSpace, settings: Settings, tie_note,
     d_specs = specs_entry(space, d_point)
     d_failing = [name for name, entry in d_specs.items() if not entry["ok"]]
     steps += c_steps + [d_step, step_result("e", space, d_point, specs=d_specs, failing=d_failing)]
-    say("step (e): " + (f"the step (d) design fails {', '.join(d_failing)}" if d_failing else
-                        "the step (d) design meets every spec") + "; global search over the bounds")
+    progress.search_e(say, d_failing)
     return steps, maps, carried
 
 

@@ -17,6 +17,7 @@ from ...model.epigraph import epigraph_constraints
 from ...model.objectives import NEUTRAL
 from ...plain_data import finite_or_none
 from .archive import Archive, evaluate_into
+from . import progress
 from .problem import INVALID_OBJECTIVE_DEG, Entry, SearchProblem
 from .settings import ORDER, Settings
 
@@ -327,9 +328,7 @@ def refine(problem: SearchProblem, archive: Archive, starts: list[int], say) -> 
     # SciPy runs one COBYQA at a time (a global lock), so only COBYLA's starts can share batches
     lockstep = settings.minimizer == "COBYLA" and len(starts) > 1
     what = "theta" if space.objective is NEUTRAL else space.objective.short
-    say(f"step (e): {len(starts)} refinement{'s' if len(starts) != 1 else ''} with {settings.minimizer}"
-        + (", in lockstep," if lockstep else "") + f" from {what} = "
-        + ", ".join(f"{archive.objective[index]:.4g}" for index in starts) + " deg")
+    progress.refinement_e(say, [archive.objective[index] for index in starts], settings.minimizer, lockstep, what)
     stops = _Stops()
     rounds = _Rounds(problem, len(starts), stops) if lockstep else None
     locals_ = [_Local(problem, rounds, k, stops) for k in range(len(starts))]

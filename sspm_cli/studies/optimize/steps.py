@@ -19,6 +19,7 @@ from ...model.limbs import FREE_WEIGHTS
 from ...plain_data import finite_or_none
 from ..maps import acceptable_region, coupling_map, refine_map
 from .archive import Archive, evaluate_into
+from . import progress
 from .result import StepResult
 from .settings import ORDER, Settings, line_splits, point_config
 from .space import DesignSpace
@@ -122,8 +123,7 @@ def step_c(config: Config, space: DesignSpace, settings: Settings, start: dict, 
     flat_point = start | {"alpha": alpha0, "beta": beta0}
     flat = point_config(config, flat_point)
     ranges = {name: settings.bounds[name] for name in ("n", "h")}
-    say(f"step (c): theta over (n, h) at alpha = {alpha0:g}, beta = {beta0:g} rad, "
-        f"{settings.resolution} x {settings.resolution} designs")
+    progress.maps_c(say, settings.alpha_beta, settings.resolution)
     maps["n_h"] = coupling_map(flat, ("n", "h"), ranges, settings.resolution)
     maps["n"] = coupling_map(flat, ("n",), {"n": ranges["n"]}, settings.resolution)
     bests = {"free": refine_map(maps["n_h"]), "held": refine_map(maps["n"])}
@@ -162,7 +162,7 @@ def step_d(config: Config, space: DesignSpace, settings: Settings, carried: dict
     """(d) theta over (alpha, beta) at the step (c) design: the line alpha + beta = s*, split by the
     tie-break at :data:`~.settings.SPLITS` points; returns the step record and the chosen design's
     archive index.  A line that meets the bounds in one corner has nothing to split: the record says so."""
-    say(f"step (d): theta over (alpha, beta) at n = {carried['n']:.6g}, h = {carried['h']:.6g} m")
+    progress.map_d(say, carried)
     ranges = {name: settings.bounds[name] for name in ("alpha", "beta")}
     maps["alpha_beta"] = result = coupling_map(point_config(config, carried), ("alpha", "beta"), ranges,
                                                settings.resolution)
@@ -172,9 +172,7 @@ def step_d(config: Config, space: DesignSpace, settings: Settings, carried: dict
                             f"optimize.bounds.alpha and optimize.bounds.beta")
     s_star = best["alpha_plus_beta"]
     alpha, beta = line_splits(s_star, settings.bounds)
-    say(f"step (d): alpha + beta = {s_star:.6g} rad; " + (
-        f"the line meets the bounds only at alpha = {alpha[0]:.4g}, beta = {beta[0]:.4g} rad" if alpha.size == 1
-        else f"splitting it by {space.tie} at {alpha.size} points"))
+    progress.line_d(say, s_star, alpha, beta, space.tie)
     indices = evaluate_into(archive, space, with_split(carried, alpha, beta), "d:split")
     chosen = int(indices[best_split(archive.tie_value[indices], OPTIMIZE_TIE_BREAKS[space.tie])])
     step = step_result("d", space, archive.point(chosen), line=best["line"], alpha_plus_beta=s_star,
