@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator
 from ..model.design import FIXED_H, FIXED_L, horizontal_chord_sq
 from ..model.specs import AT_LEAST, QUANTITY, SPEC_QUANTITIES, TIE_BREAKS
 from ..model.limbs import LIMB_TYPES, LIMBS, effective_weights, free_from_weights, null_weights_rule, tie_violation
+from ..model.objectives import OBJECTIVES
 from .overrides import apply_overrides
 from .text import shorten
 from .validation import KeyedError, validate_model
@@ -313,9 +314,9 @@ else:
            for name, spec in _spec_fields().items()})
 
 
-#: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs.
-OPTIMIZE_OBJECTIVES = {"neutral": None, "workspace_max": "limits.stroke", "workspace_mean": "limits.stroke",
-                       "weights_p90": "tolerance.weights"}
+#: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs: from the
+#: objectives registry, :data:`sspm_cli.model.objectives.OBJECTIVES`.
+OPTIMIZE_OBJECTIVES = {name: objective.needs for name, objective in OBJECTIVES.items()}
 
 #: Step (e) quantities ``sspm optimize`` can split an alpha + beta line by, and whether more is better.
 OPTIMIZE_TIE_BREAKS = {name: "max" if QUANTITY[name].sense == AT_LEAST else "min" for name in TIE_BREAKS}
