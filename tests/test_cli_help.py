@@ -11,7 +11,8 @@ import subprocess
 import pytest
 from typer.testing import CliRunner
 
-from sspm_cli.cli.commands import COMMAND_ORDER, app, complete_config
+from sspm_cli.cli.app import COMMAND_ORDER, app
+from sspm_cli.cli.options import complete_config
 from sspm_cli.config.load import ConfigError, bundled_configs, load_config
 
 runner = CliRunner()

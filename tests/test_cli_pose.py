@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from helpers import config_design
-from sspm_cli.cli.commands import app
+from sspm_cli.cli import app
 from sspm_cli.model.pose_coupling import pose_coupling
 
 runner = CliRunner()

@@ -48,20 +48,21 @@ def _interruptible(command, **kwargs):
 def test_ctrl_c_exits_130_with_a_message(forked):
     """SIGINT during a command (in a process of its own, forked from this one, with Ctrl-C's default
     meaning): exit code 130, a one-line note, no traceback."""
-    from sspm_cli.cli import commands
+    from sspm_cli.cli import app, main
+    from sspm_cli.cli.subcommand import user_errors
 
     ready, said = os.pipe()
 
     def work():
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
-        @commands.app.command()
-        @commands.user_errors
+        @app.command()
+        @user_errors
         def slow():
             os.write(said, b"ready")
             time.sleep(30)
 
-        return commands.main(["slow"])
+        return main(["slow"])
 
     process = forked(work, argv=["slow"])
     os.close(said)
@@ -92,7 +93,7 @@ def test_ctrl_c_at_any_moment_of_start_up_is_one_line(tmp_path):
     announce = ("import sys, importlib.abc\n"
                 "class Announce(importlib.abc.MetaPathFinder):\n"
                 "    def find_spec(self, name, path, target=None):\n"
-                "        if name == 'sspm_cli.cli.commands':\n"
+                "        if name == 'sspm_cli.cli.app':\n"
                 "            print('main', flush=True)\n"
                 "sys.meta_path.insert(0, Announce())\n"
                 "from sspm_cli.cli import main\n"
@@ -304,20 +305,20 @@ def test_a_clean_up_that_fails_after_ctrl_c_is_still_the_interruption(capsys):
     interrupt unwinds is the interruption: one line, exit 130."""
     import typer
 
-    from sspm_cli.cli import commands
+    from sspm_cli.cli.subcommand import user_errors
 
-    @commands.user_errors
+    @user_errors
     def tolerance():
         try:
             raise KeyboardInterrupt
         finally:
             raise ValueError("Can't close the ZIP file while there is an open writing handle on it.")
 
-    @commands.user_errors
+    @user_errors
     def evaluate():
         raise ValueError("a real bug")
 
-    @commands.user_errors
+    @user_errors
     def sweep():  # a command that handles its own Ctrl-C (sspm sweep says how many chunks are stored)
         try:
             raise KeyboardInterrupt

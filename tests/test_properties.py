@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from sspm_cli.cli.commands import app
+from sspm_cli.cli import app
 from helpers import QUICK_OPTIMIZE
 from sspm_cli.model.design import horizontal_chord_sq
 

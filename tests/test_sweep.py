@@ -20,7 +20,7 @@ pq = pytest.importorskip("pyarrow.parquet")
 
 from typer.testing import CliRunner  # noqa: E402
 
-from sspm_cli.cli.commands import app  # noqa: E402
+from sspm_cli.cli import app  # noqa: E402
 from sspm_cli.config.load import ConfigError, load_config  # noqa: E402
 from sspm_cli.model.specs import AT_LEAST, QUANTITIES, QUANTITY  # noqa: E402
 from sspm_cli.render.sweep_files import DATASET, SweepFolder, sweep_into  # noqa: E402

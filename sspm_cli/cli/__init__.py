@@ -1,17 +1,22 @@
 """The ``sspm`` command line: the typer app and its option parsing. Every ``--flag`` lives here.
 
 The only layer that imports typer.  :func:`main` is the ``sspm`` entry point; it imports the app
-itself, so that a Ctrl-C while the libraries load ends quietly too.
+itself, so that a Ctrl-C while the libraries load ends quietly too.  Modules: ``app`` (the typer app,
+its global flags, the inner ``main``), ``commands/`` (one module per command: parse, call, render),
+``subcommand`` (what every command shares: its declaration, error mapping and exit codes),
+``options`` (the shared option declarations and option values as text), ``consoles`` (what a call
+prints, passed down to each command).
 """
 
 from __future__ import annotations
 
 import functools
 import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .commands import app
+    from .app import app
 
 __all__ = ["app", "main", "run"]
 
@@ -56,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     sys.unraisablehook = functools.partial(_deliver_again, previous=previous)
     try:
         try:
-            from .commands import main as run
+            from .app import main as run
         except KeyboardInterrupt:
             sys.stderr.write("interrupted: sspm did not start; nothing was written\n")
             return EXIT_INTERRUPTED
@@ -93,7 +98,21 @@ def run() -> None:
 
 def __getattr__(name: str) -> Any:
     if name == "app":
-        from .commands import app
+        from .app import app
 
         return app
     raise AttributeError(f"module 'sspm_cli.cli' has no attribute {name!r}")
+
+
+class _Package(types.ModuleType):
+    """This package, whose ``app`` is the typer app: importing the module ``sspm_cli.cli.app`` binds the
+    package's attribute of that name to the module, which this keeps the module's app instead (the
+    module itself stays ``sys.modules["sspm_cli.cli.app"]``)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "app" and isinstance(value, types.ModuleType):
+            value = value.app
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

@@ -1,0 +1,146 @@
+"""``sspm map``: theta over two design parameters (the paper's Figs. 3-7)."""
+
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from ...config.load import ConfigError
+from ...studies.maps import PARAMETERS as MAP_PARAMETERS  # names and default ranges for --help
+from ..consoles import Consoles
+from ..options import CONFIG, ConfigInput, JsonOption, out_option, parse_ranges, parse_resolution, run_folder
+from ..subcommand import command
+
+_MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if p.unit else "")
+                                for p in MAP_PARAMETERS.values())
+#: Above this many designs the grid's progress is shown (a live bar, or one line into a file or pipe).
+ANNOUNCE_DESIGNS = 1_000_000
+
+
+@command("map", short_help='theta over two design parameters (Figs. 3-7): refined optimum, acceptable region.')
+def map_(
+    consoles: Consoles,
+    config: ConfigInput = CONFIG,
+    params: str = typer.Option(
+        ..., "--params", metavar="P1,P2",
+        help=f"The two parameters to map, from: {', '.join(MAP_PARAMETERS)}. H only on fixed_H designs, L only "
+             f"on fixed_L ones. Default ranges: {_MAP_PARAMETER_HELP}."),
+    range_: List[str] = typer.Option(
+        [], "--range", metavar="P=LO:HI", help="Override a parameter's range, e.g. --range h=-0.5:0.5 (repeatable)."),
+    resolution: str = typer.Option(
+        "201", "--resolution", metavar="N|N1xN2", help="Grid points per axis: N for both, or N1xN2."),
+    threshold: float = typer.Option(
+        10.0, "--threshold", metavar="DEG", help="The acceptable coupling angle: theta <= DEG (the paper's 10 deg)."),
+    parts: bool = typer.Option(
+        False, "--parts", help="Also theta of each of the five joint parts alone (Figs. 3, 4): a six-panel figure."),
+    surface: bool = typer.Option(False, "--surface", help="Also the 3-D surface view (the paper's \"3D map\")."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = out_option("map-<P1>-<P2>/"),
+):
+    """theta over a grid of two design parameters (the paper's Figs. 3-7), every other parameter the
+    config's: a heatmap with the acceptable region (theta <= --threshold), the config's design (white)
+    and the refined optimum (red), the grid as CSV/NPZ, and a summary. On an (alpha, beta) map theta
+    depends on alpha + beta only: the optimum reported is the line alpha + beta = s*. Pose coordinates
+    (x, y, z, rx, ry, rz: any two, or one with a design parameter) map theta over the workspace on the
+    model at a moved pose, masked outside the stroke/joint limits; the summary gives the largest theta.
+
+    Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
+    """
+    from ... import api
+    from ...render.map_files import MAP_SUMMARY, write_map_files
+    from ...render.tables import map_tables
+    from ...studies.maps import map_report, refine_map
+
+    cfg = config.load()
+    names = _two_names(cfg, params)
+
+    def start():  # the study has accepted the inputs: what only this command checks, then its folder
+        if not 0 < threshold < 90:
+            raise ConfigError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
+        folder = run_folder(out, config.file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
+        _prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
+        return folder
+
+    with contextlib.ExitStack() as shown:
+        progress = _GridProgress(consoles, start, shown)
+        result = api.coupling_map(cfg, names, parse_ranges(range_), parse_resolution(resolution), parts,
+                                  progress=progress)
+    folder = progress.started(result.points)
+    if result.masked == result.points:
+        consoles.say("warning: every grid point is masked (no machine exists there); change --range")
+    report = map_report(result, refine_map(result), threshold)
+    with folder:
+        details = write_map_files(folder, result, report, parts, surface)
+    consoles.say_run(folder, f"wrote {len(details)} files into {folder.folder}")
+    consoles.emit(report, as_json, map_tables)
+
+
+def _two_names(cfg, params: str) -> list[str]:
+    """The two parameter names of ``--params`` (the study checks the names: one name is a map of its
+    own there, so a single name is checked before it is refused)."""
+    from ...studies.maps import check_params
+
+    given = [name.strip() for name in params.split(",")]
+    if len(given) > 2:
+        raise ConfigError(f"--params: give two parameter names separated by a comma, e.g. --params n,h "
+                          f"(got {len(given)})")
+    if len(given) < 2:
+        check_params(cfg, given)
+        raise ConfigError(f"--params {params}: give two parameter names separated by a comma, e.g. --params n,h")
+    return given
+
+
+class _GridProgress:
+    """The progress of the map's grid.  The study checks every input before its first batch of designs,
+    so its first progress call is where the run starts: ``start()`` makes the run folder then (an input
+    refused leaves nothing written), and a grid of more than :data:`ANNOUNCE_DESIGNS` designs is
+    followed by a live bar (entered on ``shown``) or, into a file or pipe, one line."""
+
+    def __init__(self, consoles: Consoles, start, shown: contextlib.ExitStack):
+        self.consoles, self.start, self.shown = consoles, start, shown
+        self.folder = None
+        self.update = None
+
+    def started(self, total: int):
+        """The run folder (made now if the study never reported progress)."""
+        if self.folder is None:
+            self.folder = self.start()
+            self.update = self._shown(total)
+        return self.folder
+
+    def __call__(self, done: int, total: int) -> None:
+        self.started(total)
+        if self.update is not None:
+            self.update(done, total)
+
+    def _shown(self, total: int):
+        stderr = self.consoles.stderr
+        if total <= ANNOUNCE_DESIGNS or stderr.quiet:
+            return None
+        if not stderr.is_terminal:  # no live bar into a file or pipe: one line instead
+            self.consoles.say(f"map: evaluating {total:,} designs ...")
+            return None
+        from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
+
+        return self.shown.enter_context(self.consoles.progress_bar(
+            TextColumn("map"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} designs"),
+            TimeRemainingColumn()))
+
+
+def _prefetch(*modules: str) -> None:
+    """Import ``modules`` in a background thread: a command that needs them only after its numpy work
+    (SciPy's optimiser, matplotlib) overlaps their import with that work on a second core."""
+    import importlib
+    import threading
+
+    def load():
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001  the command's own import reports any problem
+                return
+
+    threading.Thread(target=load, name="sspm-prefetch", daemon=True).start()

@@ -1,0 +1,53 @@
+"""``sspm optimize``: the paper's design procedure, steps (a)-(e)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..consoles import Consoles
+from ..options import CONFIG, ConfigInput, JsonOption, out_option, run_folder
+from ..subcommand import EXIT_SPECS_FAILED, command
+
+
+@command(short_help="The paper's design procedure (a)-(e): from a given machine and payload to a better one.")
+def optimize(
+    consoles: Consoles,
+    config: ConfigInput = CONFIG,
+    as_json: bool = JsonOption,
+    out: Optional[Path] = out_option(""),
+):
+    """The paper's design procedure (section 5.2), steps (a)-(e): (c) theta over (n, h) at alpha = beta = 0,
+    h free and h held, refined; (d) the optimal line alpha + beta = s*, split by a step (e) criterion;
+    (e) the specifications, and while one fails, theta minimised with the failing ones as constraints.
+    Settings in the config's optimize: section (README). Writes the optimised design as a config that
+    sspm evaluate loads, the two maps, a drawing of the start and final designs and a JSON summary.
+    Exit code 3 when no design meets every specification.
+
+    Example: sspm optimize case_a --set optimize.h=free --out my_run/
+    """
+    from ... import api
+    from ...config.load import apply_overrides
+    from ...render.optimize_files import OPTIMIZE_SUMMARY, optimised_config_path, write_optimize_files
+    from ...render.tables import optimize_tables
+    from ...reports.evaluate import evaluate_report
+    from ...reports.optimize import optimised_config, optimize_report
+
+    cfg = config.load()
+    raw = apply_overrides(config.file.raw, config.overrides)  # the data the optimised config is a copy of
+    folder = run_folder(out, config.file, "optimize", OPTIMIZE_SUMMARY)
+    consoles.say(f"optimize {cfg.display_name}: steps (a)-(e) of section 5.2")
+    run = api.optimize(cfg, progress=consoles.say)
+
+    text, final = optimised_config(run, raw, config.file.source, optimised_config_path(folder))
+    report = optimize_report(run, evaluate_report(cfg), final)
+    with folder:
+        details = write_optimize_files(folder, run, report, text)
+    consoles.say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
+                 f"{report['verdict']}; {run.seconds:.1f} s")
+    consoles.say_run(folder, f"wrote {len(details)} files into {folder.folder}")
+    consoles.emit(report, as_json, optimize_tables)
+    if not run.specs_ok:
+        raise typer.Exit(EXIT_SPECS_FAILED)
