@@ -94,6 +94,9 @@ COMMAND_OPTIONS = [
     (["map", "--params", "x,y", "--parts"], ["--parts"]),
     (["evaluate", "--pose", "x=1e3"], ["--pose", "max stroke"]),
     (["map", "--params", "H,h"], ["H", "--set"]),
+    (["map", "--params", "n"], ["--params n", "give two"]),
+    (["map", "--params", "n,h", "--resolution", "11", "--threshold", "95"], ["--threshold 95"]),
+    (["map", "--params", "x,zz", "--threshold", "95"], ["--params", "zz"]),   # the study's check comes first
     (["tolerance", "--samples", "0"], ["--samples"]),
     (["tolerance", "--samples", "-5"], ["--samples"]),
     (["tolerance", "--samples", "1e12"], ["--samples"]),

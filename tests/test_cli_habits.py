@@ -59,3 +59,50 @@ def test_no_colour_and_pure_json(sspm, tmp_path):
     assert "\x1b[" not in plain.stdout
     result = sspm("map", "--params", "n,h", "--resolution", "11", "--json", "--out", str(tmp_path))
     json.loads(result.stdout)  # stdout is exactly one JSON object; messages went to stderr
+
+
+def test_a_command_receives_its_consoles_and_its_config_input():
+    """A command declares ``consoles`` and ``config: ConfigInput = CONFIG``; typer sees the CONFIG argument,
+    --config and --set in its place and the global flags, and the command gets the call's consoles (no
+    module global) and the config as given."""
+    import inspect
+
+    from sspm_cli.cli.consoles import Consoles
+    from sspm_cli.cli.options import CONFIG, ConfigInput
+    from sspm_cli.cli.subcommand import user_errors
+
+    def probe(consoles: Consoles, config: ConfigInput = CONFIG, as_json: bool = False):
+        return consoles, config, as_json
+
+    wrapped = user_errors(probe)
+    assert list(inspect.signature(wrapped).parameters) == [
+        "config_argument", "config_option", "set_", "as_json", "global_quiet", "global_no_color", "sspm_context"]
+    consoles, config, as_json = wrapped(config_argument="case_b", config_option=None, set_=["geometry.h=-0.2"],
+                                        as_json=True, global_quiet=True)
+    assert consoles.quiet and consoles.stderr.quiet and not consoles.no_color and as_json
+    assert config.name == "case_b" and config.load().geometry.h == -0.2 and config.file.stem == "case_b"
+    assert wrapped(config_argument=None, config_option=None, set_=[], as_json=False)[0].quiet is False
+
+
+def test_global_flags_after_the_command_add_to_those_before_it():
+    from sspm_cli.cli.consoles import Consoles
+
+    colourless = Consoles.build(no_color=True)
+    both = colourless.with_flags(quiet=True, no_color=False)
+    assert (both.quiet, both.no_color) == (True, True) and both.stderr.quiet and both.stdout.no_color
+    assert colourless.with_flags(quiet=False, no_color=True) is colourless
+
+
+def test_the_package_app_stays_the_typer_app():
+    """``sspm_cli.cli.app`` is the typer app, also once the module of that name is imported (the import
+    system then binds the package's attribute to the module)."""
+    import sys
+
+    import typer
+
+    import sspm_cli.cli as cli
+    from sspm_cli.cli import app
+
+    assert isinstance(app, typer.Typer)
+    cli.app = sys.modules["sspm_cli.cli.app"]  # what the import system does as it loads the module
+    assert cli.app is app and sys.modules["sspm_cli.cli.app"].app is app

@@ -58,29 +58,37 @@ def sweep(
     """
     from ...render.sweep_files import SweepFolder
     from ...render.tables import sweep_tables
-    from ...studies.sweep import plan_sweep
     from ...studies.sweep_dask import require_sweep_extra
 
     require_sweep_extra()
     config_file = config.file
-    if not param:
-        raise ConfigError("--param: give at least one key to sweep, for example --param geometry.n=0.3:1:31")
-    count = None if samples is None else parse_count(samples, "--samples")
-    keys = [parse_sweep_key(text, count is not None) for text in param]
-    cfg = config.load()
-    size = None if chunk_size is None else parse_count(chunk_size, "--chunk-size")
-    plan = plan_sweep(cfg, keys, samples=count, seed=seed, chunk_size=size, specs=specs)
+    plan = _plan(config, param, samples, seed, chunk_size, specs)
     objectives = _objectives(plan, pareto)
     _check_size_and_cluster(plan, yes, scheduler, workers)
     # checked, not yet created: nothing is written before the cluster is reached
     store = SweepFolder.check(out if out is not None else Path("sspm-out") / config_file.stem / "sweep", plan)
     # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
     local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
-    report = _run(consoles, store.folder, plan, objectives, cfg.display_name, None if local else (scheduler, workers))
+    report = _run(consoles, store.folder, plan, objectives, config.load().display_name,
+                  None if local else (scheduler, workers))
     consoles.say(f"{report['chunks_run']:,} chunks run, {report['chunks_skipped']:,} already done; "
                  f"{report['feasible']:,} of {report['designs']:,} designs feasible; wrote {len(report['files'])} "
                  f"files into {store.folder}")
     consoles.emit(report, as_json, sweep_tables)
+
+
+def _plan(config: ConfigInput, param: List[str], samples: Optional[str], seed: int, chunk_size: Optional[str],
+          specs: bool):
+    """The sweep's plan (:func:`~sspm_cli.studies.sweep.plan_sweep`, which checks it) from its options."""
+    from ...studies.sweep import plan_sweep
+
+    if not param:
+        raise ConfigError("--param: give at least one key to sweep, for example --param geometry.n=0.3:1:31")
+    count = None if samples is None else parse_count(samples, "--samples")
+    keys = [parse_sweep_key(text, count is not None) for text in param]
+    cfg = config.load()
+    size = None if chunk_size is None else parse_count(chunk_size, "--chunk-size")
+    return plan_sweep(cfg, keys, samples=count, seed=seed, chunk_size=size, specs=specs)
 
 
 def _objectives(plan, pareto: Optional[str]) -> list:
