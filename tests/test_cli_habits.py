@@ -106,3 +106,20 @@ def test_the_package_app_stays_the_typer_app():
     assert isinstance(app, typer.Typer)
     cli.app = sys.modules["sspm_cli.cli.app"]  # what the import system does as it loads the module
     assert cli.app is app and sys.modules["sspm_cli.cli.app"].app is app
+
+
+def test_a_large_map_says_its_size_once_the_study_has_accepted_it(sspm, tmp_path, monkeypatch):
+    """Above ANNOUNCE_DESIGNS designs, ``sspm map`` into a file or pipe says the grid's size in one line,
+    at the study's first progress call (it has checked every input by then): a refused input says
+    nothing but its error and writes nothing."""
+    from sspm_cli.cli.commands import map as map_command
+
+    monkeypatch.setattr(map_command, "ANNOUNCE_DESIGNS", 100)
+    result = sspm("map", "--params", "n,h", "--resolution", "11", "--out", tmp_path / "big", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.splitlines()[0] == "map: evaluating 121 designs ..."
+    small = sspm("map", "--params", "n,h", "--resolution", "9", "--out", tmp_path / "small", cwd=tmp_path)
+    assert "evaluating" not in small.stderr
+    refused = sspm("map", "--params", "n,h", "--resolution", "11", "--range", "h=1:0", cwd=tmp_path)
+    assert refused.returncode == 2 and refused.stderr.startswith("error: --range h=1:0")
+    assert "evaluating" not in refused.stderr and not (tmp_path / "sspm-out").exists()

@@ -12,7 +12,7 @@ from ...config.load import ConfigError
 from ...studies.maps import PARAMETERS as MAP_PARAMETERS  # names and default ranges for --help
 from ..consoles import Consoles
 from ..options import CONFIG, ConfigInput, JsonOption, out_option, parse_ranges, parse_resolution, run_folder
-from ..subcommand import command
+from ..subcommand import command, prefetch
 
 _MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if p.unit else "")
                                 for p in MAP_PARAMETERS.values())
@@ -61,14 +61,14 @@ def map_(
         if not 0 < threshold < 90:
             raise ConfigError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
         folder = run_folder(out, config.file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
-        _prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
+        prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
         return folder
 
     with contextlib.ExitStack() as shown:
         progress = _GridProgress(consoles, start, shown)
         result = api.coupling_map(cfg, names, parse_ranges(range_), parse_resolution(resolution), parts,
                                   progress=progress)
-    folder = progress.started(result.points)
+    folder = progress.folder if progress.folder is not None else start()  # (a study that reported no progress)
     if result.masked == result.points:
         consoles.say("warning: every grid point is masked (no machine exists there); change --range")
     report = map_report(result, refine_map(result), threshold)
@@ -104,15 +104,10 @@ class _GridProgress:
         self.folder = None
         self.update = None
 
-    def started(self, total: int):
-        """The run folder (made now if the study never reported progress)."""
+    def __call__(self, done: int, total: int) -> None:
         if self.folder is None:
             self.folder = self.start()
             self.update = self._shown(total)
-        return self.folder
-
-    def __call__(self, done: int, total: int) -> None:
-        self.started(total)
         if self.update is not None:
             self.update(done, total)
 
@@ -129,18 +124,3 @@ class _GridProgress:
             TextColumn("map"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} designs"),
             TimeRemainingColumn()))
 
-
-def _prefetch(*modules: str) -> None:
-    """Import ``modules`` in a background thread: a command that needs them only after its numpy work
-    (SciPy's optimiser, matplotlib) overlaps their import with that work on a second core."""
-    import importlib
-    import threading
-
-    def load():
-        for name in modules:
-            try:
-                importlib.import_module(name)
-            except Exception:  # noqa: BLE001  the command's own import reports any problem
-                return
-
-    threading.Thread(target=load, name="sspm-prefetch", daemon=True).start()
