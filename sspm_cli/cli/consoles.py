@@ -40,10 +40,10 @@ class Consoles:
 
     @classmethod
     def build(cls, quiet: bool = False, no_color: bool = False) -> "Consoles":
-        # emoji off: ":b:" in a user's value is text, not a picture
-        colour = {"no_color": True, "emoji": False} if no_color else {"emoji": False}
-        return cls(Console(**colour), Console(stderr=True, quiet=quiet, **colour), Console(stderr=True, **colour),
-                   quiet=quiet, no_color=no_color)
+        # emoji off: ":b:" in a user's value is text, not a picture; no_color None: rich looks at NO_COLOR
+        plain = no_color or None
+        return cls(Console(no_color=plain, emoji=False), Console(stderr=True, quiet=quiet, no_color=plain, emoji=False),
+                   Console(stderr=True, no_color=plain, emoji=False), quiet=quiet, no_color=no_color)
 
     def with_flags(self, quiet: bool, no_color: bool) -> "Consoles":
         """These consoles, or new ones when a flag given later (after the command name) adds to them."""

@@ -7,7 +7,7 @@ from typing import List, Optional
 
 import typer
 
-from ...config.load import ConfigError, load_config, open_config
+from ...config.load import ConfigError, ConfigFile, load_config, open_config
 from ..consoles import Consoles
 from ..options import CONFIG, ConfigInput, JsonOption, out_option, run_folder
 from ..subcommand import command
@@ -42,7 +42,8 @@ def simulate(
     from ...studies.simulate import parse_mode, simulate_configs
 
     column = parse_mode(mode)
-    configs, others = [config.load()], ()
+    configs = [config.load()]
+    others: tuple[ConfigFile, ...] = ()
     if compare is not None:
         others = (open_config(compare),)
         configs.append(load_config(others[0], compare_set))
