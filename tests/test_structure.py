@@ -48,7 +48,10 @@ def imports_of(path: Path, known: set[str]) -> set[str]:
                 anchor = package.split(".")
                 anchor = anchor[:len(anchor) - node.level + 1]
                 base = ".".join(anchor + ([base] if base else []))
-            targets = [f"{base}.{alias.name}" for alias in node.names] + [base]
+            # ``from P import m`` of a module m is an arrow to m; P itself counts only for a name it defines
+            targets = [f"{base}.{alias.name}" for alias in node.names]
+            if any(target not in known for target in targets):
+                targets.append(base)
         else:
             continue
         for target in targets:
@@ -116,8 +119,7 @@ def test_no_import_circle_between_modules():
 
 def test_the_package_root_is_imported_by_no_lower_module():
     """The layers read the version from sspm_cli._version, never the package root (an arrow back up)."""
-    users = [name for name, targets in import_graph().items() if "sspm_cli" in targets and name.count(".") == 2
-             and not name.startswith("sspm_cli.cli")]
+    users = [name for name, targets in import_graph().items() if "sspm_cli" in targets and name != "sspm_cli"]
     assert not users, users
 
 

@@ -20,8 +20,7 @@ if TYPE_CHECKING:
 
 __all__ = ["app", "main", "run"]
 
-#: Exit code of an interrupted run (as shells report SIGINT).
-EXIT_INTERRUPTED = 130
+from .exit_codes import EXIT_INTERRUPTED
 
 
 def _deliver_again(unraisable, previous=sys.__unraisablehook__) -> None:

@@ -10,8 +10,8 @@ from typing import List, Optional
 import typer
 from typer.core import TyperCommand, TyperGroup
 
-from .. import __version__
-from . import EXIT_INTERRUPTED
+from .._version import __version__
+from .exit_codes import EXIT_INTERRUPTED
 from .commands import COMMANDS
 from .consoles import Consoles
 from .subcommand import EXIT_BAD_INPUT, GLOBAL_FLAGS, NO_COLOR_HELP, QUIET_HELP

@@ -21,15 +21,12 @@ from typing import Optional
 
 import typer
 
-from . import EXIT_INTERRUPTED
+from .exit_codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
 from ..config.load import ConfigError
 from ..render.output import OutputError, WriteError
 from .consoles import Consoles
 from .options import CONFIG, ConfigInput, error_line
 
-EXIT_BAD_INPUT = 2
-EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications
-EXIT_WRITE_FAILED = 4   # the results could not be written (disk full, permissions); nothing was changed
 
 QUIET_HELP = "No progress or messages on stderr (errors still show). Accepted anywhere on the command line."
 NO_COLOR_HELP = ("No colour in tables and messages (also off when stdout is not a terminal, or NO_COLOR is set). "

@@ -11,7 +11,8 @@ import typer
 from ...render.output import write_json
 from ..consoles import Consoles
 from ..options import CONFIG, ConfigInput, JsonOption, OutOption, parse_pose, run_folder
-from ..subcommand import EXIT_SPECS_FAILED, command
+from ..exit_codes import EXIT_SPECS_FAILED
+from ..subcommand import command
 
 
 class Normalization(str, Enum):

@@ -9,7 +9,8 @@ import typer
 
 from ..consoles import Consoles
 from ..options import CONFIG, ConfigInput, JsonOption, out_option, run_folder
-from ..subcommand import EXIT_SPECS_FAILED, command
+from ..exit_codes import EXIT_SPECS_FAILED
+from ..subcommand import command
 
 
 @command(short_help="The paper's design procedure (a)-(e): from a given machine and payload to a better one.")

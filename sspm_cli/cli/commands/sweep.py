@@ -8,7 +8,7 @@ from typing import List, Optional
 import typer
 
 from ...config.load import ConfigError
-from .. import EXIT_INTERRUPTED
+from ..exit_codes import EXIT_INTERRUPTED
 from ..consoles import Consoles
 from ..options import CONFIG, ConfigInput, JsonOption, out_option, parse_count, parse_sweep_key
 from ..subcommand import command
@@ -61,12 +61,11 @@ def sweep(
     from ...studies.sweep_dask import require_sweep_extra
 
     require_sweep_extra()
-    config_file = config.file
     plan = _plan(config, param, samples, seed, chunk_size, specs)
     objectives = _objectives(plan, pareto)
     _check_size_and_cluster(plan, yes, scheduler, workers)
     # checked, not yet created: nothing is written before the cluster is reached
-    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config_file.stem / "sweep", plan)
+    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config.file.stem / "sweep", plan)
     # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
     local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
     report = _run(consoles, store.folder, plan, objectives, config.load().display_name,
