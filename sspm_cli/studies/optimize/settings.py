@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ...config.schema import Config
+from ...config.schema import Config, Optimize
 from ...model.epigraph import grid_axes as linspace_axes
 from ..maps import config_point
 
@@ -22,23 +23,18 @@ ORDER = ("n", "h", "alpha", "beta")
 
 @dataclass(frozen=True)
 class Settings:
-    """The ``optimize:`` section with every default resolved for this config."""
+    """The ``optimize:`` section of a config with the bounds resolved for it.  The section's fields
+    are read through (``settings.grid_points`` is ``config.optimize.grid_points``): they are declared
+    once, in the schema (:class:`~sspm_cli.config.schema.Optimize`)."""
 
-    h: str
-    alpha_beta: tuple[float, float]
+    section: Optimize
     bounds: dict
-    threshold: float
-    resolution: int
-    tie_break: str
-    minimizer: str
-    grid_points: int
-    grid_splits: int
-    full_evaluations: int
-    refine_starts: int
-    search: str
-    seed: int
-    objective: str = "neutral"
-    objective_evaluations: int = 1024
+
+    def __getattr__(self, name: str) -> Any:
+        # only reached for what the dataclass itself lacks; "section" before it is set (unpickling)
+        if name == "section":
+            raise AttributeError(name)
+        return getattr(self.section, name)
 
     @property
     def free(self) -> tuple[str, ...]:
@@ -65,12 +61,7 @@ def resolve_settings(config: Config) -> Settings:
     bounds = {"n": tuple(o.bounds.n), "h": tuple(o.bounds.h) if o.bounds.h is not None else (-half, half),
               "alpha": (o.bounds.alpha[0], min(o.bounds.alpha[1], top)),
               "beta": (o.bounds.beta[0], min(o.bounds.beta[1], top))}
-    alpha0, beta0 = o.alpha_beta
-    return Settings(h=o.h, alpha_beta=(alpha0, beta0), bounds=bounds, threshold=o.threshold,
-                    resolution=o.resolution, tie_break=o.tie_break, minimizer=o.minimizer,
-                    grid_points=o.grid_points, grid_splits=o.grid_splits, full_evaluations=o.full_evaluations,
-                    refine_starts=o.refine_starts, search=o.search, seed=o.seed, objective=o.objective,
-                    objective_evaluations=o.objective_evaluations)
+    return Settings(section=o, bounds=bounds)
 
 
 def start_point(config: Config) -> dict:
