@@ -8,6 +8,7 @@ The Python API::
     m = sspm.coupling_map(cfg, params=("n", "h"), resolution=201)   # m.theta_deg, m.refined.theta_deg, ...
     run = sspm.optimize(cfg)
     t = sspm.tolerance(cfg, samples=1000)
+    sspm.export_mjcf(cfg, "case_a.xml")          # the mechanism as a MuJoCo model (docs/mujoco.md)
 
 Subpackages, each importing only those above it: ``model`` (the physics, numpy and scipy only),
 ``config``, ``studies``, ``reports``, ``render`` and ``cli``. Model notes: docs/model.md.
@@ -33,6 +34,7 @@ _EXPORTS = {
     "coupling_map": "sspm_cli.api",
     "optimize": "sspm_cli.api",
     "tolerance": "sspm_cli.api",
+    "export_mjcf": "sspm_cli.api",
     "MapResult": "sspm_cli.studies.maps",
     "OptimizeResult": "sspm_cli.studies.optimize",
     "OptimizeRun": "sspm_cli.studies.optimize",
@@ -40,11 +42,11 @@ _EXPORTS = {
 }
 
 __all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeResult", "OptimizeRun", "ToleranceRun", "__version__",
-           "bundled_configs", "coupling_map", "design_from_config", "evaluate", "load_config", "optimize",
-           "tolerance"]
+           "bundled_configs", "coupling_map", "design_from_config", "evaluate", "export_mjcf", "load_config",
+           "optimize", "tolerance"]
 
 if TYPE_CHECKING:
-    from .api import coupling_map, evaluate, optimize, tolerance
+    from .api import coupling_map, evaluate, export_mjcf, optimize, tolerance
     from .config.load import bundled_configs, load_config
     from .config.resolve import design_from_config
     from .config.schema import Config

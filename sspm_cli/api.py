@@ -6,6 +6,7 @@ Each function is a thin door onto a study; the CLI uses the same studies.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -130,3 +131,32 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
         raise ValueError(f"seed: an integer >= 0, got {seed!r}")
     return run_tolerance(config, chosen_weight_sampling(config, weights, weight_range), config.tolerance,
                          Draws(int(samples), int(seed)), progress=progress)
+
+
+def export_mjcf(config: Config, path: str | Path, strut_mass: float | None = None, actuators: bool = False) -> Path:
+    """Write the design as a MuJoCo model (MJCF text; MuJoCo itself is not needed to write it).
+
+    Parameters
+    ----------
+    config : Config
+        The design; its ``legs.stiffness`` is required (the struts' axial stiffness).
+    path : str or Path
+        The ``.xml`` file to write (its folder must exist).
+    strut_mass : float, optional
+        The mass of each strut in kg (> 0); default: small enough that the task-space mass matrix
+        changes by at most 5e-4 relative (the file's comments state the bound).
+    actuators : bool
+        Add a force actuator (N) on every strut's slide, ready for a controller.
+
+    Returns
+    -------
+    Path
+        The file written: the base, the payload as a free body, each leg a chain of the limb type's joints
+        with the damping weights w1..w5 and the strut stiffness, welded to the payload (docs/mujoco.md).
+    """
+    from .render.mjcf_files import mjcf_text
+    from .render.output import write_text
+    from .studies.mjcf import mjcf_model
+
+    model = mjcf_model(config, strut_mass, actuators)
+    return write_text(Path(path), mjcf_text(model))

@@ -10,8 +10,11 @@ import json
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+from rich.table import Table
+
 from ..studies.mjcf import TIMESTEP, WELD_SOLIMP, WELD_SOLREF, MjcfBody, MjcfJoint, MjcfModel
 from .output import RunFolder, write_text
+from .text import literal
 
 
 def _num(x: float) -> str:
@@ -117,3 +120,21 @@ def write_mjcf_file(out: RunFolder, model: MjcfModel, file_name: str) -> list[Pa
     """Write the MJCF file into ``out``; returns where it ends up."""
     write_text(out.file(file_name), mjcf_text(model))
     return [out.final(file_name)]
+
+
+def mjcf_table(report: dict) -> Table:
+    """The ``sspm export --format mjcf`` table: what the file holds, the masses it adds, the check."""
+    table = Table(title=f"{literal(report['name'])}: MuJoCo model (mjcf)", title_justify="left")
+    table.add_column("item")
+    table.add_column("value")
+    legs = ", ".join(f"{body} {'+'.join(kinds)}" for body, kinds in report["leg_joints"].items())
+    rows = [("limb, struts", f"{report['limb']}, {report['struts']}"), ("leg bodies and joints", legs),
+            ("closures", report["closures"]), ("strut stiffness", f"{report['leg_stiffness']:.6g} N/m"),
+            ("strut mass", f"{report['strut_mass_kg']:.3g} kg (M changes by at most "
+                           f"{report['mass_matrix_change_bound']:.2g} relative)"),
+            ("upper joint share of the payload", f"{report['upper_joint_mass_kg']:.4g} kg each"),
+            ("actuators", f"{len(report['actuators'])} force actuators on the slides" if report["actuators"] else "none")]
+    for item, value in rows:
+        table.add_row(item, literal(value))
+    table.caption = literal("files: " + ", ".join(report["files"])) + "\n" + literal(report["check"])
+    return table

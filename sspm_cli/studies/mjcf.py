@@ -247,7 +247,7 @@ def mjcf_model(config: Config, strut_mass: float | None = None, actuators: bool 
     if strut_mass is None:
         strut_mass = default_strut_mass(struts, mass, float(inertia.min()), arm_sq, radius)
     elif not (math.isfinite(strut_mass) and strut_mass > 0):
-        raise InputError("strut-mass", "give the mass of each strut in kg, > 0", value=str(strut_mass))
+        raise InputError("strut_mass", "give the mass of each strut in kg, > 0", value=str(strut_mass))
     tip = upper_joint_mass(struts, mass, inertia, a, radius)
     payload = _payload_rest(mass, inertia, a, tip, radius)
     legs = tuple(_leg(config.limb, i, b[i], np.stack([r1[i], r2[i], n[i]], axis=-1), float(length[i]), weights, k,

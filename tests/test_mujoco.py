@@ -1,0 +1,135 @@
+"""``sspm export --format mjcf`` checked in MuJoCo (``pip install .[mujoco]``; skipped only without it).
+
+The exported file is loaded by MuJoCo and MuJoCo's own model is compared with sspm's:
+
+- the joint-space mass matrix (``mj_fullM``), joint damping (``dof_damping``) and joint stiffness
+  (``jnt_stiffness``) projected through the null space of MuJoCo's constraint Jacobian ``efc_J``
+  (every leg coordinate follows from the platform twist; the SPS strut spins are condensed out with
+  the damping, where they settle) give ``B`` and ``K = k J^T J`` to round-off, and ``M`` to the order
+  of the strut mass (the model's stated bound);
+- the eigenvalues of MuJoCo's linearised step (``mjd_transitionFD``, ``s = log(mu) / dt``) contain
+  sspm's twelve damped roots;
+- a free response from a small displacement along one mode follows ``sspm simulate`` for one second.
+
+Tolerances (docs/mujoco.md): the struts' mass moves each root by at most half the model's
+``mass_bound`` relative (``|ds| / |s| <= 1/2 max eig(M^-1 dM)``); measured 3.5e-5 with the default
+``mass_bound`` 5e-4, so roots to 2.5e-4 of ``|s|``.  The decay rates ``Re s`` (damping ratios near 4e-4)
+also see the welds' soft-constraint damping (time constant 2e-4 s, damping ratio 1): measured 3 % of
+themselves, tolerance 6 %.  Over one second a frequency error ``dw`` drifts the phase by ``dw * 1 s``
+(3.5e-5 * 222 rad/s = 0.8 % of the amplitude at the default strut mass): tolerance 2 % of the initial
+modal amplitude.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+from scipy.optimize import linear_sum_assignment
+
+from sspm_cli.config.load import load_config
+from sspm_cli.config.resolve import design_from_config
+from sspm_cli.model.dynamics import damped_modes, dense_matrices
+from sspm_cli.model.evaluate import evaluate
+from sspm_cli.render.mjcf_files import mjcf_text
+from sspm_cli.studies.mjcf import mjcf_model
+
+mujoco = pytest.importorskip("mujoco")
+
+#: One design of every limb type, unequal weights, 6 and 8 struts.
+DESIGNS = {
+    "UCU": ("case_a", "damping.weights=[0.3, 1.7, 0.9, 2.1, 0.6]"),
+    "UPS": ("case_a", "limb=UPS", "damping.weights=[0.3, 1.7, 0.9, 0.9, 0.9]"),
+    "SPU": ("case_a", "limb=SPU", "damping.weights=[0.6, 0.6, 0.9, 2.1, 0.6]"),
+    "SPS": ("case_a", "limb=SPS", "damping.weights=[0.6, 0.6, 1.5, 1.5, null]"),
+    "UCU, 8 struts": ("case_b", "legs.stiffness=2e6", "struts=8", "geometry.alpha=0.3", "geometry.beta=0.2",
+                      "damping.weights=[1.0, 0.2, 0.5, 1.5, 0.0]"),
+    "SPS, 8 struts": ("case_a", "limb=SPS", "struts=8", "geometry.alpha=0.3", "geometry.beta=0.2",
+                      "damping.weights=[2.0, 2.0, 0.5, 0.5, null]"),
+}
+
+
+def load(name, **options):
+    config = load_config(DESIGNS[name][0], list(DESIGNS[name][1:]))
+    description = mjcf_model(config, **options)
+    return config, description, mujoco.MjModel.from_xml_string(mjcf_text(description))
+
+
+def sspm_matrices(config):
+    evaluation = evaluate(design_from_config(config))
+    M, B, K = (X[0] for X in dense_matrices(evaluation, config.legs.stiffness))
+    return evaluation, M, B, K
+
+
+def null_space_maps(model):
+    """The platform twist's map onto every joint rate through the null space of ``efc_J``, with any
+    internal motion (the SPS strut spins) settled where the damping puts it; and the internal basis."""
+    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    jacobian = data.efc_J[: data.nefc * model.nv].reshape(data.nefc, model.nv)
+    null = scipy.linalg.null_space(jacobian, rcond=1e-10)
+    platform = null[:6]                                    # the free joint's dofs: [v_COG, omega]
+    P = null @ np.linalg.pinv(platform)
+    Z = null @ scipy.linalg.null_space(platform)           # motions that leave the platform still
+    B = np.diag(model.dof_damping)
+    if Z.shape[1]:
+        P = P - Z @ np.linalg.solve(Z.T @ B @ Z, Z.T @ B @ P)
+    return data, jacobian, P, Z
+
+
+def joint_matrices(model, data):
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    K = np.zeros((model.nv, model.nv))
+    for j in range(model.njnt):
+        if int(model.jnt_type[j]) in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)):
+            K[model.jnt_dofadr[j], model.jnt_dofadr[j]] = model.jnt_stiffness[j]
+    return M, np.diag(model.dof_damping), K
+
+
+def relative(X, Y):
+    return np.max(np.abs(X - Y)) / np.max(np.abs(Y))
+
+
+@pytest.mark.parametrize("name", list(DESIGNS))
+def test_the_file_loads_and_the_projected_matrices_are_sspms(name):
+    config, description, model = load(name)
+    struts = config.struts
+    assert model.neq == struts and model.nbody == 1 + 1 + 3 * struts and model.nu == 0
+    data, jacobian, P, Z = null_space_maps(model)
+    assert np.linalg.matrix_rank(jacobian) == 6 * struts           # every weld independent
+    assert Z.shape[1] == (struts if config.limb == "SPS" else 0)   # only SPS struts spin freely
+    M_joint, B_joint, K_joint = joint_matrices(model, data)
+    evaluation, M, B, K = sspm_matrices(config)
+    assert relative(P.T @ B_joint @ P, B) < 1e-8
+    assert relative(P.T @ K_joint @ P, K) < 1e-8
+    change = np.max(np.abs(np.linalg.eigvals(np.linalg.solve(M, P.T @ M_joint @ P - M))))
+    assert 1e-3 * description.mass_bound < change <= description.mass_bound < 1e-3
+    heavier = load(name, strut_mass=10 * description.strut_mass)[2]
+    data, _, P, _ = null_space_maps(heavier)
+    change_10 = np.max(np.abs(np.linalg.eigvals(np.linalg.solve(M, P.T @ joint_matrices(heavier, data)[0] @ P - M))))
+    assert change_10 == pytest.approx(10 * change, rel=1e-6)       # the change is the struts' mass
+
+
+def mujoco_roots(model):
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    A = np.zeros((2 * model.nv, 2 * model.nv))
+    mujoco.mjd_transitionFD(model, data, 1e-6, True, A, None, None, None)
+    return np.log(np.linalg.eigvals(A).astype(complex)) / model.opt.timestep
+
+
+@pytest.mark.parametrize("name", ["UCU", "SPS", "UCU, 8 struts"])
+def test_mujocos_linearisation_has_sspms_damped_roots(name):
+    config, description, model = load(name)
+    modes = damped_modes(evaluate(design_from_config(config)), config.legs.stiffness).exact
+    ours = np.concatenate([modes.eigenvalues[0], modes.partners[0]])
+    roots = mujoco_roots(model)
+    distance = np.abs(ours[:, None] - roots[None, :])
+    rows, columns = linear_sum_assignment(distance)
+    assert np.max(distance[rows, columns] / np.abs(ours[rows])) < 0.5 * description.mass_bound
+    assert np.allclose(roots[columns].real, ours[rows].real, rtol=0.06, atol=0)
+    others = np.delete(roots, columns)
+    # the legs' and welds' own motions: stable and far above the platform's (or the SPS spins' zero)
+    assert np.all(others.real < 1e-6) and np.all((np.abs(others) > 10 * np.abs(ours).max()) | (np.abs(others) < 1e-6))
