@@ -133,3 +133,92 @@ def test_mujocos_linearisation_has_sspms_damped_roots(name):
     others = np.delete(roots, columns)
     # the legs' and welds' own motions: stable and far above the platform's (or the SPS spins' zero)
     assert np.all(others.real < 1e-6) and np.all((np.abs(others) > 10 * np.abs(ours).max()) | (np.abs(others) < 1e-6))
+
+
+def platform_pose(data):
+    """The payload's pose [x, y, z, rx, ry, rz] (position of the COG, rotation vector)."""
+    rotation = np.zeros(3)
+    mujoco.mju_quat2Vel(rotation, data.qpos[3:7], 1.0)
+    return np.concatenate([data.qpos[:3], rotation])
+
+
+def test_a_free_response_in_mujoco_follows_sspm_simulate():
+    """From a small displacement along the first (y, rx) mode (every leg coordinate where the constraints
+    put it, every velocity 0), one second of MuJoCo against ``sspm simulate`` of the same design."""
+    from sspm_cli.studies.simulate import simulate_configs
+
+    config, description, model = load("UCU")
+    mode = 1
+    _, times, responses = simulate_configs([config], mode, 1.0)
+    basis = evaluate(design_from_config(config)).basis
+    U = basis.mass_normalised_U()[0] / np.sqrt(basis.eigenvalues[0])[None, :]   # eq. 14, as sspm simulate
+    scale = 1e-5 / np.linalg.norm(U[:, mode])                                    # 10 um: linear
+    data, _, P, _ = null_space_maps(model)
+    mujoco.mj_integratePos(model, data.qpos, P @ (scale * U[:, mode]), 1.0)
+    data.qvel[:] = 0.0
+    steps = round(times[-1] / model.opt.timestep)
+    poses = [platform_pose(data)]
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+        poses.append(platform_pose(data))
+    step_times = np.arange(steps + 1) * model.opt.timestep
+    x = np.stack([np.interp(times, step_times, column) for column in np.array(poses).T], axis=-1)
+    q = np.linalg.solve(U, x.T).T / scale
+    expected = responses[0].q[0]
+    assert times[-1] == 1.0 and q.shape == expected.shape
+    assert np.max(np.abs(q - expected)) < 0.02
+    # the other modes' cross-talk is resolved as well, not only the excited mode
+    others = np.delete(np.arange(6), mode)
+    assert np.max(np.abs(q[:, others] - expected[:, others])) < 0.1 * np.max(np.abs(expected[:, others]))
+
+
+def test_the_cli_writes_a_file_mujoco_loads_with_its_actuators_and_its_source(sspm, tmp_path):
+    out = tmp_path / "model"
+    result, report = sspm("export", "case_a", "--format", "mjcf", "--actuators", "--out", str(out), "--json",
+                          check_json=True)
+    assert report["files"] == [str(out / "case_a.xml")] and sorted(out.iterdir()) == [out / "case_a.xml"]
+    text = (out / "case_a.xml").read_text()
+    from sspm_cli import __version__
+
+    assert f"sspm {__version__}" in text and "config: case_a" in text and '"alpha": 0.2343' in text
+    model = mujoco.MjModel.from_xml_path(report["files"][0])
+    assert model.nu == 6 and report["actuators"] == [f"leg{i}_slide" for i in range(6)]
+    assert [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.actuator_trnid[i, 0]) for i in range(6)] \
+        == report["actuators"]
+    assert report["strut_mass_kg"] > 0 and report["mass_matrix_change_bound"] == pytest.approx(5e-4)
+
+
+@pytest.mark.parametrize("args, message", [
+    (("case_b", "--format", "mjcf"), "legs.stiffness is not set"),
+    (("case_a", "--format", "mjcf", "--strut-mass", "0"), "--strut-mass 0: give the mass of each strut"),
+    (("case_a", "--strut-mass", "0.1"), "--strut-mass is for --format mjcf"),
+    (("case_a", "--actuators"), "--actuators is for --format mjcf"),
+])
+def test_the_cli_refuses_bad_mjcf_input_in_one_line(sspm, tmp_path, args, message):
+    from helpers import assert_bad_input
+
+    assert_bad_input(sspm("export", *args, "--out", str(tmp_path / "out")), message, tmp_path / "out")
+
+
+def test_the_docs_example_drives_the_model(tmp_path, monkeypatch):
+    """docs/mujoco.md's five lines: 100 N in every strut heaves the platform towards K^-1 J^T f."""
+    from pathlib import Path
+
+    from sspm_cli.model.matrices import strut_jacobian
+
+    text = (Path(__file__).parents[1] / "docs" / "mujoco.md").read_text()
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    assert len(code.strip().splitlines()) == 5
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(code, "docs/mujoco.md", "exec"), namespace)
+    data, model = namespace["data"], namespace["model"]
+    assert (tmp_path / "case_a.xml").exists() and data.time == pytest.approx(0.2)
+    config = load_config("case_a")
+    design = design_from_config(config)
+    J = strut_jacobian(design)[0]
+    static = np.linalg.solve(config.legs.stiffness * J.T @ J, J.T @ np.full(6, 100.0))
+    assert static[2] > 0 and np.allclose(static[[0, 1, 3, 4, 5]], 0, atol=1e-12)
+    heave = data.qpos[2]
+    assert 0 < heave < 2.05 * static[2]                  # a lightly damped step: between 0 and twice static
+    assert np.max(np.abs(data.qpos[:2])) < 1e-6 * heave  # symmetric loads: no sideways motion
