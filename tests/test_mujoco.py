@@ -213,6 +213,7 @@ def test_the_docs_example_drives_the_model(tmp_path, monkeypatch):
     namespace: dict = {}
     exec(compile(code, "docs/mujoco.md", "exec"), namespace)
     data, model = namespace["data"], namespace["model"]
+    assert model.nu == 6                                 # --actuators: one force per strut
     assert (tmp_path / "case_a.xml").exists() and data.time == pytest.approx(0.2)
     config = load_config("case_a")
     design = design_from_config(config)

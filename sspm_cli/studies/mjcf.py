@@ -35,7 +35,7 @@ import numpy as np
 from .._version import __version__
 from ..config.resolve import design_from_config
 from ..config.schema import Config
-from ..errors import InputError
+from ..errors import ConfigError
 from ..model.geometry import joint_points, strut_vectors
 from ..model.joints import u_joint_axes
 from .simulate import require_leg_stiffness
@@ -230,11 +230,11 @@ def mjcf_model(config: Config, strut_mass: float | None = None, actuators: bool 
     :data:`DEFAULT_MASS_BOUND`.  ``actuators``: a force actuator on every slide.  ``config_label``:
     where the config came from, for the file's comments.
     """
-    k = require_leg_stiffness(config, "export --format mjcf")
+    k = require_leg_stiffness(config, "export")
     design = design_from_config(config)
     if not bool(design.exists[0]):
-        raise InputError("geometry", "the design's geometry does not exist (L shorter than the chord, or vertical "
-                         "struts): change geometry.L, geometry.H or the radii")
+        raise ConfigError(f"{config.display_name}: the geometry does not exist (geometry.L shorter than the "
+                          "chord): change geometry.L, geometry.H or the radii")
     a, b = (x[0] for x in joint_points(design))
     n, length = strut_vectors(a, b)
     r1, r2 = u_joint_axes(n)
@@ -247,7 +247,7 @@ def mjcf_model(config: Config, strut_mass: float | None = None, actuators: bool 
     if strut_mass is None:
         strut_mass = default_strut_mass(struts, mass, float(inertia.min()), arm_sq, radius)
     elif not (math.isfinite(strut_mass) and strut_mass > 0):
-        raise InputError("strut_mass", "give the mass of each strut in kg, > 0", value=str(strut_mass))
+        raise ConfigError(f"strut_mass {strut_mass}: give the mass of each strut in kg, > 0")
     tip = upper_joint_mass(struts, mass, inertia, a, radius)
     payload = _payload_rest(mass, inertia, a, tip, radius)
     legs = tuple(_leg(config.limb, i, b[i], np.stack([r1[i], r2[i], n[i]], axis=-1), float(length[i]), weights, k,
