@@ -186,6 +186,27 @@ def test_the_cli_writes_a_file_mujoco_loads_with_its_actuators_and_its_source(ss
     assert [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.actuator_trnid[i, 0]) for i in range(6)] \
         == report["actuators"]
     assert report["strut_mass_kg"] > 0 and report["mass_matrix_change_bound"] == pytest.approx(5e-4)
+    # sensors: the strut length errors and rates, the payload's pose and twist
+    data = mujoco.MjData(model)
+    data.ctrl[:] = 50.0
+    mujoco.mj_step(model, data, 20)
+    mujoco.mj_forward(model, data)                      # sensors at the current state
+    extension = data.sensor("leg3_extension").data[0]
+    assert extension == data.joint("leg3_slide").qpos[0] != 0
+    assert np.array_equal(data.sensor("payload_position").data, data.qpos[:3])
+    assert model.nsensor == 2 * 6 + 4 and "check it with python -c" in report["check"]
+
+
+def test_without_mujoco_the_report_says_how_to_check_the_file(monkeypatch):
+    import importlib.util
+
+    from sspm_cli.reports.mjcf import mujoco_check
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "mujoco" else real(name, *a))
+    line = mujoco_check("out/case_a.xml")
+    assert line.startswith("mujoco is not installed (pip install 'sspm[mujoco]')")
+    assert "mujoco.MjModel.from_xml_path('out/case_a.xml')" in line
 
 
 @pytest.mark.parametrize("args, message", [

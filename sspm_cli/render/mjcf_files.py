@@ -101,6 +101,16 @@ def mjcf_text(model: MjcfModel) -> str:
     lines += [f'    <weld name="{w.body1}_weld" body1="{w.body1}" body2="{w.body2}" anchor="{_nums(w.anchor)}"/>'
               for w in model.welds]
     lines.append("  </equality>")
+    lines += ["  <sensor>", "    " + _comment("the strut length errors e (m) and rates, then the payload frame's (the COG's) pose and twist"),
+              *(f'    <jointpos name="{w.body1.replace("_upper", "_extension")}" joint="{w.body1.replace("_upper", "_slide")}"/>'
+                for w in model.welds),
+              *(f'    <jointvel name="{w.body1.replace("_upper", "_extension_rate")}" joint="{w.body1.replace("_upper", "_slide")}"/>'
+                for w in model.welds),
+              '    <framepos name="payload_position" objtype="xbody" objname="payload"/>',
+              '    <framequat name="payload_orientation" objtype="xbody" objname="payload"/>',
+              '    <framelinvel name="payload_velocity" objtype="xbody" objname="payload"/>',
+              '    <frameangvel name="payload_angular_velocity" objtype="xbody" objname="payload"/>',
+              "  </sensor>"]
     if model.actuators:
         lines += ["  <actuator>", "    " + _comment("a force (N) along every strut, ready for a controller")]
         lines += [f'    <motor name="{name.replace("_slide", "_force")}" joint="{name}" gear="1"/>'

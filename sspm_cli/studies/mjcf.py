@@ -204,7 +204,7 @@ def _payload_rest(mass: float, inertia, a, tip: float, radius: float) -> MjcfBod
     """The payload body: the payload less the upper joints' ``tip`` masses at ``a``, its frame at the
     payload's COG (the origin), its own centre of mass where the two parts' balance puts it."""
     rest = mass - a.shape[0] * tip
-    com = -tip * a.sum(axis=0) / rest            # the joints' first moment is (0, 0, -2p tip h)
+    com = np.array([0.0, 0.0, -tip * a[:, 2].sum() / rest])   # the joints' first moment is (0, 0, -2p tip h)
     removed = _removed_inertia(np.array([tip]), a, radius)[0]
     # principal moments about the rest's own centre of mass (com lies on the z axis)
     own = np.asarray(inertia, dtype=float) - removed - rest * np.array([com[2] ** 2, com[2] ** 2, 0.0])
