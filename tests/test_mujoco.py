@@ -16,8 +16,8 @@ Tolerances (docs/mujoco.md): the struts' mass moves each root by at most half th
 ``mass_bound`` 5e-4, so roots to 2.5e-4 of ``|s|``.  The decay rates ``Re s`` (damping ratios near 4e-4)
 also see the welds' soft-constraint damping (time constant 2e-4 s, damping ratio 1): measured 3 % of
 themselves, tolerance 6 %.  Over one second a frequency error ``dw`` drifts the phase by ``dw * 1 s``
-(3.5e-5 * 222 rad/s = 0.8 % of the amplitude at the default strut mass): tolerance 2 % of the initial
-modal amplitude.
+(at most 3.5e-5 * 222 rad/s = 0.8 % of the amplitude at the default strut mass; measured 0.25 %):
+tolerance 2 % of the initial modal amplitude, and 10 % of the other modes' cross-talk peak (measured 4 %).
 """
 
 from __future__ import annotations
