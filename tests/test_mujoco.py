@@ -7,6 +7,8 @@ The exported file is loaded by MuJoCo and MuJoCo's own model is compared with ss
   (every leg coordinate follows from the platform twist; the SPS strut spins are condensed out with
   the damping, where they settle) give ``B`` and ``K = k J^T J`` to round-off, and ``M`` to the order
   of the strut mass (the model's stated bound);
+- at a moved pose (the legs assembled onto it) the same projection gives sspm's ``B(pose)`` and
+  ``K(pose)``: each joint axis is fixed in the body docs/model.md says carries it;
 - the eigenvalues of MuJoCo's linearised step (``mjd_transitionFD``, ``s = log(mu) / dt``) contain
   sspm's twelve damped roots;
 - a free response from a small displacement along one mode follows ``sspm simulate`` for one second.
@@ -244,3 +246,48 @@ def test_the_docs_example_drives_the_model(tmp_path, monkeypatch):
     heave = data.qpos[2]
     assert 0 < heave < 2.05 * static[2]                  # a lightly damped step: between 0 and twice static
     assert np.max(np.abs(data.qpos[:2])) < 1e-6 * heave  # symmetric loads: no sideways motion
+
+
+def assemble(model, pose, iterations=30):
+    """MuJoCo data with the payload at ``pose`` [x, y, z, rx, ry, rz] and every leg coordinate closing
+    its weld (Newton steps on the welds' residuals ``efc_pos`` through ``efc_J``, the payload held)."""
+    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    data = mujoco.MjData(model)
+    angle = np.linalg.norm(pose[3:])
+    mujoco.mju_axisAngle2Quat(data.qpos[3:7], pose[3:] / angle, angle)
+    data.qpos[:3] = pose[:3]
+    for _ in range(iterations):
+        mujoco.mj_forward(model, data)
+        jacobian = data.efc_J[: data.nefc * model.nv].reshape(data.nefc, model.nv)
+        step = np.zeros(model.nv)
+        step[6:] = -np.linalg.lstsq(jacobian[:, 6:], data.efc_pos[: data.nefc], rcond=None)[0]
+        mujoco.mj_integratePos(model, data.qpos, step, 1.0)
+    mujoco.mj_forward(model, data)
+    assert np.max(np.abs(data.efc_pos[: data.nefc])) < 1e-12
+    return data
+
+
+@pytest.mark.parametrize("name", ["UCU", "UPS", "SPU", "SPS"])
+def test_at_a_moved_pose_mujocos_damping_is_sspms_each_axis_fixed_in_its_body(name):
+    """Away from neutral the U axes are no longer where A6/A9 would rebuild them: each stays in the body
+    that carries it (docs/model.md, "The model at a moved pose").  MuJoCo's joints, assembled at a moved
+    pose, give sspm's ``B(pose)`` and ``K(pose)``."""
+    from sspm_cli.model.kinematics import rotation_matrix
+    from sspm_cli.model.pose import pose_rows
+
+    config, _, model = load(name)
+    pose = np.array([0.03, -0.02, 0.04, 0.05, -0.08, 0.1])
+    data = assemble(model, pose)
+    jacobian = data.efc_J[: data.nefc * model.nv].reshape(data.nefc, model.nv)
+    null = scipy.linalg.null_space(jacobian, rcond=1e-10)
+    P, Z = null @ np.linalg.pinv(null[:6]), null @ scipy.linalg.null_space(null[:6])
+    B_joint = np.diag(model.dof_damping)
+    if Z.shape[1]:
+        P = P - Z @ np.linalg.solve(Z.T @ B_joint @ Z, Z.T @ B_joint @ P)
+    # sspm's twist [v_COG, omega] in the base frame; the free joint's angular rates are in the payload frame
+    P = P @ scipy.linalg.block_diag(np.eye(3), rotation_matrix(pose[3:]).T)
+    design = design_from_config(config)
+    rows = pose_rows(design, pose[None, None, :])
+    assert relative(P.T @ B_joint @ P, rows.B[0, 0]) < 1e-8
+    assert relative(P.T @ joint_matrices(model, data)[2] @ P, config.legs.stiffness * rows.K_unit[0, 0]) < 1e-8
+    assert relative(pose_rows(design, np.zeros((1, 1, 6))).B[0, 0], rows.B[0, 0]) > 1e-2   # the pose matters
