@@ -381,6 +381,10 @@ class Optimize(BaseModel):
                                        "coarsened to fit)")
     minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
                                                                          "local refinement")
+    relax_fraction: float = Field(0.1, gt=0, lt=1, allow_inf_nan=False,
+                                  description="the answer's binding specs: each limit relaxed by this fraction of "
+                                              "itself (an at-least limit times 1 - f, an at-most one times 1 + f) "
+                                              "and the answer re-optimised locally, to say what the spec costs")
 
     @field_validator("alpha_beta")
     @classmethod

@@ -55,9 +55,12 @@ MARKER_STYLES = {
     "other": {"marker": "*", "ms": 15, "mfc": "white", "mec": "#e41a1c", "mew": 1.4},
     "final": {"marker": "D", "ms": 9, "mfc": "#ffb000", "mec": "black", "mew": 1.4},
 }
-_TEXT = {"config": "black", "optimum": "#b10000", "other": "#b10000", "final": "black"}
-_FRAME = {"config": "black", "optimum": "#e41a1c", "other": "#e41a1c", "final": "#b07800"}
-_LAYER = {"config": 6, "other": 7, "optimum": 8, "final": 9}
+MARKER_STYLES["projected"] = {"marker": "D", "ms": 9, "mfc": "none", "mec": "#b07800", "mew": 1.8}
+_TEXT = {"config": "black", "optimum": "#b10000", "other": "#b10000", "final": "black", "projected": "#6b4a00"}
+_FRAME = {"config": "black", "optimum": "#e41a1c", "other": "#e41a1c", "final": "#b07800", "projected": "#b07800"}
+_LAYER = {"config": 6, "other": 7, "optimum": 8, "final": 9, "projected": 9}
+#: The shade over the region where the specs fail (``map_figure``'s ``failing``): darkened, hatched.
+FAILING_SHADE = (0.0, 0.0, 0.0, 0.35)
 #: The threshold contour's look: white over a black stroke, so it reads on any colour.
 _STROKE = [patheffects.withStroke(linewidth=3.0, foreground="black")]
 
@@ -217,13 +220,14 @@ def _title_pad(markers: list[Marker], y) -> float:
 @canvas.styled
 def map_figure(path, x, y, theta_deg, mask, *, xlabel: str, ylabel: str, title: str, subtitle: str,
                threshold_deg: float, markers=(), line=None, line_label: str = "", mask_label: str = "no design",
-               note: str | None = None) -> Figure:
+               note: str | None = None, failing=None, failing_label: str = "") -> Figure:
     """The coupling map heatmap (Figs. 5-7): theta (len(x), len(y)) in degrees.
 
     ``markers``: the points to mark (those outside the map are left out, of the figure and of its
     legend); ``line``: the two ends ((x0, y0), (x1, y1)) of an optimal line to draw (the
     alpha + beta = s* line; not drawn when it is a single point), ``line_label`` what it is;
-    ``note``: a last title line.
+    ``note``: a last title line; ``failing``: (len(x), len(y)) bool, a region to shade darker (where
+    the specs fail), ``failing_label`` what it is.
     """
     figure = canvas.new_figure(SIZES["map"])
     ax = figure.subplots()
@@ -238,10 +242,17 @@ def map_figure(path, x, y, theta_deg, mask, *, xlabel: str, ylabel: str, title: 
     ax.set_title("\n".join([title, subtitle] + ([note] if note else [])), fontsize=11, pad=_title_pad(drawn, y))
     handles = _legend_handles(threshold_deg if _crosses(theta_deg, threshold_deg) else None, int(mask.sum()),
                               mask_label, line_label if line_drawn else None, drawn)
+    shaded = failing is not None and bool(np.any(failing))
+    if shaded:
+        handles.append(Patch(facecolor=FAILING_SHADE, edgecolor="black", hatch="\\\\", label=failing_label))
     if handles:
         figure.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8.5, frameon=False)
     canvas.freeze_layout(figure)  # what follows is drawn once, at savefig
     _heat(ax, x, y, theta_deg, norm, threshold_deg, mask)
+    if shaded:
+        X, Y = np.meshgrid(x, y, indexing="ij")
+        ax.contourf(X, Y, np.asarray(failing, dtype=float), levels=[0.5, 1.5], colors=[FAILING_SHADE],
+                    hatches=["\\\\"], zorder=2)
     if line_drawn:
         (x0, y0), (x1, y1) = line
         ax.plot([x0, x1], [y0, y1], "--", color="#e41a1c", lw=1.8, zorder=5)

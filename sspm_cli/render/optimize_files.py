@@ -19,6 +19,8 @@ from .output import RunFolder, write_summary, write_text
 from .text import figure_text
 
 YAML_NAME = "optimised.yaml"
+#: The legend entry of the shaded region of optimize's maps (:mod:`sspm_cli.studies.optimize.regions`).
+FAILING_LABEL = "a spec fails here at the neutral pose (necessary checks, this slice)"
 #: The file that lists an optimize run's files.
 OPTIMIZE_SUMMARY = "optimize.json"
 
@@ -48,10 +50,12 @@ def _map_png(path: Path, run: OptimizeResult, key: str, design: dict, title: str
     result = run.maps[key]
     x, y = result.axes
     p1, p2 = result.params
+    failing = run.regions.get(key)
     map_figure(path, x, y, result.theta_deg, result.reason != 0, xlabel=PARAMETERS[p1].axis_label,
                ylabel=PARAMETERS[p2].axis_label, title=f"{figure_text(run.config.display_name)}, {title}",
                subtitle=_fixed_text(run.config, design, result.params), threshold_deg=run.settings.threshold,
-               markers=markers, mask_label=_mask_label(result), note=note, **line)
+               markers=markers, mask_label=_mask_label(result), note=note, failing=failing,
+               failing_label=FAILING_LABEL if failing is not None else "", **line)
     return path
 
 
@@ -67,8 +71,10 @@ def _final_marker(final: dict, mapped, plane: dict):
     values = [f"{SYMBOLS.get(name, name)} = {params[name]:.4g}" + (" m" if name == "h" else "") for name in off]
     if {"alpha", "beta"} & set(off):
         values[-1] += " rad"
-    label = "final" + (f" (at {', '.join(values)})" if off else "")
-    return Marker(params[mapped[0]], params[mapped[1]], final["theta_deg"], label, "final")
+    if not off:
+        return Marker(params[mapped[0]], params[mapped[1]], final["theta_deg"], "final", "final")
+    return Marker(params[mapped[0]], params[mapped[1]], final["theta_deg"],
+                  f"final, projected: off this slice (its {', '.join(values)})", "projected")
 
 
 def write_map_figures(out: RunFolder, run: OptimizeResult, report: dict) -> list[str]:
@@ -127,7 +133,7 @@ def write_mechanism_figure(out: RunFolder, run: OptimizeResult, report: dict) ->
     mechanism_figure(path, [_drawn(run.drawings["before"], "start", report["theta_start_deg"]),
                             _drawn(run.drawings["after"], "final", report["theta_final_deg"])],
                      f"{figure_text(run.config.display_name)}: the start and final designs of sspm optimize "
-                     f"(neutral pose)")
+                     f"(neutral pose)" + (f"\n{figure_text(report['answer']['verdict'])}" if "answer" in report else ""))
     return str(out.final("mechanism.png"))
 
 

@@ -221,5 +221,43 @@ def optimize_before_after_table(report: dict) -> Table:
     return table
 
 
+def _robust_rows(robust: dict) -> list:
+    rows = []
+    for key, label in (("workspace_max_deg", "theta, worst over the workspace"),
+                       ("workspace_mean_deg", "theta, mean over the workspace"),
+                       ("weights_median_deg", "theta, median over joint weights"),
+                       ("weights_p90_deg", "theta, 90th percentile over joint weights")):
+        if key.startswith("workspace") and not robust["workspace_given"]:
+            continue
+        rows.append((label, f"{_optimize_theta(robust[key])} (start {_optimize_theta(robust['start'][key])})"))
+    if not robust["workspace_given"]:
+        rows.append(("workspace", robust["workspace_about"]))
+    rows.append(("joint weights", robust["weights_about"]))
+    return rows
+
+
+def optimize_answer_table(report: dict) -> Table:
+    """The answer block: the verdict, theta against the threshold, what each binding spec costs, how
+    robust theta is, and, when nothing is feasible, the failing specs and the best compromise."""
+    answer = report["answer"]
+    rows = [("verdict", answer["verdict"]),
+            ("theta", f"{_optimize_theta(answer['theta_deg'])} (threshold {answer['threshold_deg']:g} deg: "
+                      + ("decoupled" if answer["decoupled"] else "not decoupled") + ")"),
+            ("every spec met", "yes" if answer["feasible"] else f"no (total violation {answer['violation']:.4g})")]
+    rows += [("binding: " + entry["spec"], entry["words"]) for entry in answer["binding"]]
+    if answer["no_spec_binds"]:
+        rows.append(("binding", answer["no_spec_binds"]))
+    rows += [("failing: " + f["spec"], f"{_number(f['value'], 5)} vs {f['limit']:.4g}"
+              + ("" if f["shortfall"] is None else f" (short by {100 * f['shortfall']:.3g} %)"))
+             for f in answer["failing"]]
+    lowest = answer["least_violation"]
+    if lowest is not None:
+        rows.append(("best compromise", lowest["words"] + "; " + _optimize_point(lowest["point"])))
+    rows += [("dropping " + entry["spec"], entry["words"]) for entry in answer["feasible_without"]]
+    rows += _robust_rows(answer["robustness"])
+    return _optimize_step_table(f"{literal(report['name'])}: the answer", rows)
+
+
 def optimize_tables(report: dict) -> list[Table]:
-    return optimize_step_tables(report) + [optimize_before_after_table(report), map_files_table(report)]
+    head = [optimize_answer_table(report)] if "answer" in report else []
+    return head + optimize_step_tables(report) + [optimize_before_after_table(report), map_files_table(report)]

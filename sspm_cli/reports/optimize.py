@@ -18,7 +18,11 @@ from ..config.load import parse_yaml, validate_config
 from ..config.text import visible
 from ..model.design import FIXED_H
 from ..model.objectives import NEUTRAL, OBJECTIVES
+from ..model.objectives import workspace_sample_count
 from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeResult, StepResult
+from ..studies.optimize.answer import Answer, BindingSpec, FeasibleWithout
+from ..studies.optimize.robustness import DEFAULT_WEIGHT_FACTOR, Robustness
+from ..studies.optimize.violation import LeastViolation
 from ..studies.optimize.evolution import EvolutionSearch
 from ..studies.optimize.grid import ORDER_ALL, ORDER_BOUND, ORDER_EXACT, GridSearch
 from .evaluate import evaluate_report
@@ -92,7 +96,7 @@ def optimize_report(run: OptimizeResult, start_report: dict, final_config: Confi
                    f"(margin {100 * f['margin']:.3g} %)" if f["margin"] is not None else
                    f"{f['label']} cannot be computed" for f in spec_shortfalls(last_specs)))
     tie_break = run.steps["d"]["tie_break"]
-    return {
+    return ({} if run.answer is None else {"answer": answer_record(run)}) | {
         "name": run.config.display_name,
         "limb": run.config.limb,
         "struts": run.config.struts,
@@ -286,3 +290,93 @@ def guarantee(run: OptimizeResult) -> str:
     by = "" if neutral else f" by the {objective.short}"
     return f"{claim}{refined}; never worse{by} than any of the {search.designs_evaluated:,} designs evaluated in the run"
 
+
+
+# ---------------------------------------------------------------------------------------------
+# the answer block: what the answer means, in words
+
+def _names(names) -> str:
+    names = list(names)
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def _deg(value) -> str:
+    return "-" if value is None else f"{value:.4g} deg"
+
+
+def answer_verdict(answer: Answer) -> str:
+    """One line that says whether the answer is decoupled and feasible, and what limits it."""
+    theta, threshold = answer.theta_deg, answer.threshold_deg
+    head = (f"decoupled: theta {_deg(theta)} <= {threshold:g} deg" if answer.decoupled else
+            f"not decoupled: theta {_deg(theta)} > {threshold:g} deg")
+    if not answer.specs_given:
+        return f"{head}; no specs given"
+    if not answer.feasible:
+        lowest = answer.least_violation
+        least = "" if lowest is None else f" (least total violation found {lowest.violation:.3g})"
+        return f"{head}; no design meets every spec: fails {_names(answer.limited_by)}{least}"
+    if answer.binding:
+        return f"{head}; limited by {_names(answer.limited_by)}"
+    return f"{head}; every spec met, none binds (the least theta of the search space)"
+
+
+def binding_words(entry: BindingSpec, answer: Answer) -> str:
+    """What relaxing one binding spec buys, in words ("at most": a local re-solve from the answer)."""
+    if entry.relaxed_limit is None:
+        return f"{entry.spec} at its limit {entry.limit:g}: a limit of 0 or the stroke itself has no relative step"
+    what = "theta" if answer.objective == "neutral" else answer.objective
+    value = entry.theta_deg_relaxed if answer.objective == "neutral" else entry.objective_deg_relaxed
+    now = answer.theta_deg if answer.objective == "neutral" else answer.objective_deg
+    gain = "" if value is None or now is None else f" ({value - now:+.3g} deg)"
+    return (f"{entry.spec} relaxed from {entry.limit:.4g} to {entry.relaxed_limit:.4g} "
+            f"({100 * answer.relax_fraction:g} %): {what} at most {_deg(value)}{gain}")
+
+
+def weights_about(robustness: Robustness) -> str:
+    """Which joint-weight draws the robustness numbers are over, in words."""
+    if robustness.weights_source == "tolerance.weights":
+        return (f"{robustness.weight_samples:,} draws of tolerance.weights, {robustness.sampling}, seed "
+                f"{robustness.seed} (sspm tolerance --samples {robustness.weight_samples} --seed {robustness.seed})")
+    return (f"no tolerance.weights in the config: {robustness.weight_samples:,} draws, each independent joint "
+            f"weight log-uniform within a factor {DEFAULT_WEIGHT_FACTOR:g} of its nominal value (the limb "
+            f"type's ties kept), seed {robustness.seed}")
+
+
+def workspace_about(run: OptimizeResult) -> str:
+    """What the workspace numbers are over, in words."""
+    if run.answer is None or not run.answer.robustness.workspace:
+        return "limits.stroke not given: no workspace numbers (give limits.stroke to get them)"
+    return f"theta over the workspace samples of limits.stroke ({workspace_sample_count(run.config.p)} per design)"
+
+
+def without_words(entry: FeasibleWithout) -> str:
+    if entry.feasible:
+        return f"without {entry.spec}: feasible, theta at most {_deg(entry.theta_deg)}"
+    return (f"without {entry.spec}: no design of the {entry.searched:,} evaluated meets the others (least "
+            f"violation of the others {entry.violation_of_others:.3g})")
+
+
+def least_violation_words(lowest: LeastViolation) -> str:
+    how = ("every grid design of lower bound evaluated: the grid's least" if lowest.closed else
+           f"the {lowest.budget:,}-design budget ran out first, not necessarily the grid's least")
+    return (f"total violation {lowest.violation:.4g} at theta {_deg(lowest.theta_deg)}: the step (e) grid in "
+            f"increasing violation bound ({lowest.evaluated:,} designs fully evaluated, {lowest.cells_taken:,} of "
+            f"{lowest.cells:,} cells; {how}), then {len(lowest.refinement.starts)} refinements of the violation")
+
+
+def answer_record(run: OptimizeResult) -> dict:
+    """The report's ``answer``: the typed answer's data with its words."""
+    answer = run.answer
+    assert answer is not None
+    data = answer.to_dict()
+    data = {"verdict": answer_verdict(answer)} | data
+    for record, entry in zip(data["binding"], answer.binding):
+        record["words"] = binding_words(entry, answer)
+    data["no_spec_binds"] = ("no spec binds: the answer is the unconstrained optimum of the search space"
+                             if answer.feasible and answer.specs_given and not answer.binding else None)
+    data["robustness"] |= {"weights_about": weights_about(answer.robustness), "workspace_about": workspace_about(run)}
+    for record, entry in zip(data["feasible_without"], answer.feasible_without):
+        record["words"] = without_words(entry)
+    if answer.least_violation is not None:
+        data["least_violation"]["words"] = least_violation_words(answer.least_violation)
+    return data

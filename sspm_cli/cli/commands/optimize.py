@@ -19,13 +19,16 @@ def optimize(
     config: ConfigInput = CONFIG,
     as_json: bool = JsonOption,
     out: Optional[Path] = out_option(""),
+    check: bool = typer.Option(False, "--check", help="exit 3 unless the answer is decoupled (theta <= "
+                                                      "optimize.threshold) and meets every spec"),
 ):
     """The paper's design procedure (section 5.2), steps (a)-(e): (c) theta over (n, h) at alpha = beta = 0,
     h free and h held, refined; (d) the optimal line alpha + beta = s*, split by a step (e) criterion;
     (e) the specifications, and while one fails, theta minimised with the failing ones as constraints.
     Settings in the config's optimize: section (README). Writes the optimised design as a config that
     sspm evaluate loads, the two maps, a drawing of the start and final designs and a JSON summary.
-    Exit code 3 when no design meets every specification.
+    Exit code 3 when no design meets every specification, and with --check also when the answer is not
+    decoupled (theta > optimize.threshold).
 
     Example: sspm optimize case_a --set optimize.h=free --out my_run/
     """
@@ -49,7 +52,8 @@ def optimize(
         details = write_optimize_files(folder, run, report, text)
     consoles.say(f"theta {report['theta_start_deg']:.4g} deg -> {report['theta_final_deg']:.4g} deg; "
                  f"{report['verdict']}; {run.seconds:.1f} s")
+    consoles.say(f"answer: {report['answer']['verdict']}")
     consoles.say_run(folder, f"wrote {len(details)} files into {folder.folder}")
     consoles.emit(report, as_json, optimize_tables)
-    if not run.specs_ok:
+    if not run.specs_ok or (check and not report["answer"]["decoupled"]):
         raise typer.Exit(EXIT_SPECS_FAILED)

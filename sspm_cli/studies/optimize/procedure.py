@@ -18,9 +18,11 @@ from . import evolution, grid
 from . import progress
 from .evolution import EvolutionSearch
 from .grid import GridSearch
+from .answer import make_answer
 from .archive import Archive, evaluate_into
 from .problem import SearchProblem
 from .refine import refine, refinement_starts
+from .regions import failing_regions
 from .result import DesignPoint, OptimizeResult, StageResult
 from .settings import ORDER, Settings, line_splits, point_config, resolve_settings, start_point
 from .space import DesignSpace, tie_break_name
@@ -177,6 +179,10 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
                                "refinement": _best_of(archive, refined), "final": _best_of(archive, final_index)},
                          designs_evaluated=archive.size, objective=space.objective.name)
     objective = objective_record(space, start, final)
+    answer = make_answer(config, problem, archive, start, final_index, specs, say)
+    alpha0, beta0 = settings.alpha_beta
+    regions = failing_regions(space, maps, {"n": carried["n"], "h": carried["h"], "alpha": alpha0, "beta": beta0},
+                              {"n": carried["n"], "h": carried["h"], "alpha": 0.0, "beta": 0.0})
     steps.append(step_result("e:final", space, final, specs=specs, failing=failing, at_bounds=bounds_hit,
                              origin=archive.origin[best], special_family=families, objective=objective["name"],
                              objective_deg=objective["value_deg"]))
@@ -185,4 +191,4 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
                           failing=tuple(failing), search=search, at_bounds=tuple(bounds_hit),
                           special_family=tuple(families), objective=objective,
                           drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},
-                          seconds=time.perf_counter() - clock)
+                          seconds=time.perf_counter() - clock, answer=answer, regions=regions)

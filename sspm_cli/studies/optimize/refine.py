@@ -264,16 +264,18 @@ class Refinement:
 
 
 def _run_minimisers(locals_: list[_Local], archive: Archive, starts: list[int], method: str, rho: float,
-                    rounds: _Rounds | None) -> tuple[list, list]:
-    """Each start's minimiser, in lockstep threads with ``rounds``, else one after another: (the
-    results, why each stopped early (or None))."""
+                    rounds: _Rounds | None, solve=None) -> tuple[list, list]:
+    """Each start's minimiser (``solve(local, start, method, rho)``, default :func:`constrained_minimum`),
+    in lockstep threads with ``rounds``, else one after another: (the results, why each stopped early
+    (or None))."""
+    solve = solve or constrained_minimum
     found: list = [None] * len(starts)
     stopped: list = [None] * len(starts)
     failures: list = []
 
     def run(k: int) -> None:
         try:
-            found[k] = constrained_minimum(locals_[k], archive.point(starts[k]), method, rho)
+            found[k] = solve(locals_[k], archive.point(starts[k]), method, rho)
         except _Stopped as stop:
             stopped[k] = str(stop)
         except BaseException as error:
@@ -320,8 +322,9 @@ def _start_record(archive: Archive, space, index: int, local: _Local, result, st
             "evaluations": int(visited.size), "stopped": stopped}
 
 
-def refine(problem: SearchProblem, archive: Archive, starts: list[int], say) -> Refinement:
-    """Step (e), 2: the constrained minimiser from each start; every visited point joins the archive."""
+def refine(problem: SearchProblem, archive: Archive, starts: list[int], say, solve=None) -> Refinement:
+    """Step (e), 2: the constrained minimiser from each start (or ``solve``, as :func:`_run_minimisers`
+    takes it); every visited point joins the archive."""
     clock = time.perf_counter()
     settings, space = problem.settings, problem.space
     rho = 0.5 / max(settings.grid_points - 1, 1)
@@ -332,7 +335,7 @@ def refine(problem: SearchProblem, archive: Archive, starts: list[int], say) -> 
     stops = _Stops()
     rounds = _Rounds(problem, len(starts), stops) if lockstep else None
     locals_ = [_Local(problem, rounds, k, stops) for k in range(len(starts))]
-    found, stopped = _run_minimisers(locals_, archive, starts, settings.minimizer, rho, rounds)
+    found, stopped = _run_minimisers(locals_, archive, starts, settings.minimizer, rho, rounds, solve)
     records = [_start_record(archive, space, index, local, found[k - 1], stopped[k - 1], k)
                for k, (index, local) in enumerate(zip(starts, locals_), 1)]
     return Refinement(starts=records, evaluations=sum(record["evaluations"] for record in records),

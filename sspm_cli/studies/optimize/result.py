@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from ...config.schema import Config
+from .answer import Answer
 from .evolution import EvolutionSearch
 from .grid import GridSearch
 from .refine import Refinement
@@ -112,6 +113,8 @@ class OptimizeResult:
     objective: Mapping                   # name, label, about, value_deg, measures
     drawings: Mapping                    # "before", "after": joint points and dimensions of the two designs
     seconds: float
+    answer: Answer | None = None         # what the answer means (:mod:`.answer`)
+    regions: Mapping = field(default_factory=dict)   # map key -> where its neutral-pose checks fail (:mod:`.regions`)
 
     def to_dict(self) -> dict:
         """The run's plain data: each entry is in ``sspm optimize --json``'s object with the same value
@@ -120,4 +123,5 @@ class OptimizeResult:
                 "objective_about": self.objective["about"], "objective_value_deg": self.objective["value_deg"],
                 "measures": self.objective["measures"], "steps": [step.to_dict() for step in self.steps.values()],
                 "search": self.search.to_dict(), "at_bounds": list(self.at_bounds),
-                "special_family": list(self.special_family), "specs_ok": self.specs_ok, "seconds": self.seconds}
+                "special_family": list(self.special_family), "specs_ok": self.specs_ok, "seconds": self.seconds} | (
+                    {} if self.answer is None else {"answer": self.answer.to_dict()})

@@ -217,24 +217,29 @@ class DesignSpace:
     def spec_value(self, name: str, design: Design, evaluation) -> np.ndarray:
         return design.L if name == NEUTRAL_IN_STROKE else evaluation.values[name]
 
-    def neutral_bounds(self, design: Design) -> np.ndarray:
-        """(M,) True where no necessary condition of split-independent specs fails: the neutral-pose
-        specs themselves, sigma_min at neutral against the singularity margin (the margin is a
-        minimum over poses that include neutral), the neutral pose inside the stroke.  These depend
-        on (n, h, alpha + beta) only (K and J^T J do, by the alpha + beta theorem)."""
+    def neutral_margins(self, design: Design) -> dict:
+        """name -> (M,) an upper bound of each split-independent spec's margin, from the neutral pose
+        alone: the neutral-pose specs themselves, sigma_min at neutral against the singularity margin
+        (the margin is a minimum over poses that include neutral), the neutral pose inside the stroke.
+        These depend on (n, h, alpha + beta) only (K and J^T J do, by the alpha + beta theorem)."""
         neutral = evaluate_specs(design, None, characteristic_length=self.characteristic_length)
+        out = {}
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for name, required in self.required.items():
+                if name == NEUTRAL_IN_STROKE:
+                    out[name] = self._in_stroke(design)
+                elif name == "singularity_margin":
+                    out[name] = 1.0 / neutral.values["accuracy"] / required - 1.0
+                elif not QUANTITY[name].needs:
+                    value = neutral.values[name]
+                    out[name] = value / required - 1.0 if QUANTITY[name].sense == AT_LEAST else 1.0 - value / required
+        return out
+
+    def neutral_bounds(self, design: Design) -> np.ndarray:
+        """(M,) True where no necessary condition of split-independent specs fails
+        (:meth:`neutral_margins`) and, where a spec needs the workspace, the neutral pose is inside it."""
         ok = np.ones(design.size, dtype=bool)
-        for name, required in self.required.items():
-            if name == NEUTRAL_IN_STROKE:
-                margin = self._in_stroke(design)
-            elif name == "singularity_margin":
-                with np.errstate(divide="ignore"):
-                    margin = 1.0 / neutral.values["accuracy"] / required - 1.0
-            elif not QUANTITY[name].needs:
-                value = neutral.values[name]
-                margin = value / required - 1.0 if QUANTITY[name].sense == AT_LEAST else 1.0 - value / required
-            else:
-                continue
+        for margin in self.neutral_margins(design).values():
             with np.errstate(invalid="ignore"):
                 ok &= margin >= -PRUNE_TOLERANCE
         if self._needs(self.spec_names):
@@ -244,14 +249,22 @@ class DesignSpace:
                 ok &= design.exists & (limits.stroke_min < design.L) & (design.L < limits.stroke_max)
         return ok
 
+    def clearance_margin(self, design: Design) -> np.ndarray | None:
+        """(M,) the neutral strut clearance's margin against the clearance spec, an upper bound of its
+        margin over the workspace (None when the spec is not required)."""
+        if "strut_clearance" not in self.required or self.strut_diameter is None:
+            return None
+        distance = strut_distances(design, np.zeros(3), np.eye(3)).min(axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (distance - self.strut_diameter) / self.required["strut_clearance"] - 1.0
+
     def clearance_bound(self, design: Design) -> np.ndarray:
         """(M,) True where the neutral strut clearance (an upper bound of the clearance over the
         workspace) does not rule out the clearance spec."""
-        if "strut_clearance" not in self.required or self.strut_diameter is None:
+        margin = self.clearance_margin(design)
+        if margin is None:
             return np.ones(design.size, dtype=bool)
-        distance = strut_distances(design, np.zeros(3), np.eye(3)).min(axis=-1)
         with np.errstate(invalid="ignore"):
-            margin = (distance - self.strut_diameter) / self.required["strut_clearance"] - 1.0
             return margin >= -PRUNE_TOLERANCE
 
 

@@ -1,0 +1,136 @@
+"""Local re-solves of the answer with its requirements changed (:func:`resolve`): one spec's limit
+relaxed (what a binding spec costs) or one spec dropped (whether a failing spec alone stands between
+the problem and a feasible design).  Each is the refinement of step (e) (:func:`~.refine.refine`, every
+other spec still a constraint) warm-started from given designs, so its optimum is an upper bound of
+the changed problem's: "at most" in the report's words."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...model.specs import AT_LEAST, QUANTITY
+from ...plain_data import finite_or_none
+from .archive import Archive
+from .problem import Entry, SearchProblem
+from .refine import _Local, _Rounds, _run_minimisers, _Stops, _settles
+from .settings import ORDER
+from .space import NAN_MARGIN, NEUTRAL_IN_STROKE
+
+#: A spec is binding at the answer when it is met with a relative margin below this.
+BINDING_MARGIN = 1e-3
+
+
+def relaxed_limit(name: str, limit: float, fraction: float) -> float | None:
+    """``limit`` relaxed by ``fraction`` of itself (an at-least limit lowered, an at-most one raised);
+    None where a relative step means nothing: a limit of 0 (the relative margin of step (e) is then
+    undefined) and the neutral strut length inside an absolute stroke (the config's own validity)."""
+    if name == NEUTRAL_IN_STROKE or limit == 0:
+        return None
+    return limit * (1.0 - fraction) if QUANTITY[name].sense == AT_LEAST else limit * (1.0 + fraction)
+
+
+@dataclass(frozen=True)
+class Resolve:
+    """A warm-started local re-solve: the specs it met (name -> limit), its best design meeting them
+    (None if none was found), that design's theta and objective (deg), its designs evaluated."""
+
+    required: dict
+    point: dict | None
+    theta_deg: float | None
+    objective_deg: float | None
+    evaluations: int
+    seconds: float
+
+    @property
+    def feasible(self) -> bool:
+        return self.point is not None
+
+
+def changed_margin(name: str, margin, limit: float, changed: float):
+    """The relative margin against ``changed`` of a value whose margin against ``limit`` is ``margin``."""
+    if changed == limit:
+        return margin
+    if QUANTITY[name].sense == AT_LEAST:
+        return (margin + 1.0) * limit / changed - 1.0
+    return 1.0 - (1.0 - margin) * limit / changed
+
+
+class _Variant(SearchProblem):
+    """The search problem with the specs ``required`` (a re-solve's), its designs evaluated by the
+    run's problem ``base`` and read as :func:`changed_margin` says; its points carry its ``key``."""
+
+    def __init__(self, base: SearchProblem, required: dict, key: int):
+        super().__init__(dataclasses.replace(base.space, required=required), base.settings, base.h_held)
+        self.base, self.key = base, key
+
+    def point(self, u) -> dict:
+        return super().point(u) | {"variant": self.key}
+
+    def entries(self, points: list[dict]) -> list[Entry]:
+        return [self.adapt(entry) for entry in self.base.entries(points)]
+
+    def adapt(self, entry: Entry) -> Entry:
+        """The run's evaluation ``entry`` read against this problem's specs."""
+        base = self.base.space.required
+        margins = {name: changed_margin(name, entry.margins[name], base[name], limit)
+                   for name, limit in self.space.required.items()}
+        vector = np.array([margins[name][0] for name in self.space.spec_names])
+        return dataclasses.replace(entry, margins=margins, margin_vector=np.where(np.isnan(vector), NAN_MARGIN, vector))
+
+
+class _Batch:
+    """The rounds' problem: every re-solve's designs of a round evaluated in one batch."""
+
+    def __init__(self, base: SearchProblem, variants: list[_Variant]):
+        self.base, self.variants = base, variants
+
+    def entries(self, points: list[dict]) -> list[Entry]:
+        raw = self.base.entries(points)
+        return [self.variants[point["variant"]].adapt(entry) for point, entry in zip(points, raw)]
+
+
+class _Apart(_Stops):
+    """Re-solves never join (they start together, with different specs): each stops alone once it
+    meets its own specs at objective zero."""
+
+    def after(self, starts: list[int], u: list, entries: list) -> None:
+        for k, entry in zip(starts, entries):
+            if _settles(entry):
+                self.reason.setdefault(k, "met every spec at zero")
+
+
+def _result(variant: _Variant, local: _Local, start: Entry, found: dict | None, seconds: float) -> Resolve:
+    archive = Archive()
+    visited = [start] + list(local.cache.values()) + ([] if found is None else variant.entries([found]))
+    variant.archive(archive, visited, "re-solve")
+    feasible = archive.ranked(np.arange(archive.size))
+    best = int(feasible[0]) if feasible.size else None
+    return Resolve(required=variant.space.required, point=None if best is None else archive.point(best),
+                   theta_deg=None if best is None else finite_or_none(archive.theta_deg[best]),
+                   objective_deg=None if best is None else finite_or_none(archive.objective[best]),
+                   evaluations=archive.size, seconds=seconds)
+
+
+def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]]) -> list[Resolve]:
+    """Each ``(required, start)`` of ``changes``: the objective minimised with the specs ``required``
+    (every one a constraint) from the design ``start``, all in lockstep (module docstring)."""
+    if not changes:
+        return []
+    clock = time.perf_counter()
+    variants = [_Variant(base, required, k) for k, (required, _) in enumerate(changes)]
+    starts = Archive()
+    entries = base.entries([dict(start) for _, start in changes])
+    base.archive(starts, entries, "start")
+    stops = _Apart()
+    rounds = _Rounds(_Batch(base, variants), len(variants), stops) if base.settings.minimizer == "COBYLA" \
+        and len(variants) > 1 else None  # type: ignore[arg-type]
+    locals_ = [_Local(variant, rounds, k, stops) for k, variant in enumerate(variants)]
+    rho = 0.5 / max(base.settings.grid_points - 1, 1)
+    found, _ = _run_minimisers(locals_, starts, list(range(len(variants))), base.settings.minimizer, rho, rounds)
+    seconds = time.perf_counter() - clock
+    return [_result(variant, local, variant.adapt(entry), result, seconds)
+            for variant, local, entry, result in zip(variants, locals_, entries, found)]

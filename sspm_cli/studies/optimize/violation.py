@@ -1,0 +1,172 @@
+"""The least-violation stage (:func:`least_violation`): when no design of the run meets every spec, the
+best compromise is searched for by a global stage of its own, not picked among the designs seen.
+
+The same grid as step (e), 1 (n, [h], s = alpha + beta and the splits f of each line) minimising the
+total normalised violation (:func:`~.space.violation`, the archive's): each cell's violation has a
+cheap lower bound, the violation of its neutral-pose necessary conditions
+(:meth:`~.space.DesignSpace.neutral_margins`; the neutral strut clearance bounds the clearance of each
+split), so the cells are fully evaluated in increasing bound, in growing batches, a design skipped
+where its bound is no lower than the least violation found, until the least violation found is at most
+the next cell's bound (it is then the grid's least) or :data:`VIOLATION_EVALUATIONS` designs were
+evaluated.  Then the refinement of step (e), 2, in lockstep, minimising the violation itself (SciPy
+COBYLA or COBYQA, no constraints) from the least-violating designs of distinct cells and the run's own
+answer.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...model.epigraph import usable_theta_deg
+from ...plain_data import finite_or_none
+from .archive import Archive, evaluate_into
+from .grid import FIRST_BATCH, LARGEST_BATCH, _cell_points, _split_points, _take_points
+from .problem import SearchProblem
+from .refine import EVALUATIONS_PER_VARIABLE, Refinement, _cell_key, _Local, _minimizer_options, refine
+from .settings import ORDER, grid_axes
+from .space import violation
+
+#: At most this many designs get the full step (e) evaluation in the least-violation grid walk.
+VIOLATION_EVALUATIONS = 256
+#: Refinements of the violation: the least-violating grid designs of distinct cells, and the run's answer.
+VIOLATION_STARTS = 2
+
+
+@dataclass(frozen=True)
+class LeastViolation:
+    """What the least-violation stage found: its best design (point, theta, objective, total violation,
+    every spec's margin), how much of the grid it took (cells, cells taken, designs fully evaluated, the
+    budget, whether the bound closed, the bound of the next cell) and its refinement."""
+
+    point: dict
+    theta_deg: float | None
+    objective_deg: float | None
+    violation: float
+    margins: dict
+    cells: int
+    cells_taken: int
+    evaluated: int
+    budget: int
+    closed: bool
+    next_bound: float | None
+    refinement: Refinement
+    designs_evaluated: int
+    seconds: float
+
+    def to_dict(self) -> dict:
+        r = self.refinement
+        return {"point": self.point, "theta_deg": self.theta_deg, "objective_deg": self.objective_deg,
+                "violation": self.violation, "margins": self.margins,
+                "grid": {"cells": self.cells, "cells_taken": self.cells_taken, "full_evaluations": self.evaluated,
+                         "budget": self.budget, "bound_closed": self.closed, "next_bound": self.next_bound},
+                "refinement": {"starts": len(r.starts), "evaluations": r.evaluations},
+                "designs_evaluated": self.designs_evaluated, "seconds": self.seconds}
+
+
+def violation_minimum(local: _Local, start: dict, method: str, rho: float) -> dict:
+    """The total violation minimised from ``start`` over the unit box, with no constraint."""
+    from scipy.optimize import Bounds, minimize  # here: keeps `sspm --help` fast
+
+    u0 = local.problem.u(start)
+    d = u0.size
+
+    def total(u) -> float:
+        return float(np.sum(np.maximum(0.0, -local.values(u)[1])))
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        result = minimize(total, u0, method=method, bounds=Bounds(np.zeros(d), np.ones(d)),
+                          options=_minimizer_options(method, EVALUATIONS_PER_VARIABLE * d, rho))
+    return local.problem.point(np.clip(result.x, 0.0, 1.0))
+
+
+def _least(archive: Archive, among=None) -> int:
+    """The design of least total violation among ``among`` (theta defined), ties by the objective."""
+    among = np.arange(archive.size) if among is None else np.asarray(among, dtype=int)
+    ok = among[np.isfinite(archive.theta_deg[among])]
+    among = ok if ok.size else among
+    value = np.where(np.isfinite(archive.objective[among]), archive.objective[among], np.inf)
+    return int(among[np.lexsort((value, archive.violation()[among]))[0]])
+
+
+@dataclass
+class _Walk:
+    position: int = 0
+    evaluated: int = 0
+    best: float = np.inf
+    trimmed: bool = False
+    closed: bool = False
+
+
+def _walk(problem: SearchProblem, archive: Archive, budget: int) -> tuple[_Walk, np.ndarray, np.ndarray, int]:
+    """The grid's cells in increasing violation bound (module docstring): (the walk, the bound of every
+    cell, the cells in order, the cell count)."""
+    space, settings = problem.space, problem.settings
+    axes = grid_axes(settings, problem.h_held)
+    cells = _cell_points(axes, settings)
+    design = space.design(cells)
+    usable = np.isfinite(usable_theta_deg(design)[0])
+    margins = space.neutral_margins(design)
+    bound = np.where(usable, violation(margins) if margins else 0.0, np.inf)
+    order = np.flatnonzero(usable)[np.argsort(bound[usable], kind="stable")]
+    walk, batch = _Walk(), FIRST_BATCH
+    while walk.position < order.size and walk.evaluated < budget:
+        if bound[order[walk.position]] >= walk.best:
+            walk.closed = True
+            break
+        chunk = order[walk.position:walk.position + max(1, batch // axes["f"].size)]
+        walk.position += chunk.size
+        batch = min(2 * batch, LARGEST_BATCH)
+        points = _split_points(cells, chunk, axes["f"], settings)
+        lower = bound[points["cell"]]
+        clearance = space.clearance_margin(space.design(points))
+        if clearance is not None:
+            lower = lower + np.maximum(0.0, np.nan_to_num(-clearance, nan=0.0))
+        keep = np.flatnonzero(lower < walk.best)
+        walk.trimmed = keep.size > budget - walk.evaluated
+        keep = keep[:budget - walk.evaluated]
+        if keep.size:
+            indices = evaluate_into(archive, space, _take_points(points, keep), "least-violation grid")
+            walk.evaluated += keep.size
+            walk.best = min(walk.best, float(archive.violation()[_least(archive, indices)]))
+    walk.closed |= walk.position >= order.size and not walk.trimmed
+    return walk, bound, order, int(usable.size)
+
+
+def _starts(archive: Archive, count: int) -> list[int]:
+    """The least-violating designs of distinct (n, h, s) cells, at most ``count``."""
+    ok = np.flatnonzero(np.isfinite(archive.theta_deg))
+    ranked = ok[np.argsort(archive.violation()[ok], kind="stable")]
+    starts, seen = [], set()
+    for index in ranked:
+        key = _cell_key(archive, int(index))
+        if key not in seen:
+            seen.add(key)
+            starts.append(int(index))
+        if len(starts) >= count:
+            break
+    return starts
+
+
+def least_violation(problem: SearchProblem, answer: dict, say) -> tuple[LeastViolation, Archive]:
+    """The least-violation stage (module docstring), the run's ``answer`` one more start; returns the
+    result and its archive."""
+    clock = time.perf_counter()
+    archive = Archive()
+    say(f"answer: no design meets every spec; the grid again, minimising the total violation "
+        f"(at most {VIOLATION_EVALUATIONS:,} full evaluations)")
+    walk, bound, order, cells = _walk(problem, archive, VIOLATION_EVALUATIONS)
+    own = int(evaluate_into(archive, problem.space, {name: [answer[name]] for name in ORDER}, "answer")[0])
+    starts = _starts(archive, VIOLATION_STARTS)
+    starts = starts if own in starts else starts[:max(0, len(starts) - 1)] + [own]
+    refinement = refine(problem, archive, starts, lambda text: None, solve=violation_minimum)
+    best = _least(archive)
+    return LeastViolation(
+        point=archive.point(best), theta_deg=finite_or_none(archive.theta_deg[best]),
+        objective_deg=finite_or_none(archive.objective[best]), violation=float(archive.violation()[best]),
+        margins={name: finite_or_none(m[best]) for name, m in archive.margins.items()}, cells=cells,
+        cells_taken=walk.position, evaluated=walk.evaluated, budget=VIOLATION_EVALUATIONS, closed=walk.closed,
+        next_bound=finite_or_none(bound[order[walk.position]]) if walk.position < order.size else None,
+        refinement=refinement, designs_evaluated=archive.size, seconds=time.perf_counter() - clock), archive
