@@ -336,7 +336,7 @@ def weights_about(robustness: Robustness) -> str:
     """Which joint-weight draws the robustness numbers are over, in words."""
     if robustness.weights_source == "tolerance.weights":
         return (f"{robustness.weight_samples:,} draws of tolerance.weights, {robustness.sampling}, seed "
-                f"{robustness.seed} (sspm tolerance --samples {robustness.weight_samples} --seed {robustness.seed})")
+                f"{robustness.seed} (the draws of sspm tolerance with that many samples and that seed)")
     return (f"no tolerance.weights in the config: {robustness.weight_samples:,} draws, each independent joint "
             f"weight log-uniform within a factor {DEFAULT_WEIGHT_FACTOR:g} of its nominal value (the limb "
             f"type's ties kept), seed {robustness.seed}")

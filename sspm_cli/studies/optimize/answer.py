@@ -181,7 +181,8 @@ def make_answer(config: Config, problem: SearchProblem, archive: Archive, start:
     fraction = settings.relax_fraction
     binding = _binding(problem, final, specs, fraction) if feasible else ()
     failing = () if feasible else _shortfalls(specs)
-    lowest, without = None, ()
+    lowest: LeastViolation | None = None
+    without: tuple[FeasibleWithout, ...] = ()
     if not feasible:
         lowest, extra = least_violation(problem, final, say)
         without = _feasible_without([archive, extra], problem.space.required, failing)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -17,7 +18,6 @@ from ...plain_data import finite_or_none
 from .archive import Archive
 from .problem import Entry, SearchProblem
 from .refine import _Local, _Rounds, _run_minimisers, _Stops, _settles
-from .settings import ORDER
 from .space import NAN_MARGIN, NEUTRAL_IN_STROKE
 
 #: A spec is binding at the answer when it is met with a relative margin below this.
@@ -126,8 +126,9 @@ def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]]) -> list[R
     entries = base.entries([dict(start) for _, start in changes])
     base.archive(starts, entries, "start")
     stops = _Apart()
-    rounds = _Rounds(_Batch(base, variants), len(variants), stops) if base.settings.minimizer == "COBYLA" \
-        and len(variants) > 1 else None  # type: ignore[arg-type]
+    # the rounds evaluate through _Batch: SearchProblem's ``entries`` is all they use of it
+    rounds = _Rounds(cast(SearchProblem, _Batch(base, variants)), len(variants), stops) \
+        if base.settings.minimizer == "COBYLA" and len(variants) > 1 else None
     locals_ = [_Local(variant, rounds, k, stops) for k, variant in enumerate(variants)]
     rho = 0.5 / max(base.settings.grid_points - 1, 1)
     found, _ = _run_minimisers(locals_, starts, list(range(len(variants))), base.settings.minimizer, rho, rounds)
