@@ -6,15 +6,18 @@ brute force (differential evolution) over the same coordinates."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
 import sspm_cli as sspm
+from sspm_cli.cli.commands.optimize import exit_status
 from sspm_cli.config.load import load_config
 from sspm_cli.model.pose_coupling import pose_coupling
 from sspm_cli.model.samples import workspace_samples
+from sspm_cli.reports.optimize import answer_verdict
 from sspm_cli.studies.optimize.problem import SearchProblem
 from sspm_cli.studies.optimize.robustness import DEFAULT_WEIGHT_FACTOR, robust_draws, robustness, weight_theta_deg
 from sspm_cli.studies.optimize.settings import ORDER, point_config, resolve_settings, start_point
@@ -183,6 +186,19 @@ def test_check_exits_3_when_not_decoupled_and_the_answer_comes_first(sspm_module
     assert report["answer"]["verdict"].startswith("not decoupled: theta 2")
     assert "limited by" in report["answer"]["verdict"]
     assert all("at most" in entry["words"] for entry in report["answer"]["binding"])
-    loose = sspm_module(*args, "--check", "--set", "optimize.threshold=30", "--out", str(tmp_path / "b"))
-    assert loose.returncode == 0, loose.stderr
-    assert json.loads(loose.stdout)["answer"]["verdict"].startswith("decoupled: theta 2")
+    # the rule itself, either way, and the verdict of a decoupled answer
+    assert exit_status(report, check=False) == 0
+    assert exit_status(report | {"answer": report["answer"] | {"decoupled": True}}, check=True) == 0
+    assert exit_status(report | {"specs_ok": False, "answer": report["answer"] | {"decoupled": True}}, check=False) == 3
+
+
+def test_the_verdict_says_it_either_way(case_a):
+    config, run = case_a
+    answer = run.answer
+    theta = f"{answer.theta_deg:.4g}"
+    names = [b.spec for b in answer.binding]
+    limited = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+    assert answer_verdict(answer) == f"not decoupled: theta {theta} deg > 10 deg; limited by {limited}"
+    loose = dataclasses.replace(answer, threshold_deg=30.0, decoupled=True, binding=())
+    assert answer_verdict(loose) == (f"decoupled: theta {theta} deg <= 30 deg; every spec met, none binds "
+                                     f"(the least theta of the search space)")

@@ -55,5 +55,11 @@ def optimize(
     consoles.say(f"answer: {report['answer']['verdict']}")
     consoles.say_run(folder, f"wrote {len(details)} files into {folder.folder}")
     consoles.emit(report, as_json, optimize_tables)
-    if not run.specs_ok or (check and not report["answer"]["decoupled"]):
-        raise typer.Exit(EXIT_SPECS_FAILED)
+    status = exit_status(report, check)
+    if status:
+        raise typer.Exit(status)
+
+
+def exit_status(report: dict, check: bool) -> int:
+    """3 when a spec fails, and with ``--check`` also when the answer is not decoupled; else 0."""
+    return EXIT_SPECS_FAILED if not report["specs_ok"] or (check and not report["answer"]["decoupled"]) else 0
