@@ -7,6 +7,7 @@ Every file is written into the run's :class:`sspm_cli.render.output.RunFolder` (
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 from ..config.schema import Config
@@ -19,6 +20,8 @@ from .output import RunFolder, write_summary, write_text
 from .text import figure_text
 
 YAML_NAME = "optimised.yaml"
+#: Characters per line of the verdict in the mechanism drawing's title.
+TITLE_WIDTH = 110
 #: The legend entry of the shaded region of optimize's maps (:mod:`sspm_cli.studies.optimize.regions`).
 FAILING_LABEL = "a spec fails here at the neutral pose (necessary checks, this slice)"
 #: The file that lists an optimize run's files.
@@ -133,7 +136,8 @@ def write_mechanism_figure(out: RunFolder, run: OptimizeResult, report: dict) ->
     mechanism_figure(path, [_drawn(run.drawings["before"], "start", report["theta_start_deg"]),
                             _drawn(run.drawings["after"], "final", report["theta_final_deg"])],
                      f"{figure_text(run.config.display_name)}: the start and final designs of sspm optimize "
-                     f"(neutral pose)" + (f"\n{figure_text(report['answer']['verdict'])}" if "answer" in report else ""))
+                     f"(neutral pose)" + ("".join(f"\n{line}" for line in textwrap.wrap(
+                         figure_text(report["answer"]["verdict"]), TITLE_WIDTH)) if "answer" in report else ""))
     return str(out.final("mechanism.png"))
 
 
