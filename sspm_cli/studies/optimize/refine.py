@@ -169,7 +169,8 @@ def _minimizer_options(method: str, budget: int, rho: float) -> dict:
     return {"maxiter": budget, "rhobeg": rho, "tol": REFINE_TOLERANCE}
 
 
-def _direct_minimum(local: _Local, u0: np.ndarray, method: str, rho: float) -> np.ndarray:
+def _direct_minimum(local: _Local, u0: np.ndarray, method: str, rho: float,
+                    per_variable: int = EVALUATIONS_PER_VARIABLE) -> np.ndarray:
     """The objective minimised as it is (its minimum over samples or draws has no smooth form)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
 
@@ -178,7 +179,7 @@ def _direct_minimum(local: _Local, u0: np.ndarray, method: str, rho: float) -> n
     def margins(u):
         return local.values(u)[1] - MARGIN_TARGET
 
-    options = _minimizer_options(method, EVALUATIONS_PER_VARIABLE * d, rho)
+    options = _minimizer_options(method, per_variable * d, rho)
     with np.errstate(invalid="ignore", divide="ignore"):
         result = minimize(local.objective, u0, method=method, bounds=Bounds(np.zeros(d), np.ones(d)),
                           constraints=[NonlinearConstraint(margins, 0.0, np.inf)] if local.problem.space.spec_names
@@ -186,7 +187,8 @@ def _direct_minimum(local: _Local, u0: np.ndarray, method: str, rho: float) -> n
     return result.x
 
 
-def _epigraph_minimum(local: _Local, u0: np.ndarray, method: str, rho: float) -> np.ndarray:
+def _epigraph_minimum(local: _Local, u0: np.ndarray, method: str, rho: float,
+                      per_variable: int = EVALUATIONS_PER_VARIABLE) -> np.ndarray:
     """theta minimised on its epigraph ``min t_1 + t_2``, ``t_k >= +-G_k`` (eq. 17's two blocks)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
 
@@ -199,7 +201,7 @@ def _epigraph_minimum(local: _Local, u0: np.ndarray, method: str, rho: float) ->
         G = np.where(np.isfinite(G), G, 1e3)  # an invalid design: the epigraph cannot hold
         return np.concatenate([epigraph_constraints(G, z[d:]), m - MARGIN_TARGET])
 
-    options = _minimizer_options(method, EVALUATIONS_PER_VARIABLE * (d + 2), rho)
+    options = _minimizer_options(method, per_variable * (d + 2), rho)
     with np.errstate(invalid="ignore", divide="ignore"):
         result = minimize(lambda z: z[d] + z[d + 1], np.concatenate([u0, t0]), method=method,
                           bounds=Bounds(np.zeros(d + 2), np.concatenate([np.ones(d), np.full(2, np.inf)])),
@@ -207,13 +209,15 @@ def _epigraph_minimum(local: _Local, u0: np.ndarray, method: str, rho: float) ->
     return result.x[:d]
 
 
-def constrained_minimum(local: _Local, start: dict, method: str, rho: float) -> dict:
+def constrained_minimum(local: _Local, start: dict, method: str, rho: float,
+                        per_variable: int = EVALUATIONS_PER_VARIABLE) -> dict:
     """Minimise the objective subject to ``margin >= MARGIN_TARGET`` of every required spec from
-    ``start`` (SciPy ``COBYLA`` or ``COBYQA``), with an initial step ``rho`` in normalised coordinates:
-    theta on its epigraph, any other objective as it is."""
+    ``start`` (SciPy ``COBYLA`` or ``COBYQA``), with an initial step ``rho`` in normalised coordinates
+    and at most ``per_variable`` evaluations per variable: theta on its epigraph, any other objective
+    as it is."""
     u0 = local.problem.u(start)
     minimum = _epigraph_minimum if local.problem.space.objective.epigraph else _direct_minimum
-    return local.problem.point(np.clip(minimum(local, u0, method, rho), 0.0, 1.0))
+    return local.problem.point(np.clip(minimum(local, u0, method, rho, per_variable), 0.0, 1.0))
 
 
 def _cell_key(archive: Archive, index: int) -> tuple:

@@ -7,6 +7,7 @@ the changed problem's: "at most" in the report's words."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass
 from typing import cast
@@ -17,11 +18,14 @@ from ...model.specs import AT_LEAST, QUANTITY
 from ...plain_data import finite_or_none
 from .archive import Archive
 from .problem import Entry, SearchProblem
-from .refine import _Local, _Rounds, _run_minimisers, _Stops, _settles
+from .refine import _Local, _Rounds, _run_minimisers, _Stops, _settles, constrained_minimum
 from .space import NAN_MARGIN, NEUTRAL_IN_STROKE
 
 #: A spec is binding at the answer when it is met with a relative margin below this.
 BINDING_MARGIN = 1e-3
+#: Evaluations per variable of a re-solve: it starts at the answer of a nearby problem, so it gets
+#: about half the refinement's (:data:`~.refine.EVALUATIONS_PER_VARIABLE`).
+RESOLVE_EVALUATIONS_PER_VARIABLE = 12
 
 
 def relaxed_limit(name: str, limit: float, fraction: float) -> float | None:
@@ -131,7 +135,9 @@ def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]]) -> list[R
         if base.settings.minimizer == "COBYLA" and len(variants) > 1 else None
     locals_ = [_Local(variant, rounds, k, stops) for k, variant in enumerate(variants)]
     rho = 0.5 / max(base.settings.grid_points - 1, 1)
-    found, _ = _run_minimisers(locals_, starts, list(range(len(variants))), base.settings.minimizer, rho, rounds)
+    solve = functools.partial(constrained_minimum, per_variable=RESOLVE_EVALUATIONS_PER_VARIABLE)
+    found, _ = _run_minimisers(locals_, starts, list(range(len(variants))), base.settings.minimizer, rho, rounds,
+                               solve)
     seconds = time.perf_counter() - clock
     return [_result(variant, local, variant.adapt(entry), result, seconds)
             for variant, local, entry, result in zip(variants, locals_, entries, found)]
