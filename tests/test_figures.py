@@ -12,6 +12,7 @@ import pytest
 
 from sspm_cli.render import canvas, plots
 from sspm_cli.render.numbers import theta_label
+from sspm_cli.render.optimize_files import FAILING_LABEL
 
 
 @pytest.fixture
@@ -118,18 +119,20 @@ def test_optimize_maps_mark_start_optima_and_final_design_in_the_tables_words(ss
         "start on this map": theta_label(steps["c:h-held"]["theta_at_start_deg"]),
         "refined optimum, h free": theta_label(steps["c:h-free"]["theta_deg"]),
         "refined optimum, h held": theta_label(steps["c:h-held"]["theta_deg"]),
-        f"final (at α = {final['alpha']:.4g}, β = {final['beta']:.4g} rad)": theta_label(report["theta_final_deg"]),
+        f"final, projected: off this slice (its α = {final['alpha']:.4g}, β = {final['beta']:.4g} rad)":
+            theta_label(report["theta_final_deg"]),
     }
-    assert sorted(legend_texts(n_h)[1:]) == sorted(labels)  # the legend uses the same words
+    # the legend uses the same words, and names the shade where a spec fails (alpha = beta = 0: clearance)
+    assert sorted(legend_texts(n_h)[1:]) == sorted(list(labels) + [FAILING_LABEL])
     # the final design is drawn where it is: its (n, h)
     final_points = [line.get_xydata()[0] for line in n_h.axes[0].lines if line.get_marker() == "D"]
     assert np.allclose(final_points, [[final["n"], final["h"]]])
 
     alpha_beta = named(figures, "map-alpha-beta.png")
     labels = point_labels(alpha_beta)
-    assert set(labels) == {"start on this map", "chosen split", f"final (at n = {final['n']:.4g})"}
+    assert set(labels) == {"start on this map", "chosen split", f"final, projected: off this slice (its n = {final['n']:.4g})"}
     legend = legend_texts(alpha_beta)
-    assert legend[0].startswith("θ = 10°") and sorted(legend[1:]) == sorted(labels)
+    assert legend[0].startswith("θ = 10°") and sorted(legend[1:]) == sorted(list(labels) + [FAILING_LABEL])
     assert steps["d"]["line"]["from"] == steps["d"]["line"]["to"]  # alpha + beta = 0: the line is a point
     assert not any("optimal line" in text for text in legend)
 

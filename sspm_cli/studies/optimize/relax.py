@@ -1,4 +1,4 @@
-"""Local re-solves of the answer with its requirements changed (:func:`resolve`): one spec's limit
+"""Local re-solves of the answer with its requirements changed (:func:`resolve_all`): one spec's limit
 relaxed (what a binding spec costs) or one spec dropped (whether a failing spec alone stands between
 the problem and a feasible design).  Each is the refinement of step (e) (:func:`~.refine.refine`, every
 other spec still a constraint) warm-started from given designs, so its optimum is an upper bound of
