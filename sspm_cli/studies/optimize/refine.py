@@ -88,8 +88,11 @@ class _Rounds:
     (:class:`_Stops`, decided here, under the lock) do not depend on thread timing.
     """
 
-    def __init__(self, problem: SearchProblem, running: int, stops: _Stops):
+    def __init__(self, problem: SearchProblem, running: int, stops: _Stops, evaluate=None):
         self.problem, self.running, self.stops = problem, running, stops
+        #: ``evaluate(starts, points) -> entries``: how a round is evaluated (default: the problem's
+        #: :meth:`~.problem.SearchProblem.entries`; ``sspm tradeoff`` evaluates once for several limits)
+        self.evaluate = evaluate or (lambda starts, points: problem.entries(points))
         self.condition = threading.Condition()
         self.pending: dict = {}
         self.done: dict = {}
@@ -116,7 +119,7 @@ class _Rounds:
             return
         starts = sorted(self.pending)
         try:
-            entries = self.problem.entries([self.pending[k][0] for k in starts])
+            entries = self.evaluate(starts, [self.pending[k][0] for k in starts])
         except BaseException as error:  # wake every waiting start: the run cannot go on
             self.error = error
             self.condition.notify_all()

@@ -1,0 +1,185 @@
+"""``run_tradeoff``: ``sspm optimize`` at every limit of a front, the work shared (the package docstring)."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from ...config.schema import Config
+from ...model.objectives import NEUTRAL, OBJECTIVES
+from ..optimize.archive import Archive, evaluate_into
+from ..optimize.problem import SearchProblem
+from ..optimize.procedure import _answer, _best_of, _design_point, _inside, at_bounds, objective_record, \
+    special_family
+from ..optimize.refine import Refinement, refinement_starts
+from ..optimize.result import OptimizeResult, StageResult
+from ..optimize.settings import ORDER, Settings, resolve_settings, start_point
+from ..optimize.space import DesignSpace, tie_break_name
+from ..optimize.steps import mechanism_drawing, specs_entry, step_c, step_d, step_result, steps_a_b
+from .limits import LimitAxis, TradeoffError, base_space, point_config, point_limits
+from .refinement import refine_points
+from .result import TradeoffPoint, TradeoffResult
+from .shared import Shared, shared_grid
+
+#: Refinement starts of a point from its own grid (its best feasible design); its looser neighbours'
+#: answers add at most :data:`NEIGHBOUR_STARTS` more.
+OWN_STARTS = 1
+NEIGHBOUR_STARTS = 2
+#: A looser point's objective may exceed a tighter one's by this much (deg) before the front breaks
+#: monotonicity (round-off of the answers' check alone).
+MONOTONE_TOLERANCE_DEG = 1e-9
+
+
+def _check(config: Config, settings: Settings) -> None:
+    if settings.search != "grid":
+        raise TradeoffError(f"{config.display_name}: sspm tradeoff shares the grid stage between points; "
+                            f"set optimize.search: grid (not {settings.search})")
+    objective = OBJECTIVES[settings.objective]
+    if not (objective is NEUTRAL or objective.split_free):
+        raise TradeoffError(f"optimize.objective {settings.objective}: sspm tradeoff needs an objective the grid "
+                            f"takes in its own order (neutral or weights_p90)")
+
+
+def _steps(config: Config, space: DesignSpace, settings: Settings, tie_note, archive: Archive, say):
+    """Steps (a)-(d), once for every point (they do not depend on the specs): (steps, maps, the step (c)
+    design carried on, the step (d) design)."""
+    start = start_point(config)
+    maps: dict = {}
+    steps = {step.key: step for step in steps_a_b(config, space, start)}
+    c_steps, variants = step_c(config, space, settings, start, maps, say)
+    steps |= {step.key: step for step in c_steps}
+    d_step, chosen = step_d(config, space, settings, variants[settings.h], tie_note, start, archive, maps, say)
+    steps["d"] = d_step
+    return steps, maps, variants[settings.h], archive.point(chosen)
+
+
+def _looseness(axes: tuple[LimitAxis, ...], limits: list[dict]) -> list[int]:
+    """The points from the loosest to the tightest (by the sum of each limit's rank, loosest 0)."""
+    ranks = [{v: r for r, v in enumerate(sorted(a.values, reverse=not a.at_least))} for a in axes]
+    return sorted(range(len(limits)), key=lambda k: sum(rank[limits[k][a.key]] for rank, a in zip(ranks, axes)))
+
+
+def _looser(axes, limits: list[dict], j: int, k: int) -> bool:
+    return j != k and all(a.looser(limits[j][a.key], limits[k][a.key]) for a in axes)
+
+
+def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h_held: float, axes, say) -> list:
+    """The refinements, loosest point first: a point whose looser point's answer meets its specs has that
+    answer (nothing it could find is better); any other is refined from its own grid best and warm-started
+    from its looser neighbours' answers."""
+    own_settings = Settings(section=settings.section.model_copy(update={"refine_starts": min(
+        OWN_STARTS, settings.refine_starts)}), bounds=settings.bounds)
+    limits, count = shared.limits, len(problems)
+    records = [Refinement(starts=[], evaluations=0, seconds=0.0) for _ in range(count)]
+    answers: dict[int, int] = {}
+    for k in _looseness(axes, limits):
+        view = shared.view(k)
+        inside = _inside(view, settings, h_held)
+        looser = [j for j in answers if _looser(axes, limits, j, k)]
+        if settings.refine_starts == 0 or any(view.feasible()[answers[j]] for j in looser):
+            answers[k] = view.best(inside)
+            continue
+        starts = refinement_starts(view, own_settings, inside)
+        # the nearest looser points' answers: the largest objectives among them, each design once
+        for index in sorted({answers[j] for j in looser}, key=lambda i: -view.objective[i])[:NEIGHBOUR_STARTS]:
+            if index not in starts:
+                starts.append(index)
+        ((records[k], _),) = refine_points(shared, [problems[k]], [starts], lambda text: None, groups=[k])
+        view = shared.view(k)
+        answers[k] = view.best(_inside(view, settings, h_held))
+    say(f"step (e): {sum(len(r.starts) for r in records)} refinements for "
+        f"{sum(1 for r in records if r.starts)} of {count} points; the others take a looser point's answer")
+    return records
+
+
+def _point(shared: Shared, k: int, config: Config, settings: Settings, common: dict, grid, refinement) -> OptimizeResult:
+    """Point ``k``'s answer and its record, as ``sspm optimize`` gives them."""
+    space, start, h_held = shared.spaces[k], common["start"], common["start"]["h"]
+    view = shared.view(k)
+    final_index, best = _answer(view, space, settings, h_held)
+    shared.sync(view, k)
+    final = view.point(final_index)
+    specs = specs_entry(space, final)
+    failing = [name for name, entry in specs.items() if not entry["ok"]]
+    d_specs = specs_entry(space, common["d_point"])
+    steps = dict(common["steps"]) | {"e": step_result("e", space, common["d_point"], specs=d_specs, failing=[
+        name for name, entry in d_specs.items() if not entry["ok"]])}
+    bounds_hit, families = at_bounds(final, settings), special_family(space, final)
+    procedure = view.best(_inside(view, settings, h_held)[:common["procedure_designs"]])
+    refined = view.best(common["refined"][k]) if common["refined"][k].size else None
+    search = StageResult(method="grid", coordinates=tuple(settings.coordinates), stage=grid, refinement=refinement,
+                         minimizer=settings.minimizer,
+                         best={"procedure": _best_of(view, procedure), "global": _best_of(view, grid.best),
+                               "refinement": _best_of(view, refined), "final": _best_of(view, final_index)},
+                         designs_evaluated=view.size, objective=space.objective.name)
+    objective = objective_record(space, start, final)
+    steps["e:final"] = step_result("e:final", space, final, specs=specs, failing=failing, at_bounds=bounds_hit,
+                                   origin=view.origin[best], special_family=families, objective=objective["name"],
+                                   objective_deg=objective["value_deg"])
+    return OptimizeResult(config=config, settings=settings, start=start, steps=steps, maps=common["maps"],
+                          final=_design_point(config, view, final_index), specs_ok=not failing,
+                          failing=tuple(failing), search=search, at_bounds=tuple(bounds_hit),
+                          special_family=tuple(families), objective=objective,
+                          drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},
+                          seconds=common["seconds"])
+
+
+def monotonicity_breaks(axes: tuple[LimitAxis, ...], points: list[TradeoffPoint]) -> list[dict]:
+    """Every pair of points where the looser one (as loose or looser on every axis) has a worse answer:
+    infeasible where the tighter one is feasible, or a larger objective."""
+    breaks = []
+    for tight in points:
+        for loose in points:
+            if loose is tight or not all(a.looser(loose.limits[a.key], tight.limits[a.key]) for a in axes):
+                continue
+            worse = (tight.feasible and not loose.feasible) or (
+                tight.feasible and loose.feasible and (loose.objective_deg or 0.0) > (tight.objective_deg or 0.0)
+                + MONOTONE_TOLERANCE_DEG)
+            if worse:
+                breaks.append({"looser": dict(loose.limits), "tighter": dict(tight.limits),
+                               "looser_deg": loose.objective_deg, "tighter_deg": tight.objective_deg})
+    return breaks
+
+
+def _loosest(axes: tuple[LimitAxis, ...], limits: list[dict]) -> int:
+    target = {axis.key: axis.loosest for axis in axes}
+    return limits.index(target)
+
+
+def run_tradeoff(config: Config, axes: tuple[LimitAxis, ...], progress: Callable[[str], None] | None = None
+                 ) -> TradeoffResult:
+    """``sspm optimize`` of ``config`` at every point of the limits ``axes`` (one or two specs), the
+    steps (a)-(d), the grid stage and the refinements shared (package docstring)."""
+    say = progress or (lambda text: None)
+    clock, stages = time.perf_counter(), {}
+    settings = resolve_settings(config)
+    _check(config, settings)
+    limits = point_limits(axes)
+    configs = [point_config(config, point) for point in limits]
+    tie, tie_note = tie_break_name(config, settings)
+    spaces = [DesignSpace.from_config(c, tie) for c in configs]
+    shared = Shared(Archive(), base_space(DesignSpace.from_config(config, tie), axes), limits, spaces)
+    start = start_point(config)
+    steps, maps, carried, d_point = _steps(config, shared.space, settings, tie_note, shared.base, say)
+    for name, point in (("start", start), ("c", carried)):
+        evaluate_into(shared.base, shared.space, {key: [point[key]] for key in ORDER}, name)
+    procedure_designs = shared.base.size
+    stages["steps_a_d"] = time.perf_counter() - clock
+    problems = [SearchProblem(space, settings, start["h"]) for space in spaces]
+    grids = shared_grid(shared, problems[_loosest(axes, limits)], say)
+    stages["grid"] = time.perf_counter() - clock - sum(stages.values())
+    refinements = _refine(shared, problems, settings, start["h"], axes, say)
+    stages["refinement"] = time.perf_counter() - clock - sum(stages.values())
+    refined = [np.flatnonzero([o.startswith("refinement") for o in shared.base.origin])] * len(limits)
+    common = {"start": start, "steps": steps, "maps": maps, "d_point": d_point, "refined": refined,
+              "procedure_designs": procedure_designs, "seconds": 0.0}
+    runs = [_point(shared, k, configs[k], settings, common, grids[k], refinements[k]) for k in range(len(limits))]
+    stages["answers"] = time.perf_counter() - clock - sum(stages.values())
+    points = [TradeoffPoint(limits=point, run=run) for point, run in zip(limits, runs)]
+    own = config.specs.required()
+    return TradeoffResult(config=config, axes=axes, points=tuple(points),
+                          own_limits={axis.key: own.get(axis.key) for axis in axes}, threshold_deg=settings.threshold,
+                          objective=settings.objective, breaks=tuple(monotonicity_breaks(axes, points)),
+                          designs_evaluated=shared.base.size, seconds=time.perf_counter() - clock, stages=stages)
