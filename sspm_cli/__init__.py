@@ -8,6 +8,7 @@ The Python API::
     m = sspm.coupling_map(cfg, params=("n", "h"), resolution=201)   # m.theta_deg, m.refined.theta_deg, ...
     run = sspm.optimize(cfg)
     t = sspm.tolerance(cfg, samples=1000)
+    f = sspm.tradeoff(cfg, spec="workspace_volume", values=[0.2, 0.3])   # f.points[0].theta_deg, ...
 
 Subpackages, each importing only those above it: ``model`` (the physics, numpy and scipy only),
 ``config``, ``studies``, ``reports``, ``render`` and ``cli``. Model notes: docs/model.md.
@@ -37,14 +38,16 @@ _EXPORTS = {
     "OptimizeResult": "sspm_cli.studies.optimize",
     "OptimizeRun": "sspm_cli.studies.optimize",
     "ToleranceRun": "sspm_cli.studies.tolerance",
+    "tradeoff": "sspm_cli.api",
+    "TradeoffResult": "sspm_cli.studies.tradeoff",
 }
 
-__all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeResult", "OptimizeRun", "ToleranceRun", "__version__",
+__all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeResult", "OptimizeRun", "ToleranceRun", "TradeoffResult", "__version__",
            "bundled_configs", "coupling_map", "design_from_config", "evaluate", "load_config", "optimize",
-           "tolerance"]
+           "tolerance", "tradeoff"]
 
 if TYPE_CHECKING:
-    from .api import coupling_map, evaluate, optimize, tolerance
+    from .api import coupling_map, evaluate, optimize, tolerance, tradeoff
     from .config.load import bundled_configs, load_config
     from .config.resolve import design_from_config
     from .config.schema import Config
@@ -53,6 +56,7 @@ if TYPE_CHECKING:
     from .studies.maps import MapResult
     from .studies.optimize import OptimizeResult, OptimizeRun
     from .studies.tolerance import ToleranceRun
+    from .studies.tradeoff import TradeoffResult
 
 
 def __getattr__(name: str) -> Any:

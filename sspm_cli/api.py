@@ -14,6 +14,7 @@ from .studies.evaluate import ConfigEvaluation, evaluate_config
 from .studies.maps import MapResult
 from .studies.optimize import OptimizeResult
 from .studies.tolerance import DEFAULT_SAMPLES, MAX_SAMPLES, ToleranceRun
+from .studies.tradeoff.result import TradeoffResult
 
 
 def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluation:
@@ -130,3 +131,40 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
         raise ValueError(f"seed: an integer >= 0, got {seed!r}")
     return run_tolerance(config, chosen_weight_sampling(config, weights, weight_range), config.tolerance,
                          Draws(int(samples), int(seed)), progress=progress)
+
+
+def tradeoff(config: Config, spec: str | Sequence[str], values: Sequence[float] | Sequence[Sequence[float]],
+             progress: Callable[[str], None] | None = None) -> TradeoffResult:
+    """The optimal front: the answer of :func:`optimize` at every limit of one spec (or every pair of
+    limits of two), every other spec unchanged, the work shared between the points.
+
+    Parameters
+    ----------
+    config : Config
+        The design and its ``optimize``, ``limits`` and ``specs`` sections (``optimize.search: grid``).
+    spec : str or (str, str)
+        A spec with a limit (``workspace_volume``, ``strut_clearance``, ``excursions.rz``, ...; the
+        names of ``sspm sweep --specs``), or two of them for a grid of limits.
+    values : sequence of float, or two of them
+        The limits (> 0) of ``spec``; with two specs, one sequence each.
+    progress : callable, optional
+        Called with one line of text per stage.
+
+    Returns
+    -------
+    TradeoffResult
+        ``points``: each point's ``limits``, ``theta_deg``, ``feasible``, ``decoupled``, ``violation``,
+        ``binding`` and ``run`` (the whole :class:`OptimizeResult` at those limits, ``run.final.config``
+        its design); ``monotone`` and ``breaks``: whether a looser limit ever gave a worse optimum;
+        ``to_dict()`` is the plain data of ``sspm tradeoff --json``.
+    """
+    from .errors import InputError
+    from .studies.tradeoff import limit_axis, run_tradeoff
+
+    specs = (spec,) if isinstance(spec, str) else tuple(spec)
+    lists = (values,) if isinstance(spec, str) else tuple(values)  # type: ignore[arg-type]
+    if not 1 <= len(specs) <= 2 or len(lists) != len(specs) or len(set(specs)) != len(specs):
+        raise InputError("spec", "give one spec name, or two different ones with one list of values each")
+    axes = tuple(limit_axis(config, key, np.atleast_1d(np.asarray(limits, dtype=float)).tolist())
+                 for key, limits in zip(specs, lists))
+    return run_tradeoff(config, axes, progress=progress)

@@ -61,7 +61,7 @@ def limit_axis(config: Config, key: str, values) -> LimitAxis:
     if missing:
         raise InputError("spec", f"needs limits.{' and limits.'.join(missing)} in the config; add it with "
                                  f"--set limits.{missing[0]}=...", key)
-    numbers = [float(v) for v in values]
+    numbers = [float(f"{float(v):.12g}") for v in values]  # 0.2, not linspace's 0.19999999999999998
     if not numbers or any(not math.isfinite(v) or v <= 0 for v in numbers):
         raise InputError("values", f"give finite limits > 0 for {key} (the margins are relative)",
                          ", ".join(f"{v:g}" for v in numbers))
@@ -77,7 +77,7 @@ def limit_axis(config: Config, key: str, values) -> LimitAxis:
 
 def grid_values(low: float, high: float, count: int) -> tuple:
     """``count`` evenly spaced limits from ``low`` to ``high`` (``KEY=LO:HI:N``)."""
-    return tuple(float(f"{v:.12g}") for v in np.linspace(low, high, count)) if count > 1 else (float(low),)
+    return tuple(float(v) for v in np.linspace(low, high, count)) if count > 1 else (float(low),)
 
 
 def point_limits(axes: tuple[LimitAxis, ...]) -> list[dict]:

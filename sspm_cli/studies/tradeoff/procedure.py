@@ -11,13 +11,15 @@ from ...config.schema import Config
 from ...model.objectives import NEUTRAL, OBJECTIVES
 from ..optimize.archive import Archive, evaluate_into
 from ..optimize.problem import SearchProblem
-from ..optimize.procedure import _answer, _best_of, _design_point, _inside, at_bounds, objective_record, \
+from ..optimize.procedure import _best_of, _meets_alone, verified_best, _design_point, _inside, at_bounds, objective_record, \
     special_family
 from ..optimize.refine import Refinement, refinement_starts
 from ..optimize.result import OptimizeResult, StageResult
-from ..optimize.settings import ORDER, Settings, resolve_settings, start_point
+from ..optimize.settings import ORDER, Settings, line_splits, resolve_settings, start_point
 from ..optimize.space import DesignSpace, tie_break_name
-from ..optimize.steps import mechanism_drawing, specs_entry, step_c, step_d, step_result, steps_a_b
+from ..optimize.steps import best_split, mechanism_drawing, specs_entry, step_c, step_d, step_result, steps_a_b, \
+    with_split
+from ...config.schema import OPTIMIZE_TIE_BREAKS
 from .limits import LimitAxis, TradeoffError, base_space, point_config, point_limits
 from .refinement import refine_points
 from .result import TradeoffPoint, TradeoffResult
@@ -26,7 +28,7 @@ from .shared import Shared, shared_grid
 #: Refinement starts of a point from its own grid (its best feasible design); its looser neighbours'
 #: answers add at most :data:`NEIGHBOUR_STARTS` more.
 OWN_STARTS = 1
-NEIGHBOUR_STARTS = 2
+NEIGHBOUR_STARTS = 1
 #: A looser point's objective may exceed a tighter one's by this much (deg) before the front breaks
 #: monotonicity (round-off of the answers' check alone).
 MONOTONE_TOLERANCE_DEG = 1e-9
@@ -94,12 +96,44 @@ def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h
     return records
 
 
+def _answers(shared: Shared, settings: Settings, h_held: float) -> list[tuple[int, int]]:
+    """Each point's answer (and its best design before the re-split), as ``sspm optimize`` takes it: the
+    best design of the run, checked alone, re-split along its own alpha + beta line by the tie-break
+    among the splits that do no worse; the lines of every point evaluated in one batch."""
+    bests = []
+    for k, space in enumerate(shared.spaces):
+        view = shared.view(k)
+        bests.append(verified_best(view, space, _inside(view, settings, h_held)))
+    lines = {}
+    for best in sorted(set(bests)):
+        point = shared.base.point(best)
+        alpha, beta = line_splits(point["alpha"] + point["beta"], settings.bounds)
+        if alpha.size > 1:
+            lines[best] = with_split(point, alpha, beta)
+    if lines:
+        added = evaluate_into(shared.base, shared.space, {name: np.concatenate([line[name] for line in lines.values()])
+                                                          for name in ORDER}, "final split")
+        for best, part in zip(lines, np.split(added, len(lines))):
+            lines[best] = part
+    out = []
+    for k, (best, space) in enumerate(zip(bests, shared.spaces)):
+        if best not in lines:
+            out.append((best, best))
+            continue
+        view = shared.view(k)
+        indices = np.append(lines[best], best)
+        v = view.violation()[indices]
+        allowed = (v <= v[-1] + 1e-12) & np.isfinite(view.theta_deg[indices])
+        final = int(indices[best_split(view.tie_value[indices], OPTIMIZE_TIE_BREAKS[space.tie], allowed)])
+        out.append((final if final == best or _meets_alone(view, space, final) else best, best))
+    return out
+
+
 def _point(shared: Shared, k: int, config: Config, settings: Settings, common: dict, grid, refinement) -> OptimizeResult:
     """Point ``k``'s answer and its record, as ``sspm optimize`` gives them."""
     space, start, h_held = shared.spaces[k], common["start"], common["start"]["h"]
     view = shared.view(k)
-    final_index, best = _answer(view, space, settings, h_held)
-    shared.sync(view, k)
+    final_index, best = common["answers"][k]
     final = view.point(final_index)
     specs = specs_entry(space, final)
     failing = [name for name, entry in specs.items() if not entry["ok"]]
@@ -114,7 +148,10 @@ def _point(shared: Shared, k: int, config: Config, settings: Settings, common: d
                          best={"procedure": _best_of(view, procedure), "global": _best_of(view, grid.best),
                                "refinement": _best_of(view, refined), "final": _best_of(view, final_index)},
                          designs_evaluated=view.size, objective=space.objective.name)
-    objective = objective_record(space, start, final)
+    key = tuple(final.values())
+    if key not in common["objectives"]:  # the same for every point with this answer
+        common["objectives"][key] = objective_record(space, start, final)
+    objective = common["objectives"][key]
     steps["e:final"] = step_result("e:final", space, final, specs=specs, failing=failing, at_bounds=bounds_hit,
                                    origin=view.origin[best], special_family=families, objective=objective["name"],
                                    objective_deg=objective["value_deg"])
@@ -174,7 +211,8 @@ def run_tradeoff(config: Config, axes: tuple[LimitAxis, ...], progress: Callable
     stages["refinement"] = time.perf_counter() - clock - sum(stages.values())
     refined = [np.flatnonzero([o.startswith("refinement") for o in shared.base.origin])] * len(limits)
     common = {"start": start, "steps": steps, "maps": maps, "d_point": d_point, "refined": refined,
-              "procedure_designs": procedure_designs, "seconds": 0.0}
+              "procedure_designs": procedure_designs, "seconds": time.perf_counter() - clock, "objectives": {},
+              "answers": _answers(shared, settings, start["h"])}
     runs = [_point(shared, k, configs[k], settings, common, grids[k], refinements[k]) for k in range(len(limits))]
     stages["answers"] = time.perf_counter() - clock - sum(stages.values())
     points = [TradeoffPoint(limits=point, run=run) for point, run in zip(limits, runs)]
