@@ -9,8 +9,8 @@ its name in :data:`sspm_cli.cli.app.COMMAND_ORDER` (its place in ``sspm --help``
 one line and exit code 2; a parameter a study names gets its flag in ``options.OPTION_FLAGS``.
 """
 
-from . import configs, evaluate, export, init, map, optimize, schema, simulate, sweep, tolerance
+from . import configs, evaluate, export, init, map, optimize, schema, simulate, sweep, tolerance, tradeoff
 
 #: Every subcommand, as :mod:`sspm_cli.cli.app` registers them.
 COMMANDS = (evaluate.evaluate, init.init, configs.configs, schema.schema, tolerance.tolerance, simulate.simulate,
-            export.export, map.map_, optimize.optimize, sweep.sweep)
+            export.export, map.map_, optimize.optimize, sweep.sweep, tradeoff.tradeoff)

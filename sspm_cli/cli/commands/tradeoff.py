@@ -1,0 +1,84 @@
+"""``sspm tradeoff``: the optimal front between decoupling and a spec's limit."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from ...config.load import ConfigError
+from ..consoles import Consoles
+from ..options import CONFIG, ConfigInput, JsonOption, out_option, parse_count, run_folder
+from ..subcommand import command
+
+
+def parse_spec(text: str) -> tuple[str, tuple]:
+    """``--spec KEY=LO:HI:N`` (N evenly spaced limits) or ``KEY=V1,V2,...`` -> (KEY, the limits)."""
+    from ...studies.tradeoff import grid_values
+
+    key, sep, span = text.partition("=")
+    example = "--spec workspace_volume=0.15:0.5:8 or --spec strut_clearance=0.02,0.05,0.08"
+    try:
+        if not sep or not key.strip():
+            raise ValueError
+        if ":" in span:
+            low, high, count = span.split(":")
+            number = parse_count(count, f"--spec {key.strip()}=...:")
+            if number < 1:
+                raise ValueError
+            return key.strip(), grid_values(float(low), float(high), number)
+        return key.strip(), tuple(float(value) for value in span.split(","))
+    except ValueError:
+        raise ConfigError(f"--spec {text}: expected KEY=LO:HI:N or KEY=V1,V2,..., for example {example}") from None
+
+
+@command(short_help="The optimal front: the best theta sspm optimize reaches at each limit of a spec.")
+def tradeoff(
+    consoles: Consoles,
+    config: ConfigInput = CONFIG,
+    spec: List[str] = typer.Option(
+        [], "--spec", metavar="KEY=LO:HI:N",
+        help="A spec and its limits: N from LO to HI, or KEY=V1,V2,... (give it twice for a grid of limits). "
+             "Any spec with a limit: workspace_volume, strut_clearance, excursions.rz, condition_number, ..."),
+    as_json: bool = JsonOption,
+    out: Optional[Path] = out_option("tradeoff/"),
+):
+    """The optimal front between decoupling and a spec: at each limit, the answer of sspm optimize with
+    that one limit changed (the same procedure and guarantee), every other spec unchanged. Steps (a)-(d),
+    the grid stage and the refinements are shared between the points, so a looser limit never gives a
+    worse optimum (checked). Writes tradeoff.csv, tradeoff.png, tradeoff.json and each point's optimised
+    design under points/. Exit code 3 when no point meets every specification.
+
+    Example: sspm tradeoff case_a --spec workspace_volume=0.15:0.5:8
+    """
+    from ... import api
+    from ...config.load import apply_overrides
+    from ...render.tradeoff_files import TRADEOFF_SUMMARY, tradeoff_tables, write_points, write_tradeoff_files
+    from ...reports.tradeoff import point_yaml, tradeoff_report
+    from ..exit_codes import EXIT_SPECS_FAILED
+
+    if not 1 <= len(spec) <= 2:
+        raise ConfigError("--spec: give one spec and its limits (or two for a grid), for example "
+                          "--spec workspace_volume=0.15:0.5:8")
+    parsed = [parse_spec(text) for text in spec]
+    cfg = config.load()
+    raw = apply_overrides(config.file.raw, config.overrides)
+    folder = run_folder(out, config.file, "tradeoff", TRADEOFF_SUMMARY)
+    keys = [key for key, _ in parsed]
+    consoles.say(f"tradeoff {cfg.display_name}: sspm optimize at every limit of {' x '.join(keys)}")
+    result = api.tradeoff(cfg, spec=keys[0] if len(keys) == 1 else keys,
+                          values=parsed[0][1] if len(keys) == 1 else [values for _, values in parsed],
+                          progress=consoles.say)
+    report = tradeoff_report(result)
+    for entry in report["points"]:
+        consoles.say(entry["sentence"])
+    texts = [point_yaml(point, raw, config.file.source, k) for k, point in enumerate(result.points, 1)]
+    with folder:
+        details = write_tradeoff_files(folder, report, texts)
+    write_points(folder.folder, texts)
+    consoles.say(f"{report['monotonicity']}; {result.seconds:.1f} s")
+    consoles.say_run(folder, f"wrote {len(details)} files into {folder.folder}")
+    consoles.emit(report, as_json, tradeoff_tables)
+    if not report["feasible_points"]:
+        raise typer.Exit(EXIT_SPECS_FAILED)
