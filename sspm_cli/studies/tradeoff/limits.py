@@ -15,7 +15,7 @@ from itertools import product
 import numpy as np
 
 from ...config.schema import Config
-from ...errors import ConfigError, InputError
+from ...errors import ConfigError, InputError, InputRef
 from ...model.specs import AT_LEAST, QUANTITY
 from ..optimize.space import DesignSpace
 
@@ -59,8 +59,8 @@ def limit_axis(config: Config, key: str, values) -> LimitAxis:
         raise InputError("spec", f"not a spec with a limit; one of {', '.join(spec_keys())}", key)
     missing = [need for need in QUANTITY[key].needs if getattr(config.limits, need) is None]
     if missing:
-        raise InputError("spec", f"needs limits.{' and limits.'.join(missing)} in the config; add it with "
-                                 f"--set limits.{missing[0]}=...", key)
+        raise InputError("spec", (f"needs limits.{' and limits.'.join(missing)} in the config; add it with ",
+                                  InputRef("overrides", "config.replace"), f" limits.{missing[0]}=..."), key)
     numbers = [float(f"{float(v):.12g}") for v in values]  # 0.2, not linspace's 0.19999999999999998
     if not numbers or any(not math.isfinite(v) or v <= 0 for v in numbers):
         raise InputError("values", f"give finite limits > 0 for {key} (the margins are relative)",

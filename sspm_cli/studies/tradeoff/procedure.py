@@ -104,17 +104,17 @@ def _answers(shared: Shared, settings: Settings, h_held: float) -> list[tuple[in
     for k, space in enumerate(shared.spaces):
         view = shared.view(k)
         bests.append(verified_best(view, space, _inside(view, settings, h_held)))
-    lines = {}
+    designs = {}
     for best in sorted(set(bests)):
         point = shared.base.point(best)
         alpha, beta = line_splits(point["alpha"] + point["beta"], settings.bounds)
         if alpha.size > 1:
-            lines[best] = with_split(point, alpha, beta)
-    if lines:
-        added = evaluate_into(shared.base, shared.space, {name: np.concatenate([line[name] for line in lines.values()])
+            designs[best] = with_split(point, alpha, beta)
+    lines: dict[int, np.ndarray] = {}
+    if designs:
+        added = evaluate_into(shared.base, shared.space, {name: np.concatenate([d[name] for d in designs.values()])
                                                           for name in ORDER}, "final split")
-        for best, part in zip(lines, np.split(added, len(lines))):
-            lines[best] = part
+        lines = dict(zip(designs, np.split(added, len(designs))))
     out = []
     for k, (best, space) in enumerate(zip(bests, shared.spaces)):
         if best not in lines:
