@@ -77,11 +77,11 @@ def _heatmap_axes(figure, ax, report: dict) -> None:
     image = ax.imshow(np.where(bad, np.nan, grid), origin="lower", aspect="auto", cmap=canvas.CMAP)
     for i, j in zip(*np.nonzero(bad)):
         ax.text(j, i, "x", ha="center", va="center", color="#c0392b", fontsize=12)
-    for i in range(len(v2)):
-        for j in range(len(v1)):
-            if not bad[i, j] and np.isfinite(grid[i, j]):
-                ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=7,
-                        color="white" if grid[i, j] > report["threshold_deg"] else "black")
+    shown = np.where(bad, np.nan, grid)
+    middle = (np.nanmin(shown) + np.nanmax(shown)) / 2 if np.isfinite(shown).any() else 0.0
+    for i, j in zip(*np.nonzero(np.isfinite(shown))):
+        ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=8,
+                color="white" if grid[i, j] < middle else "black")
     ax.set_xticks(range(len(v1)), [f"{v:.3g}" for v in v1])
     ax.set_yticks(range(len(v2)), [f"{v:.3g}" for v in v2])
     own = report["own_limits"]

@@ -141,7 +141,9 @@ def _point(shared: Shared, k: int, config: Config, settings: Settings, common: d
     steps = dict(common["steps"]) | {"e": step_result("e", space, common["d_point"], specs=d_specs, failing=[
         name for name, entry in d_specs.items() if not entry["ok"]])}
     bounds_hit, families = at_bounds(final, settings), special_family(space, final)
-    procedure = view.best(_inside(view, settings, h_held)[:common["procedure_designs"]])
+    inside = _inside(view, settings, h_held)
+    inside = inside[inside < common["procedure_designs"]]  # the designs of steps (c), (d) and the start
+    procedure = view.best(inside) if inside.size else None
     refined = view.best(common["refined"][k]) if common["refined"][k].size else None
     search = StageResult(method="grid", coordinates=tuple(settings.coordinates), stage=grid, refinement=refinement,
                          minimizer=settings.minimizer,
