@@ -134,7 +134,7 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
 
 
 def tradeoff(config: Config, spec: str | Sequence[str], values: Sequence[float] | Sequence[Sequence[float]],
-             progress: Callable[[str], None] | None = None) -> TradeoffResult:
+             progress: Callable[[str], None] | None = None, client=None) -> TradeoffResult:
     """The optimal front: the answer of :func:`optimize` at every limit of one spec (or every pair of
     limits of two), every other spec unchanged, the work shared between the points.
 
@@ -149,6 +149,10 @@ def tradeoff(config: Config, spec: str | Sequence[str], values: Sequence[float] 
         The limits (> 0) of ``spec``; with two specs, one sequence each.
     progress : callable, optional
         Called with one line of text per stage.
+    client : dask.distributed.Client, optional
+        Run the points' refinements as tasks on this cluster (the loosest point first, here, then
+        every other point at once, each warm-started from the loosest answer); default: in this
+        process, each point warm-started from the answers of the looser points before it.
 
     Returns
     -------
@@ -160,6 +164,7 @@ def tradeoff(config: Config, spec: str | Sequence[str], values: Sequence[float] 
     """
     from .errors import InputError
     from .studies.tradeoff import limit_axis, run_tradeoff
+    from .studies.tradeoff.parallel import refine_on
 
     specs = (spec,) if isinstance(spec, str) else tuple(spec)
     lists = (values,) if isinstance(spec, str) else tuple(values)  # type: ignore[arg-type]
@@ -167,4 +172,4 @@ def tradeoff(config: Config, spec: str | Sequence[str], values: Sequence[float] 
         raise InputError("spec", "give one spec name, or two different ones with one list of values each")
     axes = tuple(limit_axis(config, key, np.atleast_1d(np.asarray(limits, dtype=float)).tolist())
                  for key, limits in zip(specs, lists))
-    return run_tradeoff(config, axes, progress=progress)
+    return run_tradeoff(config, axes, progress=progress, pool=None if client is None else refine_on(client))

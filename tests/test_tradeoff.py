@@ -134,3 +134,18 @@ def test_cli_bad_spec_is_one_line(spec, words):
     result = CliRunner().invoke(app, ["tradeoff", "case_a", "--spec", spec])
     assert result.exit_code == 2
     assert words in result.output and "Traceback" not in result.output
+
+
+def test_points_refined_on_dask_match_the_in_process_front():
+    """The refinements as Dask tasks (a local cluster in this process) give the in-process front's
+    answers to 1 %, monotone."""
+    from sspm_cli.studies.sweep_dask import dask_client
+
+    config = sspm.load_config("case_a", {"optimize.resolution": 21, "optimize.grid_points": 11})
+    here = sspm.tradeoff(config, spec="workspace_volume", values=[0.25, 0.35])
+    with dask_client(workers=1, processes=False) as client:
+        there = sspm.tradeoff(config, spec="workspace_volume", values=[0.25, 0.35], client=client)
+    assert there.monotone
+    for a, b in zip(here.points, there.points):
+        assert a.feasible and b.feasible
+        assert b.theta_deg == pytest.approx(a.theta_deg, rel=0.01)

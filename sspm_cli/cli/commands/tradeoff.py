@@ -41,6 +41,12 @@ def tradeoff(
         [], "--spec", metavar="KEY=LO:HI:N",
         help="A spec and its limits: N from LO to HI, or KEY=V1,V2,... (give it twice for a grid of limits). "
              "Any spec with a limit: workspace_volume, strut_clearance, excursions.rz, condition_number, ..."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", metavar="ADDRESS", help="Refine the points on an existing Dask cluster (e.g. "
+                                                     "tcp://host:8786; the sweep extra)."),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", metavar="N", help="Refine the points on a local Dask cluster of N workers (the sweep "
+                                             "extra); default, or 0: in this process."),
     as_json: bool = JsonOption,
     out: Optional[Path] = out_option("tradeoff/"),
 ):
@@ -52,7 +58,6 @@ def tradeoff(
 
     Example: sspm tradeoff case_a --spec workspace_volume=0.15:0.5:8
     """
-    from ... import api
     from ...config.load import apply_overrides
     from ...render.tradeoff_files import TRADEOFF_SUMMARY, tradeoff_tables, write_points, write_tradeoff_files
     from ...reports.tradeoff import point_yaml, tradeoff_report
@@ -65,11 +70,8 @@ def tradeoff(
     cfg = config.load()
     raw = apply_overrides(config.file.raw, config.overrides)
     folder = run_folder(out, config.file, "tradeoff", TRADEOFF_SUMMARY)
-    keys = [key for key, _ in parsed]
-    consoles.say(f"tradeoff {cfg.display_name}: sspm optimize at every limit of {' x '.join(keys)}")
-    result = api.tradeoff(cfg, spec=keys[0] if len(keys) == 1 else keys,
-                          values=parsed[0][1] if len(keys) == 1 else [values for _, values in parsed],
-                          progress=consoles.say)
+    consoles.say(f"tradeoff {cfg.display_name}: sspm optimize at every limit of {' x '.join(k for k, _ in parsed)}")
+    result = _front(consoles, cfg, parsed, scheduler, workers)
     report = tradeoff_report(result)
     for entry in report["points"]:
         consoles.say(entry["sentence"])
@@ -82,3 +84,26 @@ def tradeoff(
     consoles.emit(report, as_json, tradeoff_tables)
     if not report["feasible_points"]:
         raise typer.Exit(EXIT_SPECS_FAILED)
+
+
+def _front(consoles: Consoles, cfg, parsed: list, scheduler: Optional[str], workers: Optional[int]):
+    """The front (:func:`sspm_cli.api.tradeoff`), in this process or on a Dask cluster."""
+    from ... import api
+
+    if workers is not None and scheduler is not None:
+        raise ConfigError(f"--workers {workers}: sizes the local cluster; with --scheduler the cluster's own "
+                          f"workers refine the points, so leave --workers out")
+    if workers is not None and workers < 0:
+        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
+    keys = [key for key, _ in parsed]
+    arguments = {"spec": keys[0] if len(keys) == 1 else keys,
+                 "values": parsed[0][1] if len(keys) == 1 else [values for _, values in parsed],
+                 "progress": consoles.say}
+    if scheduler is None and not workers:
+        return api.tradeoff(cfg, **arguments)
+    from ...studies.sweep_dask import describe_client, dask_client, require_sweep_extra
+
+    require_sweep_extra()
+    with dask_client(scheduler, workers) as client:
+        consoles.say(f"refining on {describe_client(client)[0]}")
+        return api.tradeoff(cfg, **arguments, client=client)

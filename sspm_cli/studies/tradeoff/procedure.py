@@ -67,32 +67,49 @@ def _looser(axes, limits: list[dict], j: int, k: int) -> bool:
     return j != k and all(a.looser(limits[j][a.key], limits[k][a.key]) for a in axes)
 
 
-def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h_held: float, axes, say) -> list:
-    """The refinements, loosest point first: a point whose looser point's answer meets its specs has that
-    answer (nothing it could find is better); any other is refined from its own grid best and warm-started
-    from its looser neighbours' answers."""
-    own_settings = Settings(section=settings.section.model_copy(update={"refine_starts": min(
-        OWN_STARTS, settings.refine_starts)}), bounds=settings.bounds)
-    limits, count = shared.limits, len(problems)
-    records = [Refinement(starts=[], evaluations=0, seconds=0.0) for _ in range(count)]
+def _starts(shared: Shared, k: int, settings: Settings, h_held: float, axes, answers: dict) -> list[int]:
+    """Point ``k``'s refinement starts (archive indices), or none when a looser point's answer meets its
+    specs (then nothing it could find is better): its own grid best and its nearest looser points'
+    answers (the largest objectives among them)."""
+    view = shared.view(k)
+    inside = _inside(view, settings, h_held)
+    looser = [j for j in answers if _looser(axes, shared.limits, j, k)]
+    if settings.refine_starts == 0 or any(view.feasible()[answers[j]] for j in looser):
+        return []
+    own = Settings(section=settings.section.model_copy(update={"refine_starts": min(OWN_STARTS, settings.refine_starts)}),
+                   bounds=settings.bounds)
+    starts = refinement_starts(view, own, inside)
+    for index in sorted({answers[j] for j in looser}, key=lambda i: -view.objective[i])[:NEIGHBOUR_STARTS]:
+        if index not in starts:
+            starts.append(index)
+    return starts
+
+
+def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h_held: float, axes, say,
+            pool=None) -> list:
+    """The refinements, loosest point first (:func:`_starts`), each warm-started from the answers found
+    before it; with ``pool`` (:func:`~.parallel.refine_on`), the loosest point here and then every other
+    point that needs a refinement at once, in parallel, each warm-started from the loosest answer."""
+    records = [Refinement(starts=[], evaluations=0, seconds=0.0) for _ in problems]
     answers: dict[int, int] = {}
-    for k in _looseness(axes, limits):
+    order = _looseness(axes, shared.limits)
+
+    def best(k: int) -> int:
         view = shared.view(k)
-        inside = _inside(view, settings, h_held)
-        looser = [j for j in answers if _looser(axes, limits, j, k)]
-        if settings.refine_starts == 0 or any(view.feasible()[answers[j]] for j in looser):
-            answers[k] = view.best(inside)
-            continue
-        starts = refinement_starts(view, own_settings, inside)
-        # the nearest looser points' answers: the largest objectives among them, each design once
-        for index in sorted({answers[j] for j in looser}, key=lambda i: -view.objective[i])[:NEIGHBOUR_STARTS]:
-            if index not in starts:
-                starts.append(index)
-        ((records[k], _),) = refine_points(shared, [problems[k]], [starts], lambda text: None, groups=[k])
-        view = shared.view(k)
-        answers[k] = view.best(_inside(view, settings, h_held))
+        return view.best(_inside(view, settings, h_held))
+
+    for position, k in enumerate(order):
+        if pool is not None and position == 1:
+            waiting = {j: _starts(shared, j, settings, h_held, axes, answers) for j in order[1:]}
+            records = pool(shared, problems, {j: s for j, s in waiting.items() if s}, records, say)
+            answers |= {j: best(j) for j in order[1:]}
+            break
+        starts = _starts(shared, k, settings, h_held, axes, answers)
+        if starts:
+            ((records[k], _),) = refine_points(shared, [problems[k]], [starts], lambda text: None, groups=[k])
+        answers[k] = best(k)
     say(f"step (e): {sum(len(r.starts) for r in records)} refinements for "
-        f"{sum(1 for r in records if r.starts)} of {count} points; the others take a looser point's answer")
+        f"{sum(1 for r in records if r.starts)} of {len(problems)} points; the others take a looser point's answer")
     return records
 
 
@@ -187,10 +204,11 @@ def _loosest(axes: tuple[LimitAxis, ...], limits: list[dict]) -> int:
     return limits.index(target)
 
 
-def run_tradeoff(config: Config, axes: tuple[LimitAxis, ...], progress: Callable[[str], None] | None = None
-                 ) -> TradeoffResult:
+def run_tradeoff(config: Config, axes: tuple[LimitAxis, ...], progress: Callable[[str], None] | None = None,
+                 pool: Callable | None = None) -> TradeoffResult:
     """``sspm optimize`` of ``config`` at every point of the limits ``axes`` (one or two specs), the
-    steps (a)-(d), the grid stage and the refinements shared (package docstring)."""
+    steps (a)-(d), the grid stage and the refinements shared (package docstring); ``pool``
+    (:func:`~.parallel.refine_on` a Dask client): the points' refinements in parallel."""
     say = progress or (lambda text: None)
     clock, stages = time.perf_counter(), {}
     settings = resolve_settings(config)
@@ -209,7 +227,7 @@ def run_tradeoff(config: Config, axes: tuple[LimitAxis, ...], progress: Callable
     problems = [SearchProblem(space, settings, start["h"]) for space in spaces]
     grids = shared_grid(shared, problems[_loosest(axes, limits)], say)
     stages["grid"] = time.perf_counter() - clock - sum(stages.values())
-    refinements = _refine(shared, problems, settings, start["h"], axes, say)
+    refinements = _refine(shared, problems, settings, start["h"], axes, say, pool)
     stages["refinement"] = time.perf_counter() - clock - sum(stages.values())
     refined = [np.flatnonzero([o.startswith("refinement") for o in shared.base.origin])] * len(limits)
     common = {"start": start, "steps": steps, "maps": maps, "d_point": d_point, "refined": refined,
