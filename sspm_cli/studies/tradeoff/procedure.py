@@ -25,8 +25,8 @@ from .refinement import refine_points
 from .result import TradeoffPoint, TradeoffResult
 from .shared import Shared, shared_grid
 
-#: Refinement starts of a point from its own grid (its best feasible design); its looser neighbours'
-#: answers add at most :data:`NEIGHBOUR_STARTS` more.
+#: Refinement starts of the loosest point from its own grid (its best feasible design); every other
+#: point starts from at most :data:`NEIGHBOUR_STARTS` of its looser points' answers.
 OWN_STARTS = 1
 NEIGHBOUR_STARTS = 1
 #: A looser point's objective may exceed a tighter one's by this much (deg) before the front breaks
@@ -67,26 +67,29 @@ def _looser(axes, limits: list[dict], j: int, k: int) -> bool:
     return j != k and all(a.looser(limits[j][a.key], limits[k][a.key]) for a in axes)
 
 
-def _starts(shared: Shared, k: int, settings: Settings, h_held: float, axes, answers: dict) -> list[int]:
+def _starts(shared: Shared, k: int, settings: Settings, h_held: float, axes, answers: dict,
+            grid_bests: list) -> list[int]:
     """Point ``k``'s refinement starts (archive indices), or none when a looser point's answer meets its
-    specs (then nothing it could find is better): its own grid best and its nearest looser points'
-    answers (the largest objectives among them)."""
+    specs (then nothing it could find is better): its nearest looser point's answer (the largest
+    objective among them), and its own grid best where that differs from the looser point's (a
+    basin the looser limit did not reach first); the loosest point: its own grid best."""
     view = shared.view(k)
     inside = _inside(view, settings, h_held)
     looser = [j for j in answers if _looser(axes, shared.limits, j, k)]
     if settings.refine_starts == 0 or any(view.feasible()[answers[j]] for j in looser):
         return []
+    nearest = sorted(looser, key=lambda j: -view.objective[answers[j]])[:NEIGHBOUR_STARTS]
+    warm = list(dict.fromkeys(answers[j] for j in nearest))
+    if warm and all(grid_bests[k] == grid_bests[j] for j in nearest):
+        return warm  # the same grid best as the looser point's: its answer is the warm start of that basin
     own = Settings(section=settings.section.model_copy(update={"refine_starts": min(OWN_STARTS, settings.refine_starts)}),
                    bounds=settings.bounds)
     starts = refinement_starts(view, own, inside)
-    for index in sorted({answers[j] for j in looser}, key=lambda i: -view.objective[i])[:NEIGHBOUR_STARTS]:
-        if index not in starts:
-            starts.append(index)
-    return starts
+    return starts + [index for index in warm if index not in starts]
 
 
 def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h_held: float, axes, say,
-            pool=None) -> list:
+            grid_bests: list, pool=None) -> list:
     """The refinements, loosest point first (:func:`_starts`), each warm-started from the answers found
     before it; with ``pool`` (:func:`~.parallel.refine_on`), the loosest point here and then every other
     point that needs a refinement at once, in parallel, each warm-started from the loosest answer."""
@@ -100,11 +103,11 @@ def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h
 
     for position, k in enumerate(order):
         if pool is not None and position == 1:
-            waiting = {j: _starts(shared, j, settings, h_held, axes, answers) for j in order[1:]}
+            waiting = {j: _starts(shared, j, settings, h_held, axes, answers, grid_bests) for j in order[1:]}
             records = pool(shared, problems, {j: s for j, s in waiting.items() if s}, records, say)
             answers |= {j: best(j) for j in order[1:]}
             break
-        starts = _starts(shared, k, settings, h_held, axes, answers)
+        starts = _starts(shared, k, settings, h_held, axes, answers, grid_bests)
         if starts:
             ((records[k], _),) = refine_points(shared, [problems[k]], [starts], lambda text: None, groups=[k])
         answers[k] = best(k)
@@ -227,7 +230,7 @@ def run_tradeoff(config: Config, axes: tuple[LimitAxis, ...], progress: Callable
     problems = [SearchProblem(space, settings, start["h"]) for space in spaces]
     grids = shared_grid(shared, problems[_loosest(axes, limits)], say)
     stages["grid"] = time.perf_counter() - clock - sum(stages.values())
-    refinements = _refine(shared, problems, settings, start["h"], axes, say, pool)
+    refinements = _refine(shared, problems, settings, start["h"], axes, say, [grid.best for grid in grids], pool)
     stages["refinement"] = time.perf_counter() - clock - sum(stages.values())
     refined = [np.flatnonzero([o.startswith("refinement") for o in shared.base.origin])] * len(limits)
     common = {"start": start, "steps": steps, "maps": maps, "d_point": d_point, "refined": refined,

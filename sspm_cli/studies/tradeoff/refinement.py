@@ -86,3 +86,4 @@ def refine_points(shared: Shared, problems: list[SearchProblem], starts: list[li
         out.append((Refinement(starts=records, evaluations=sum(r["evaluations"] for r in records), seconds=seconds),
                     np.arange(begin, shared.base.size)))
     return out
+
