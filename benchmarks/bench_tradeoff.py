@@ -1,6 +1,6 @@
 """Benchmark of ``sspm tradeoff``: an 8-point front beside one ``sspm optimize`` run of the same config
-(the issue's target: the front costs at most 3x the run), each timed in this process, alternating
-(the machine's load changes both alike); also each stage of the front and its refinement count.
+(the issue's target: the front costs at most 3x the run), each timed in this process, wall clock and
+CPU (on a shared machine the CPU ratio is the steadier one); also each stage of the front.
 
 Run: python benchmarks/bench_tradeoff.py [--config case_a] [--spec workspace_volume=0.15:0.5:8] [--repeat 1]
 """
@@ -32,15 +32,16 @@ def main() -> None:
     print(f"{platform.processor() or platform.machine()}, python {platform.python_version()}; "
           f"{args.config}, --spec {args.spec}")
     for _ in range(args.repeat):
-        clock = time.perf_counter()
+        clock, cpu = time.perf_counter(), time.process_time()
         run = optimize(config)
-        single = time.perf_counter() - clock
-        clock = time.perf_counter()
+        single, single_cpu = time.perf_counter() - clock, time.process_time() - cpu
+        clock, cpu = time.perf_counter(), time.process_time()
         front = tradeoff(config, spec=key, values=np.linspace(float(low), float(high), int(count)))
-        seconds = time.perf_counter() - clock
+        seconds, front_cpu = time.perf_counter() - clock, time.process_time() - cpu
         refined = sum(1 for p in front.points if p.run.search.refinement.starts)
-        print(f"optimize: {single:6.2f} s (theta {run.final.theta_deg:.4f} deg)   "
-              f"tradeoff, {len(front.points)} points: {seconds:6.2f} s = {seconds / single:.2f}x   "
+        print(f"optimize: {single:6.2f} s, CPU {single_cpu:6.2f} s (theta {run.final.theta_deg:.4f} deg)   "
+              f"tradeoff, {len(front.points)} points: {seconds:6.2f} s = {seconds / single:.2f}x, CPU {front_cpu:6.2f} s "
+              f"= {front_cpu / single_cpu:.2f}x   "
               f"stages " + ", ".join(f"{name} {value:.2f} s" for name, value in front.stages.items())
               + f"; {refined} points refined, {front.designs_evaluated:,} designs; monotone: {front.monotone}")
 
