@@ -9,6 +9,7 @@ The Python API::
     run = sspm.optimize(cfg)
     t = sspm.tolerance(cfg, samples=1000)
     sspm.export_mjcf(cfg, "case_a.xml")          # the mechanism as a MuJoCo model (docs/mujoco.md)
+    f = sspm.tradeoff(cfg, spec="workspace_volume", values=[0.2, 0.3])   # f.points[0].theta_deg, ...
 
 Subpackages, each importing only those above it: ``model`` (the physics, numpy and scipy only),
 ``config``, ``studies``, ``reports``, ``render`` and ``cli``. Model notes: docs/model.md.
@@ -39,14 +40,16 @@ _EXPORTS = {
     "OptimizeResult": "sspm_cli.studies.optimize",
     "OptimizeRun": "sspm_cli.studies.optimize",
     "ToleranceRun": "sspm_cli.studies.tolerance",
+    "tradeoff": "sspm_cli.api",
+    "TradeoffResult": "sspm_cli.studies.tradeoff",
 }
 
-__all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeResult", "OptimizeRun", "ToleranceRun", "__version__",
-           "bundled_configs", "coupling_map", "design_from_config", "evaluate", "export_mjcf", "load_config",
-           "optimize", "tolerance"]
+__all__ = ["Config", "ConfigError", "ConfigEvaluation", "MapResult", "OptimizeResult", "OptimizeRun", "ToleranceRun",
+           "TradeoffResult", "__version__", "bundled_configs", "coupling_map", "design_from_config", "evaluate",
+           "export_mjcf", "load_config", "optimize", "tolerance", "tradeoff"]
 
 if TYPE_CHECKING:
-    from .api import coupling_map, evaluate, export_mjcf, optimize, tolerance
+    from .api import coupling_map, evaluate, export_mjcf, optimize, tolerance, tradeoff
     from .config.load import bundled_configs, load_config
     from .config.resolve import design_from_config
     from .config.schema import Config
@@ -55,6 +58,7 @@ if TYPE_CHECKING:
     from .studies.maps import MapResult
     from .studies.optimize import OptimizeResult, OptimizeRun
     from .studies.tolerance import ToleranceRun
+    from .studies.tradeoff import TradeoffResult
 
 
 def __getattr__(name: str) -> Any:
