@@ -1,6 +1,6 @@
 """The files of ``sspm tradeoff``: ``tradeoff.csv`` (one row a point), ``tradeoff.png`` (theta* against
 the limit with the threshold, the infeasible points' region and the config's own limit; a heatmap for
-two specs), ``tradeoff.json`` and each point's optimised config under ``points/``; and its tables."""
+two specs), ``tradeoff.json`` and each point's optimised config as ``point-NN.yaml``; and its tables."""
 
 from __future__ import annotations
 
@@ -13,13 +13,10 @@ from rich.table import Table
 
 from . import canvas
 from .canvas import COLORS
-from .output import RunFolder, prepare_folder, write_summary, write_text
+from .output import RunFolder, write_summary, write_text
 from .text import figure_text, literal
 
 TRADEOFF_SUMMARY = "tradeoff.json"
-POINTS = "points"
-
-
 def point_name(index: int) -> str:
     return f"point-{index:02d}.yaml"
 
@@ -109,26 +106,18 @@ def tradeoff_figure(path: Path, report: dict) -> Path:
 
 
 def write_tradeoff_files(out: RunFolder, report: dict, yaml_texts: list[str]) -> list[dict]:
-    """tradeoff.csv, tradeoff.png and tradeoff.json (last, listing every file) into the run folder; the
-    points' configs go to ``points/`` (:func:`write_points`, after the commit)."""
+    """tradeoff.csv, tradeoff.png and tradeoff.json (last, listing every file) and each point's
+    optimised config as ``point-NN.yaml``, all into the run folder in one commit."""
     write_text(out.file("tradeoff.csv"), tradeoff_csv(report))
     files = [{"path": str(out.final("tradeoff.csv")), "kind": "the front, one row a point (CSV)"}]
     tradeoff_figure(out.file("tradeoff.png"), report)
     files.append({"path": str(out.final("tradeoff.png")), "kind": "theta* against the limit (PNG)"})
-    files += [{"path": str(out.folder / POINTS / point_name(k)), "kind": "a point's optimised design (YAML)"}
-              for k in range(1, len(yaml_texts) + 1)]
+    for k, text in enumerate(yaml_texts, 1):  # in the run's own commit: a folder never holds half a front
+        write_text(out.file(point_name(k)), text)
+        files.append({"path": str(out.final(point_name(k))), "kind": "a point's optimised design (YAML)"})
     files.append({"path": str(out.final(TRADEOFF_SUMMARY)), "kind": "summary (JSON)"})
     write_summary(out.file(TRADEOFF_SUMMARY), report, files)
     return files
-
-
-def write_points(folder: Path, yaml_texts: list[str]) -> None:
-    """Each point's optimised config as ``points/point-NN.yaml``, the previous run's points removed."""
-    points = prepare_folder(Path(folder) / POINTS)
-    for old in points.glob("point-*.yaml"):
-        old.unlink()
-    for k, text in enumerate(yaml_texts, 1):
-        write_text(points / point_name(k), text)
 
 
 def tradeoff_tables(report: dict) -> list[Table]:

@@ -54,12 +54,12 @@ def tradeoff(
     that one limit changed (the same procedure and guarantee), every other spec unchanged. Steps (a)-(d),
     the grid stage and the refinements are shared between the points, so a looser limit never gives a
     worse optimum (checked). Writes tradeoff.csv, tradeoff.png, tradeoff.json and each point's optimised
-    design under points/. Exit code 3 when no point meets every specification.
+    design as point-NN.yaml. Exit code 3 when no point meets every specification.
 
     Example: sspm tradeoff case_a --spec workspace_volume=0.15:0.5:8
     """
     from ...config.load import apply_overrides
-    from ...render.tradeoff_files import TRADEOFF_SUMMARY, tradeoff_tables, write_points, write_tradeoff_files
+    from ...render.tradeoff_files import TRADEOFF_SUMMARY, tradeoff_tables, write_tradeoff_files
     from ...reports.tradeoff import point_yaml, tradeoff_report
     from ..exit_codes import EXIT_SPECS_FAILED
 
@@ -78,7 +78,6 @@ def tradeoff(
     texts = [point_yaml(point, raw, config.file.source, k) for k, point in enumerate(result.points, 1)]
     with folder:
         details = write_tradeoff_files(folder, report, texts)
-    write_points(folder.folder, texts)
     consoles.say(f"{report['monotonicity']}; {result.seconds:.1f} s")
     consoles.say_run(folder, f"wrote {len(details)} files into {folder.folder}")
     consoles.emit(report, as_json, tradeoff_tables)
