@@ -16,6 +16,7 @@ COMMANDS = {
     "simulate": ["simulate", "{config}", "--duration", "0.1"],
     "export": ["export", "{config}"],
     "optimize": ["optimize", "{config}", *QUICK_OPTIMIZE],
+    "sweep": ["sweep", "{config}", "--param", "geometry.n=0.5:1:3", "--workers", "0"],
 }
 
 
@@ -363,3 +364,35 @@ def test_disk_full_leaves_the_previous_run(bounded_sspm, bounded_process, tmp_pa
     assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
     assert "nothing was changed" in result.stderr
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+SWEEP_NAMES = ["sweep.json", "sweep-manifest.json", "pareto.csv", "pareto.png", "sweep.parquet"]
+
+
+@pytest.mark.parametrize("name", SWEEP_NAMES)
+def test_sweep_never_replaces_the_config(bounded_sspm, tmp_path, name):
+    """Issue 27: ``sspm sweep d/sweep.json --out d`` wrote its summary over the config; every file a sweep
+    writes (the manifest, the Parquet folder, the Pareto CSV and PNG, the summary) goes beside it instead."""
+    out = tmp_path / "d"
+    out.mkdir()
+    config = out / name
+    config.write_text(CASE_A)
+    args = ["sweep", config, "--param", "geometry.n=0.5:1:3", "--workers", "0", "--pareto", "theta,delta",
+            "--out", out]
+    for _ in range(2):  # and again: the resumed run finds its own manifest beside the config
+        result = bounded_sspm(*args, cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert config.read_text() == CASE_A
+        beside = out / f"{config.stem}_{name}"
+        assert beside.exists() and "never writes over" in result.stderr and str(beside) in result.stderr
+    assert {p.name for p in out.iterdir()} == {name, *(n for n in SWEEP_NAMES if n != name), beside.name}
+
+
+def test_sweep_with_no_room_to_write(bounded_process, tmp_path):
+    """A file size limit below the manifest's size (as a full disk): exit 4, one line, no traceback, no folder left half-made."""
+    result = bounded_process("sweep", "case_a", "--param", "geometry.n=0.5:1:3", "--workers", "0", "--out",
+                             tmp_path / "fs", cwd=tmp_path, file_bytes=1500)  # the streams are files too
+    assert result.returncode == 4, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert "Traceback" not in result.stderr and "could not write" in lines[-1] and "nothing was changed" in lines[-1]
+    assert not any((tmp_path / "fs").iterdir())

@@ -14,18 +14,22 @@ is a chunk done.  Reading the dataset back goes chunk by chunk: memory stays bou
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..studies.sweep import SweepPlan, column_names, non_dominated, objective_matrix
-from .output import OutputError, atomic_path, prepare_folder, write_json, write_summary, write_text
+from .output import OutputError, WriteError, atomic_path, prepare_folder, write_json, write_summary, write_text
 
 MANIFEST = "sweep-manifest.json"
 DATASET = "sweep.parquet"
+#: Every name a sweep writes directly into its folder (the dataset is a folder of chunk files).
+NAMES = (MANIFEST, DATASET, "pareto.csv", "pareto.png", "sweep.json")
 #: At most this many designs of each kind are drawn in the Pareto figure (evenly by design index).
 PLOT_POINTS = 20_000
 
@@ -37,35 +41,71 @@ def chunk_name(chunk: int) -> str:
 class SweepFolder:
     """An output folder holding (part of) one sweep."""
 
-    def __init__(self, folder: Path, plan: SweepPlan):
+    def __init__(self, folder: Path, plan: SweepPlan, protected=()):
         self.folder = Path(folder)
         self.plan = plan
-        self.dataset = self.folder / DATASET
+        #: The input configs (never written over): a sweep file that would be one of them, or the dataset
+        #: folder when one is inside it, is named ``<config stem>_<name>`` instead (see :attr:`notes`).
+        self.protected = tuple(str(path) for path in protected)
+        self.notes: list[str] = []
+        self.names = {name: self._name(name) for name in NAMES}
+        self.dataset = self.folder / self.names[DATASET]
+
+    def _clashes(self, path: Path) -> str | None:
+        """The protected config that ``path`` is, or is a folder above; None when it is neither."""
+        real = os.path.realpath(path)
+        for config in self.protected:
+            inside = os.path.realpath(config)
+            if inside == real or inside.startswith(real.rstrip(os.sep) + os.sep):
+                return config
+        return None
+
+    def _name(self, name: str) -> str:
+        final = name
+        while (config := self._clashes(self.folder / final)) is not None:
+            final = f"{Path(config).stem}_{final}"
+        if final != name:
+            self.notes.append(f"note: {self.folder / name} is the input config, which sspm never writes over: "
+                              f"writing {self.folder / final} instead")
+        return final
+
+    def path(self, name: str) -> Path:
+        """Where the sweep file ``name`` (one of :data:`NAMES`) is, beside an input config of that name."""
+        return self.folder / self.names[name]
 
     @classmethod
-    def check(cls, folder, plan: SweepPlan) -> "SweepFolder":
+    def check(cls, folder, plan: SweepPlan, protected=()) -> "SweepFolder":
         """The folder for ``plan``, not created: refused (:class:`OutputError`) if it holds a different sweep."""
-        folder = Path(folder)
-        if (folder / MANIFEST).exists():
-            cls._check_manifest(folder, plan.manifest())
-        return cls(folder, plan)
+        if str(folder) == "":
+            raise OutputError("--out is empty: give a folder (--out . for the current one)")
+        store = cls(Path(folder), plan, protected)
+        _check_creatable(store.folder)
+        if store.path(MANIFEST).exists():
+            store._check_manifest(plan.manifest())
+        return store
 
     @classmethod
-    def open(cls, folder, plan: SweepPlan) -> "SweepFolder":
+    def open(cls, folder, plan: SweepPlan, protected=()) -> "SweepFolder":
         """The folder for ``plan``: created with its manifest, or an existing one of the same sweep.  A
         folder holding a different sweep is refused (:class:`OutputError`)."""
-        folder = prepare_folder(folder)
+        store = cls(prepare_folder(folder), plan, protected)
         manifest = plan.manifest()
-        if (folder / MANIFEST).exists():
-            cls._check_manifest(folder, manifest)
-        else:
-            write_json(folder / MANIFEST, manifest)
-        prepare_folder(folder / DATASET)
-        return cls(folder, plan)
+        try:
+            if store.path(MANIFEST).exists():
+                store._check_manifest(manifest)
+            else:
+                write_json(store.path(MANIFEST), manifest)
+        except OSError as exc:
+            if isinstance(exc, OutputError):
+                raise
+            raise WriteError(f"{store.path(MANIFEST)}: could not write the sweep's manifest: "
+                             f"{exc.strerror or exc}; nothing was changed") from None
+        prepare_folder(store.dataset)
+        return store
 
-    @staticmethod
-    def _check_manifest(folder: Path, manifest: dict) -> None:
-        path = folder / MANIFEST
+    def _check_manifest(self, manifest: dict) -> None:
+        folder = self.folder
+        path = self.path(MANIFEST)
         try:
             found = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
@@ -73,7 +113,7 @@ class SweepFolder:
         ours = json.loads(json.dumps(manifest))
         if found != ours:
             differ = [key for key in sorted(set(found) | set(ours)) if found.get(key) != ours.get(key)]
-            raise OutputError(f"{folder}: holds a different sweep (its {MANIFEST} differs in "
+            raise OutputError(f"{folder}: holds a different sweep (its {path.name} differs in "
                               f"{', '.join(differ)}); choose another output folder, or delete this one")
 
     def chunk_path(self, chunk: int) -> Path:
@@ -92,9 +132,21 @@ class SweepFolder:
 
         table = pa.table({name: rows[name] for name in column_names(self.plan)})
         path = self.chunk_path(chunk)
-        with atomic_path(path) as temporary:
+        with self.writing(), atomic_path(path) as temporary:
             pq.write_table(table, temporary)
         return path
+
+    @contextlib.contextmanager
+    def writing(self):
+        """Writing fails (a full disk, a file size limit): :class:`WriteError`, one line saying what is kept."""
+        try:
+            yield
+        except OSError as exc:
+            if isinstance(exc, OutputError):
+                raise
+            raise WriteError(f"{self.folder}: could not write the sweep's files: {exc.strerror or exc}; every file "
+                             f"in place is complete ({len(self.finished()):,} of {self.plan.chunks:,} chunks are "
+                             f"stored): run the same command again to resume") from None
 
     def tables(self, columns=None):
         """Each chunk's table in order (only ``columns``, when given)."""
@@ -102,6 +154,18 @@ class SweepFolder:
 
         for chunk in range(self.plan.chunks):
             yield pq.read_table(self.chunk_path(chunk), columns=columns)
+
+
+def _check_creatable(folder: Path) -> None:
+    """Refuse (:class:`OutputError`, as :func:`~sspm_cli.render.output.prepare_folder` would) a folder that
+    could not be created or written, without creating anything."""
+    above = folder
+    while not above.exists() and above != above.parent:
+        above = above.parent
+    if above.exists() and not above.is_dir():
+        raise OutputError(f"--out {folder}: cannot create the folder: {above} is a file, not a folder")
+    if above.exists() and not os.access(above, os.W_OK | os.X_OK):
+        raise OutputError(f"--out {folder}: the folder {above} is not writable; choose another with --out")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -232,16 +296,16 @@ def write_sweep_files(folder: SweepFolder, report: dict, objectives, summary: di
     listing every file); returns one ``{"path", "kind"}`` entry per file."""
     files = [{"path": str(folder.dataset), "kind": f"every design (Parquet dataset, {folder.plan.chunks} files)"}]
     if objectives:
-        path = write_text(folder.folder / "pareto.csv", pareto_csv_text(folder.plan, summary["pareto"]))
+        path = write_text(folder.path("pareto.csv"), pareto_csv_text(folder.plan, summary["pareto"]))
         files.append({"path": str(path), "kind": "Pareto designs (CSV)"})
         if len(objectives) >= 2:
-            path = folder.folder / "pareto.png"
+            path = folder.path("pareto.png")
             names = " vs ".join(o.name for o in objectives[:2])
             pareto_figure(path, folder.plan, objectives, summary, config_row,
                           f"{report['name']}: Pareto front of {names} over {report['designs']:,} designs")
             files.append({"path": str(path), "kind": "Pareto front (PNG)"})
-    files.append({"path": str(folder.folder / "sweep.json"), "kind": "summary (JSON)"})
-    write_summary(folder.folder / "sweep.json", report, files)
+    files.append({"path": str(folder.path("sweep.json")), "kind": "summary (JSON)"})
+    write_summary(folder.path("sweep.json"), report, files)
     return files
 
 
@@ -249,16 +313,16 @@ def write_sweep_files(folder: SweepFolder, report: dict, objectives, summary: di
 # a whole run
 
 def sweep_into(out, plan: SweepPlan, objectives=(), client=None, progress=None, name: str = "design",
-               chunk_limit: int | None = None) -> tuple[dict, list[dict]]:
+               chunk_limit: int | None = None, protected=()) -> tuple[dict, list[dict]]:
     """Run the chunks of ``plan`` not yet in the folder ``out`` (at most ``chunk_limit`` of them) on
     ``client`` (a Dask Client; ``None``: this process), then, when every chunk is there, summarise and
     write the files.  Returns the report (the ``sweep.json`` object) and the file entries (empty for
-    an unfinished sweep)."""
+    an unfinished sweep).  ``protected``: the input configs, never written over (:class:`SweepFolder`)."""
     from ..reports.sweep import sweep_report
     from ..studies.sweep import config_row as base_row
     from ..studies.sweep_dask import run_chunks
 
-    folder = SweepFolder.open(out, plan)
+    folder = SweepFolder.open(out, plan, protected)
     pending = folder.pending()
     skipped = plan.chunks - len(pending)
     if chunk_limit is not None:
@@ -270,4 +334,5 @@ def sweep_into(out, plan: SweepPlan, objectives=(), client=None, progress=None, 
     report = sweep_report(plan, name, run, skipped, objectives, summary, row)
     if not complete:
         return report, []
-    return report, write_sweep_files(folder, report, objectives, summary, row)
+    with folder.writing():
+        return report, write_sweep_files(folder, report, objectives, summary, row)

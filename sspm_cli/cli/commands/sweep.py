@@ -65,11 +65,13 @@ def sweep(
     objectives = _objectives(plan, pareto)
     _check_size_and_cluster(plan, yes, scheduler, workers)
     # checked, not yet created: nothing is written before the cluster is reached
-    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config.file.stem / "sweep", plan)
+    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config.file.stem / "sweep", plan,
+                              protected=[config.file.path])
     # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
     local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
-    report = _run(consoles, store.folder, plan, objectives, config.load().display_name,
-                  None if local else (scheduler, workers))
+    report = _run(consoles, store, objectives, config.load().display_name, None if local else (scheduler, workers))
+    for note in store.notes:
+        consoles.say(note)
     consoles.say(f"{report['chunks_run']:,} chunks run, {report['chunks_skipped']:,} already done; "
                  f"{report['feasible']:,} of {report['designs']:,} designs feasible; wrote {len(report['files'])} "
                  f"files into {store.folder}")
@@ -118,22 +120,27 @@ def _check_size_and_cluster(plan, yes: bool, scheduler: Optional[str], workers: 
         raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
 
 
-def _run(consoles: Consoles, folder: Path, plan, objectives: list, name: str,
+def _run(consoles: Consoles, store, objectives: list, name: str,
          cluster: Optional[tuple[Optional[str], Optional[int]]]) -> dict:
-    """Run the sweep's pending chunks into ``folder``, in this process (``cluster`` None) or on a Dask
-    cluster (``(scheduler, workers)``), with a live bar on a terminal; a Ctrl-C says how much is kept."""
+    """Run the sweep's pending chunks into ``store`` (a checked SweepFolder), in this process (``cluster``
+    None) or on a Dask cluster (``(scheduler, workers)``), with a live bar on a terminal; a Ctrl-C says how
+    much is kept."""
     from ...render.sweep_files import SweepFolder, sweep_into
     from ...studies.sweep_dask import dask_client
+
+    folder, plan, protected = store.folder, store.plan, store.protected
 
     def with_progress(client):
         consoles.say(f"sweep {name}: {plan.designs:,} designs in {plan.chunks:,} chunks into {folder}")
         if consoles.stderr.quiet or not consoles.stderr.is_terminal:
-            return sweep_into(folder, plan, objectives, client=client, progress=None, name=name)
+            return sweep_into(folder, plan, objectives, client=client, progress=None, name=name,
+                              protected=protected)
         from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
 
         with consoles.progress_bar(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("chunks"),
                                    TimeRemainingColumn()) as update:
-            return sweep_into(folder, plan, objectives, client=client, progress=update, name=name)
+            return sweep_into(folder, plan, objectives, client=client, progress=update, name=name,
+                              protected=protected)
 
     try:
         if cluster is None:
@@ -142,7 +149,7 @@ def _run(consoles: Consoles, folder: Path, plan, objectives: list, name: str,
             with dask_client(*cluster) as client:
                 report, _ = with_progress(client)
     except KeyboardInterrupt:
-        done = plan.chunks - len(SweepFolder(folder, plan).pending())
+        done = plan.chunks - len(SweepFolder(folder, plan, protected).pending())
         consoles.errors.print(f"interrupted: {done:,} of {plan.chunks:,} chunks are stored in {folder}; run the same "
                               f"command again to resume", highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_INTERRUPTED) from None
