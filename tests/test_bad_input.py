@@ -396,3 +396,132 @@ def test_sweep_with_no_room_to_write(bounded_process, tmp_path):
     lines = result.stderr.strip().splitlines()
     assert "Traceback" not in result.stderr and "could not write" in lines[-1] and "nothing was changed" in lines[-1]
     assert not any((tmp_path / "fs").iterdir())
+
+
+SWEEP = ["sweep", "case_a", "--param", "geometry.n=0.5:1:3"]
+
+
+@pytest.mark.parametrize("address, words", [
+    ("", ["--scheduler ''", "HOST:PORT"]), ("nothing", ["HOST:PORT"]), ("inproc://x", ["inproc://", "tcp://"]),
+    ("notanaddress:xyz", ["port"]), ("tcp://host:99999", ["port 1-65535"]), ("tcp://127.0.0.1:1", ["cannot connect"]),
+])
+def test_sweep_scheduler_addresses(bounded_sspm, tmp_path, address, words):
+    _assert_bad_input(bounded_sspm(*SWEEP, "--scheduler", address, cwd=tmp_path), "--scheduler", *words,
+                      folder=tmp_path)
+
+
+def _listener(greeting: bytes | None):
+    """A TCP server on a free port that accepts connections and sends ``greeting`` (None: stays silent,
+    as an HTTP dashboard does until it is sent a request): ``(port, close)``."""
+    import socket
+    import threading
+
+    server = socket.create_server(("127.0.0.1", 0))
+    accepted = []
+
+    def serve():
+        while True:
+            try:
+                connection, _ = server.accept()
+            except OSError:
+                return
+            accepted.append(connection)
+            if greeting is not None:
+                connection.sendall(greeting)
+
+    threading.Thread(target=serve, daemon=True).start()
+
+    def close():
+        server.close()
+        for connection in accepted:
+            connection.close()
+
+    return server.getsockname()[1], close
+
+
+@pytest.mark.parametrize("greeting, words", [(None, ["no Dask handshake within 0.5 s"]),
+                                             (b"SSH-2.0-OpenSSH_9.0\r\n", ["another protocol"]),
+                                             (b"\xff" * 8, ["another protocol"])])
+def test_sweep_scheduler_that_is_not_dask(bounded_sspm, tmp_path, monkeypatch, greeting, words):
+    """Issue 27: a Dask dashboard's port hung for 10 minutes, a banner gave "Unable to allocate 3.07 EiB":
+    the handshake is bounded and anything but Dask is one line (the bound shortened here to 0.5 s)."""
+    from sspm_cli.studies import sweep_dask
+
+    monkeypatch.setattr(sweep_dask, "HANDSHAKE_SECONDS", 0.5)
+    port, close = _listener(greeting)
+    try:
+        result = bounded_sspm(*SWEEP, "--scheduler", f"tcp://127.0.0.1:{port}", "--out", tmp_path / "s",
+                              cwd=tmp_path, seconds=20)
+    finally:
+        close()
+    _assert_bad_input(result, f"--scheduler tcp://127.0.0.1:{port}", *words)
+    assert not (tmp_path / "s").exists()
+
+
+def test_sweep_duplicate_pareto_objectives(bounded_sspm, tmp_path):
+    _assert_bad_input(bounded_sspm(*SWEEP, "--pareto", "theta,theta", cwd=tmp_path), "--pareto", "theta",
+                      "twice", folder=tmp_path)
+
+
+#: Issue 27's tracebacks, one line each now (and the classes they stand for).
+ROUND_TWO = [
+    *[(["evaluate", "--set", f"name=a{c}b"], ["--set name", f"U+{ord(c):04X}"])
+      for c in ("\x1b", "\x00", "\x07", "\x7f", "\x0b", "\ufffe")],
+    (["evaluate", "--set", "limits.stroke=1" + "0" * 400], ["limits.stroke", "(401 characters)"]),
+    (["evaluate", "--set", "limits.stroke=[1, 1" + "0" * 400 + "]"], ["limits.stroke"]),
+    (["evaluate", "--set", "payload.mass=1" + "0" * 400], ["payload.mass"]),
+    (["evaluate", "--set", "limits.characteristic_length=1e-300"], ["limits.characteristic_length", "0.000001"]),
+    (["evaluate", "--set", "limits.characteristic_length=1e300"], ["limits.characteristic_length"]),
+    (["optimize", "--set", "limits.characteristic_length=1e-300"], ["limits.characteristic_length"]),
+    (["evaluate", "--set", "payload.inertia.²=1"], ["payload.inertia.²", "index 0 to 2"]),
+    (["evaluate", "--set", "payload.inertia.٣=1"], ["index 0 to 2"]),
+    (["evaluate", "x" * 5000], ["File name too long", "(5,000 characters)"]),
+    (["evaluate", "/proc/self/environ"], ["/proc/self/environ", "U+0000"]),
+    (["evaluate", "--set", "geometry={r_b: 1.2, r_a: 0.56, alpha: 0.2343, beta: 0.1886, h: -0.16, h: 3.0, "
+                           "constraint: fixed_L, L: 1.83}"], ["'h' given twice on line 1"]),
+    (["evaluate", "--set", "payload.mass=1:30"], ["payload.mass", "number", "'1:30'"]),
+    (["evaluate", "--set", "struts=0b110"], ["struts", "integer"]),
+    (["evaluate", "--pose", "x=1e300"], ["--pose", "max stroke"]),
+    (["evaluate", "--pose", "x=1e300,rz=1e300"], ["--pose"]),
+]
+
+
+@pytest.mark.parametrize("args, words", ROUND_TWO, ids=lambda v: ascii(" ".join(v))[:60] if isinstance(v, list) else None)
+def test_round_two_inputs_are_one_line(bounded_sspm, tmp_path, args, words):
+    result = bounded_sspm(*args, cwd=tmp_path)
+    _assert_bad_input(result, *words, folder=tmp_path)   # one line: no RuntimeWarning before it either
+    assert len(result.stderr) < 600
+
+
+@pytest.mark.parametrize("character", ["\x1b", "\x00", "\x07", "\x7f", "\x0b", "\ufffe"])
+def test_non_printable_characters_in_a_file_even_in_a_comment(bounded_sspm, tmp_path, character):
+    path = tmp_path / "odd.yaml"
+    path.write_text(CASE_A.replace("# UCU", f"# U{character}CU", 1))
+    assert character in path.read_text()
+    _assert_bad_input(bounded_sspm("evaluate", path, cwd=tmp_path), "odd.yaml", f"U+{ord(character):04X}",
+                      folder=tmp_path)
+
+
+def test_duplicate_keys_in_a_flow_mapping_of_a_file(bounded_sspm, tmp_path):
+    path = tmp_path / "flow.yaml"
+    flow = "legs: {stiffness: 2.0e6, stiffness: 1.0e3}"
+    path.write_text(CASE_A.replace("legs:\n  stiffness: 2.0e6", flow))
+    assert flow in path.read_text()
+    _assert_bad_input(bounded_sspm("evaluate", path, cwd=tmp_path), "flow.yaml", "'stiffness' given twice on line 18",
+                      folder=tmp_path)
+
+
+@pytest.mark.parametrize("text, value", [("010", 10), ("0o10", 8), ("0x10", 16), ("1_0", 10), ("+12", 12)])
+def test_integers_read_as_yaml_1_2(text, value):
+    """YAML 1.2 integers: 010 is ten (YAML 1.1: the octal eight), 0o10 eight, 0x10 sixteen."""
+    from sspm_cli.config.reading import parse_yaml
+
+    assert parse_yaml(f"v: {text}", "t") == {"v": value}
+
+
+@pytest.mark.parametrize("text", ["1:30", "-1:30:00", "0b101", "190:20:30.15"])
+def test_yaml_1_1_sexagesimal_and_binary_are_text(text):
+    """YAML 1.1 read 1:30 as ninety; YAML 1.2 (and sspm) reads it as text, which a number key then refuses."""
+    from sspm_cli.config.reading import parse_yaml
+
+    assert parse_yaml(f"v: {text}", "t") == {"v": text}

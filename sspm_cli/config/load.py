@@ -56,7 +56,11 @@ def find_config(name: str | None) -> Path:
     bundled = bundled_configs()
     stem = path.stem if path.suffix in (".yaml", ".yml") else path.name
     is_bundled = path.parent == Path(".") and stem in bundled
-    if path.exists() and not (path.is_dir() and is_bundled):
+    try:
+        exists = path.exists()
+    except OSError as exc:  # a name too long for the file system, a loop of symlinks, ...
+        raise ConfigError(f"{shorten(name)}: cannot look for the config: {exc.strerror or exc}") from None
+    if exists and not (path.is_dir() and is_bundled):
         if path.is_dir():
             raise ConfigError(f"{shorten(name)}: is a folder, not a config file")
         return path

@@ -54,7 +54,7 @@ def override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[
 
 def _list_index(items: list, part: str, key: str, name: str) -> int:
     """``part`` as an index into the list ``items`` (0-based: ``payload.inertia.0`` is Ixx)."""
-    if not (part.isdigit() and int(part) < len(items)):
+    if not (part.isascii() and part.isdigit() and int(part) < len(items)):
         raise OverrideError(key, f"{name} is a list of {len(items)}; give an index 0 to {len(items) - 1}, "
                                  f"got {part!r}")
     return int(part)

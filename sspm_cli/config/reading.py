@@ -30,6 +30,32 @@ _Loader.yaml_implicit_resolvers = {k: [r for r in v if r[0] != "tag:yaml.org,200
                                    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
 
+# YAML 1.2 integers: decimal (010 is ten, not the octal eight), 0o17, 0x1F; YAML 1.1's sexagesimal
+# 1:30 (ninety) and 0b101 are strings, which the schema then refuses as not a number
+_INT = re.compile(r"^(?:[-+]?[0-9][0-9_]*|0o[0-7_]+|0x[0-9a-fA-F_]+)$")
+_Loader.yaml_implicit_resolvers = {k: [r for r in v if r[0] != "tag:yaml.org,2002:int"]
+                                   for k, v in _Loader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:int", _INT, list("-+0123456789"))
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    text = str(loader.construct_scalar(node)).replace("_", "")
+    sign = -1 if text.startswith("-") else 1
+    digits = text.lstrip("+-")
+    base = {"0o": 8, "0x": 16}.get(digits[:2], 10)
+    return sign * int(digits[2:] if base != 10 else digits, base)
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def _unprintable(exc: yaml.reader.ReaderError, source: str) -> ConfigError:
+    """A character YAML does not allow (a control character such as ESC or NUL, U+FFFE, ...)."""
+    character = exc.character if isinstance(exc.character, int) else ord(str(exc.character)[:1] or "\0")
+    return ConfigError(f"{source}: character {exc.position + 1} is U+{character:04X}, a control or non-character "
+                       f"that YAML does not allow (even in a comment); remove it, or write it as an escape "
+                       f'("\\x1b") inside double quotes')
+
 
 #: A config file (and a --set value) is at most this many bytes.
 MAX_CONFIG_BYTES = 1_000_000
@@ -85,11 +111,12 @@ def _check_duplicate_keys(node: yaml.MappingNode, source: str) -> None:
     for key_node, _ in node.value:
         if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
             continue
-        line = key_node.start_mark.line + 1
-        first = seen.setdefault(key_node.value, line)
-        if first != line:
-            raise ConfigError(f"{source}: key {shorten(key_node.value, 60)!r} given twice, on lines {first} and "
-                              f"{line}; keep one (YAML keeps only the last, silently)")
+        first = seen.setdefault(key_node.value, key_node)
+        if first is not key_node:
+            lines = (first.start_mark.line + 1, key_node.start_mark.line + 1)
+            where = f", on lines {lines[0]} and {lines[1]}" if lines[0] != lines[1] else f" on line {lines[0]}"
+            raise ConfigError(f"{source}: key {shorten(key_node.value, 60)!r} given twice{where}; keep one "
+                              f"(YAML keeps only the last, silently)")
 
 
 def parse_yaml(text: str, source: str) -> Any:
@@ -97,7 +124,10 @@ def parse_yaml(text: str, source: str) -> Any:
     nesting and integers too long to convert are refused with one line each."""
     if len(text) > MAX_CONFIG_BYTES:
         raise ConfigError(f"{source}: {len(text):,} characters; a config is at most {MAX_CONFIG_BYTES:,}")
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)
+    except yaml.reader.ReaderError as exc:
+        raise _unprintable(exc, source) from None
     try:
         root = loader.get_single_node()
         if root is None:
@@ -106,6 +136,8 @@ def parse_yaml(text: str, source: str) -> Any:
         return loader.construct_document(root)
     except ConfigError:
         raise
+    except yaml.reader.ReaderError as exc:
+        raise _unprintable(exc, source) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""

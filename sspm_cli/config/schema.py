@@ -18,7 +18,7 @@ from ..model.specs import AT_LEAST, QUANTITY, SPEC_QUANTITIES, TIE_BREAKS
 from ..model.limbs import LIMB_TYPES, LIMBS, effective_weights, free_from_weights, null_weights_rule, tie_violation
 from ..model.objectives import OBJECTIVES
 from .overrides import apply_overrides
-from .text import shorten
+from .text import shorten, shown
 from .validation import KeyedError, validate_model
 
 _FIELD = ConfigDict(extra="forbid", strict=True)
@@ -233,22 +233,27 @@ class Limits(BaseModel):
                                                   "rad, < pi/2 (absent: joints unlimited)")
     strut_diameter: float | None = Field(None, gt=0, allow_inf_nan=False, description="strut diameter, m, for "
                                                                                       "interference")
-    characteristic_length: float | None = Field(None, gt=0, allow_inf_nan=False,
-                                                description="L_c of the homogenised Jacobian, m (default r_a)")
+    # bounded: the Jacobian's rows scale by 1/L_c, and at 1e-300 m its eigenvalues no longer converge
+    characteristic_length: float | None = Field(None, ge=1e-6, le=1e6, allow_inf_nan=False,
+                                                description="L_c of the homogenised Jacobian, m, 1e-6 to 1e6 "
+                                                            "(default r_a)")
 
     @field_validator("stroke", mode="before")
     @classmethod
     def _stroke(cls, value):
         def number(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            try:
+                return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            except OverflowError:  # an integer beyond any float
+                return False
         if value is None:
             return value
         if isinstance(value, list):
             if len(value) != 2 or not all(number(v) for v in value) or not 0 < value[0] < value[1]:
-                raise ValueError(f"give [min, max] strut lengths in m with 0 < min < max, got {value!r}")
+                raise ValueError(f"give [min, max] strut lengths in m with 0 < min < max, got {shown(value)}")
             return [float(v) for v in value]
         if not number(value) or value <= 0:
-            raise ValueError(f"give [min, max] strut lengths in m, or one number s > 0 for L +- s, got {value!r}")
+            raise ValueError(f"give [min, max] strut lengths in m, or one number s > 0 for L +- s, got {shown(value)}")
         return float(value)
 
     def stroke_range(self, neutral_length: float) -> tuple[float, float] | None:

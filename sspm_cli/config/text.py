@@ -24,3 +24,12 @@ def shorten(text, limit: int = 200) -> str:
 def visible(text) -> str:
     """``str(text)`` with control characters written as Python escapes (``\\x1b``, ``\\n``)."""
     return _INVISIBLE.sub(lambda match: match.group().encode("unicode_escape").decode("ascii"), str(text))
+
+
+def shown(value, limit: int = 200) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters (:func:`shorten`); an integer too long
+    for Python to write out (over 4300 digits) is described by its size instead."""
+    try:
+        return shorten(repr(value), limit)
+    except ValueError:
+        return "an integer of more than 4300 digits"

@@ -11,7 +11,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from ..errors import ConfigError
-from .text import shorten
+from .text import shorten, shown as _shown
 
 
 class KeyedError(ValueError):
@@ -71,7 +71,7 @@ def _describe(error: dict, source: str, model: type[BaseModel]) -> str:
         return f"{source}: {inner.key}: {inner.message}"
     message = error["msg"]
     got = error.get("input")
-    shown = "" if isinstance(got, dict) else " (it is empty)" if got is None else f", got {shorten(repr(got))}"
+    shown = "" if isinstance(got, dict) else " (it is empty)" if got is None else f", got {_shown(got)}"
     if kind == "value_error":
         message, shown = message.removeprefix("Value error, "), ""
     elif kind in ("model_type", "model_attributes_type", "dict_type"):

@@ -85,8 +85,9 @@ def pose_report(config: Config, pose, normalization: str = "stiffness") -> dict:
     floats).  The joint parts and the damped-mode analysis are neutral-pose quantities (``None``)."""
     pose = tuple(float(v) for v in pose)
     design = design_from_config(config)
-    warning = check_pose(config, design, pose)
-    modes = pose_modes(design, np.asarray(pose)[None, None, :], normalization)
+    with np.errstate(all="ignore"):  # a pose of 1e300 overflows on its way to being refused
+        warning = check_pose(config, design, pose)
+        modes = pose_modes(design, np.asarray(pose)[None, None, :], normalization)
     if not modes.valid[0, 0]:
         raise PoseInputError("pose", "the model is undefined there (singular stiffness or a U joint at its gimbal "
                              "lock); give a pose nearer neutral", value=pose_text(pose))

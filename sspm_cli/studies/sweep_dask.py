@@ -58,6 +58,69 @@ class ChunkRun:
         self.chunk_cpu_seconds.append(timing["cpu_seconds"])
 
 
+#: How long the scheduler at ``--scheduler`` has to accept a connection, then to send its handshake (s).
+CONNECT_SECONDS = 10.0
+HANDSHAKE_SECONDS = 10.0
+#: The schemes of a remote scheduler's address (inproc:// only reaches a scheduler inside this process).
+SCHEMES = ("tcp", "tls")
+#: A Dask handshake's first frame is a few hundred bytes; a length past this is not Dask talking.
+MAX_HANDSHAKE_BYTES = 1 << 26
+
+
+def scheduler_address(text: str) -> tuple[str, str, str, int]:
+    """``(address, scheme, host, port)`` of a ``--scheduler`` address (``tcp://host:8786``, ``tls://...``,
+    or ``host:8786`` for tcp); a malformed one is a :class:`SweepError` saying what an address looks like."""
+    shown = repr(text) if text.strip() != text or not text else text
+    example = "give tcp://HOST:PORT of a `dask scheduler`, e.g. tcp://127.0.0.1:8786"
+    scheme, separator, rest = text.strip().partition("://")
+    if not separator:
+        scheme, rest = "tcp", text.strip()
+    if scheme not in SCHEMES:
+        raise SweepError(f"--scheduler {shown}: the scheme {scheme}:// is not one a remote scheduler speaks "
+                         f"({', '.join(s + '://' for s in SCHEMES)}); {example}")
+    host, colon, port = rest.rpartition(":")
+    host = host.strip("[]")
+    if not colon or not host or not port.isascii() or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SweepError(f"--scheduler {shown}: not HOST:PORT with a port 1-65535; {example}")
+    return f"{scheme}://{rest}", scheme, host, int(port)
+
+
+def probe_scheduler(text: str) -> str:
+    """The address of ``--scheduler text`` once something there has spoken Dask's protocol: connected
+    within :data:`CONNECT_SECONDS` and sent the first frame of a Dask handshake within
+    :data:`HANDSHAKE_SECONDS` (a scheduler speaks first).  Anything else (nothing listening, an HTTP
+    dashboard that waits for a request, a server with a banner) is a one-line :class:`SweepError`."""
+    import socket
+    import struct
+
+    address, scheme, host, port = scheduler_address(text)
+    hint = "start one with `dask scheduler` and workers with `dask worker ADDRESS`"
+    try:
+        connection = socket.create_connection((host, port), timeout=CONNECT_SECONDS)
+    except OSError as exc:
+        raise SweepError(f"--scheduler {address}: cannot connect ({exc.strerror or exc}); {hint}") from None
+    if scheme != "tcp":  # the TLS handshake comes first: the Client's own timeout bounds the rest
+        connection.close()
+        return address
+    with connection:
+        connection.settimeout(HANDSHAKE_SECONDS)
+        head = b""
+        try:
+            while len(head) < 8:
+                part = connection.recv(8 - len(head))
+                if not part:
+                    break
+                head += part
+        except OSError:
+            pass
+    if len(head) < 8 or not 0 < struct.unpack("<Q", head)[0] <= MAX_HANDSHAKE_BYTES:
+        said = (f"sent no Dask handshake within {HANDSHAKE_SECONDS:g} s (a dashboard's HTTP port?)" if not head
+                else "speaks another protocol, not Dask's")
+        raise SweepError(f"--scheduler {address}: something listens there but {said}; give the scheduler's own "
+                         f"port (8786 by default), or {hint}")
+    return address
+
+
 @contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None, processes: bool = True):
     """A ``dask.distributed`` Client: of the scheduler at ``scheduler`` (e.g. ``tcp://host:8786``), or of
@@ -65,8 +128,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, proces
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
+        scheduler = probe_scheduler(scheduler)
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{CONNECT_SECONDS:g}s")
         except (OSError, TimeoutError) as exc:
             raise SweepError(f"scheduler {scheduler}: cannot connect ({exc}); start one with "
                              f"`dask scheduler` and `dask worker {scheduler}`") from None

@@ -36,8 +36,8 @@ def sweep(
              "OBJ:max to choose (swept keys, manipulability)."),
     scheduler: Optional[str] = typer.Option(
         None, "--scheduler", metavar="ADDRESS",
-        help="Run on an existing Dask cluster (e.g. tcp://host:8786 of `dask scheduler`); default: a local "
-             "cluster on this machine."),
+        help="Run on an existing Dask cluster (e.g. tcp://host:8786 of `dask scheduler`; it must answer the "
+             "Dask handshake within 20 s); default: a local cluster on this machine."),
     workers: Optional[int] = typer.Option(
         None, "--workers", metavar="N", help="Workers of the local cluster (default: the machine's cores); 0: in "
                                              "this process, without a cluster."),
@@ -65,16 +65,14 @@ def sweep(
     objectives = _objectives(plan, pareto)
     _check_size_and_cluster(plan, yes, scheduler, workers)
     # checked, not yet created: nothing is written before the cluster is reached
-    store = SweepFolder.check(out if out is not None else Path("sspm-out") / config.file.stem / "sweep", plan,
-                              protected=[config.file.path])
+    store = SweepFolder.check(out or Path("sspm-out") / config.file.stem / "sweep", plan, [config.file.path])
     # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
     local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
     report = _run(consoles, store, objectives, config.load().display_name, None if local else (scheduler, workers))
-    for note in store.notes:
+    for note in [*store.notes, f"{report['chunks_run']:,} chunks run, {report['chunks_skipped']:,} already done; "
+                 f"{report['feasible']:,} of {report['designs']:,} designs feasible; wrote "
+                 f"{len(report['files'])} files into {store.folder}"]:
         consoles.say(note)
-    consoles.say(f"{report['chunks_run']:,} chunks run, {report['chunks_skipped']:,} already done; "
-                 f"{report['feasible']:,} of {report['designs']:,} designs feasible; wrote {len(report['files'])} "
-                 f"files into {store.folder}")
     consoles.emit(report, as_json, sweep_tables)
 
 
@@ -99,7 +97,10 @@ def _objectives(plan, pareto: Optional[str]) -> list:
     objectives = []
     for text in (pareto.split(",") if pareto else []):
         name, _, sense = text.strip().partition(":")
-        objectives.append(objective(plan, name, sense or None))
+        chosen = objective(plan, name, sense or None)
+        if any(other.column == chosen.column for other in objectives):
+            raise SweepError(f"--pareto {pareto}: {name} given twice; each objective once")
+        objectives.append(chosen)
     if pareto is not None and len(objectives) < 2:
         raise SweepError(f"--pareto {pareto}: give two or more objectives separated by commas, e.g. theta,delta")
     return objectives
@@ -116,6 +117,10 @@ def _check_size_and_cluster(plan, yes: bool, scheduler: Optional[str], workers: 
     if workers is not None and scheduler is not None:
         raise ConfigError(f"--workers {workers}: sizes the local cluster; with --scheduler the cluster's own "
                           f"workers run the chunks, so leave --workers out")
+    if scheduler is not None:
+        from ...studies.sweep_dask import scheduler_address
+
+        scheduler_address(scheduler)  # malformed: refused before anything is written
     if workers is not None and workers < 0:
         raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
 
