@@ -9,6 +9,8 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from .config.arguments import (check_bool, check_callable, check_config, check_pair, check_params, check_ranges,
+                               check_resolution)
 from .config.schema import Config
 from .studies.evaluate import ConfigEvaluation, evaluate_config
 from .studies.maps import MapResult
@@ -32,7 +34,8 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
         Built from the model's results; the ``sspm evaluate --json`` object is made from it
         (:func:`sspm_cli.reports.evaluate.evaluation_report`).
     """
-    if normalization not in ("stiffness", "mass"):
+    check_config(config)
+    if not isinstance(normalization, str) or normalization not in ("stiffness", "mass"):
         raise ValueError(f"normalization: 'stiffness' or 'mass', got {normalization!r}")
     return evaluate_config(config, normalization)
 
@@ -51,13 +54,18 @@ def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
         One or two of ``n``, ``r_a``, ``r_b``, ``alpha``, ``beta``, ``h``, the held length (``H``
         or ``L``), ``mass``, ``Ixx``, ``Iyy``, ``Izz``.
     ranges : mapping of str to (float, float), optional
-        ``{name: (low, high)}``; the default ranges are the paper's where it has one.
+        ``{name: (low, high)}`` (two finite numbers each); the default ranges are the paper's where it has one.
     resolution : int or tuple of int
         Points per axis (each >= 2).
     parts : bool
         Also theta of each joint part's damping alone.
     progress : callable, optional
         ``progress(done, total)`` after each batch of grid points.
+
+    Raises
+    ------
+    TypeError, ValueError, ConfigError
+        An argument of the wrong type or value, named in the message (``resolution: ...``).
 
     Returns
     -------
@@ -67,7 +75,9 @@ def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
     """
     from .studies.maps import coupling_map as study
 
-    return study(config, params, ranges, resolution, parts, progress=progress)
+    check_config(config)
+    return study(config, check_params(params), check_ranges(ranges), check_resolution(resolution),
+                 check_bool(parts, "parts"), progress=check_callable(progress, "progress"))
 
 
 def optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeResult:
@@ -90,7 +100,7 @@ def optimize(config: Config, progress: Callable[[str], None] | None = None) -> O
     """
     from .studies.optimize import run_optimize
 
-    return run_optimize(config, progress=progress)
+    return run_optimize(check_config(config), progress=check_callable(progress, "progress"))
 
 
 def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, weights: str | None = None,
@@ -124,6 +134,12 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
     """
     from .studies.tolerance import Draws, chosen_weight_sampling, run_tolerance
 
+    check_config(config)
+    check_callable(progress, "progress")
+    if weights is not None and not isinstance(weights, str):
+        raise TypeError(f"weights: 'uniform' or 'loguniform', got {type(weights).__name__}")
+    if weight_range is not None:
+        weight_range = check_pair(weight_range, "weight_range")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples: an integer from 1 to {MAX_SAMPLES}, got {samples!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

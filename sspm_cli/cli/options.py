@@ -30,6 +30,7 @@ OPTION_FLAGS = {
     "samples": "--samples", "seed": "--seed", "weights": "--weights", "weight_range": "--weight-range",
     "threshold": "--threshold", "config": "--config", "compare": "--compare", "mode": "--mode",
     "duration": "--duration", "pose": "--pose", "overrides": "--set", "compare_overrides": "--compare-set",
+    "scheduler": "--scheduler",
 }
 
 

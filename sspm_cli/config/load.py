@@ -9,6 +9,7 @@ hands on their names (and the errors of :mod:`sspm_cli.errors`) to the modules t
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -16,6 +17,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from ..errors import ConfigError, InputError, InputRef
+from .arguments import check_config_name
 from .overrides import OverrideError, apply_overrides, override_items, parse_override
 from .reading import MAX_CONFIG_BYTES, MAX_DEPTH, MAX_EXPANDED_NODES, parse_yaml, read_config_text
 from .schema import Config
@@ -103,14 +105,14 @@ def read_config_data(name: "str | None | ConfigFile") -> tuple[dict, str]:
     return config_file.raw, config_file.source
 
 
-def load_config(name: "str | ConfigFile | None" = None,
+def load_config(name: "str | os.PathLike[str] | ConfigFile | None" = None,
                 overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Config:
     """Find, read, override and validate a config.
 
     Parameters
     ----------
-    name : str or ConfigFile, optional
-        A config file, or the bare name of a bundled config (``case_a``, ``case_b``, ``simona``), or
+    name : str, pathlib.Path or ConfigFile, optional
+        A config file (a str or any path object), or the bare name of a bundled config (``case_a``, ``case_b``, ``simona``), or
         a :class:`ConfigFile` already read (:func:`open_config`). Default: ``case_a``.
     overrides : mapping or iterable of str, optional
         Values to set, by key path: ``{"geometry.alpha": 0.0}``, or ``"key.path=value"`` strings
@@ -125,7 +127,11 @@ def load_config(name: "str | ConfigFile | None" = None,
     ------
     ConfigError
         One line naming the file, the key and what is allowed.
+    TypeError
+        ``name`` or ``overrides`` of a type they cannot be (an int, a key that is not text, a generator).
     """
+    if not isinstance(name, ConfigFile):
+        name = check_config_name(name)
     raw, source = read_config_data(name)
     if overrides:
         if not isinstance(raw, dict):

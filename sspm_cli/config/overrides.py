@@ -7,6 +7,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from ..errors import ConfigError
+from .arguments import check_override_mapping
 from .reading import parse_yaml
 from .text import shorten
 
@@ -46,10 +47,16 @@ def override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[
     if overrides is None:
         return []
     if isinstance(overrides, Mapping):
-        return list(overrides.items())
-    if isinstance(overrides, str):
-        raise TypeError("overrides: give a mapping {key.path: value} or a list of 'key.path=value' strings")
-    return [parse_override(item) for item in overrides]
+        return list(check_override_mapping(overrides).items())
+    if isinstance(overrides, str) or not isinstance(overrides, Iterable):
+        raise TypeError("overrides: give a mapping {key.path: value} or a list of 'key.path=value' strings, "
+                        f"got {type(overrides).__name__}")
+    items = list(overrides)
+    for item in items:
+        if not isinstance(item, str):
+            raise TypeError(f"overrides: each entry of a list is a 'key.path=value' string, got "
+                            f"{type(item).__name__}")
+    return [parse_override(item) for item in items]
 
 
 def _list_index(items: list, part: str, key: str, name: str) -> int:

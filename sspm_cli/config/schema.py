@@ -21,7 +21,9 @@ from .overrides import apply_overrides
 from .text import shorten, shown
 from .validation import KeyedError, validate_model
 
-_FIELD = ConfigDict(extra="forbid", strict=True)
+#: Every section: unknown keys refused, no type coercion, and frozen (a validated config is never changed in
+#: place: ``cfg.struts = 7`` raises; :meth:`Config.replace` gives a changed, validated copy).
+_FIELD = ConfigDict(extra="forbid", strict=True, frozen=True)
 FiniteFloat = Field(allow_inf_nan=False)
 
 # Bounds no real machine reaches, so that every result stays finite and memory stays bounded
@@ -421,9 +423,9 @@ class Config(BaseModel):
     def _struts(cls, value):
         if value > MAX_STRUTS:
             raise ValueError(f"at most {MAX_STRUTS} struts (a limit no real machine reaches, which keeps "
-                             f"memory bounded): give an even number from 6 to {MAX_STRUTS}, got {shorten(value, 20)}")
+                             f"memory bounded): give an even number from 6 to {MAX_STRUTS}, got {shown(value, 20)}")
         if value < 6 or value % 2:
-            raise ValueError(f"struts is 2p with p >= 3: give an even number >= 6, got {value}")
+            raise ValueError(f"struts is 2p with p >= 3: give an even number >= 6, got {shown(value, 20)}")
         return value
 
     @model_validator(mode="after")
@@ -571,6 +573,9 @@ class Config(BaseModel):
         ConfigError
             When the changed config is not valid (the same one-line messages as a config file).
         """
+        if overrides is not None and not isinstance(overrides, Mapping):
+            raise TypeError(f"overrides: a mapping {{key.path: value}} such as {{'geometry.h': -0.2}}, got "
+                            f"{type(overrides).__name__} {shorten(repr(overrides), 80)}")
         raw = self.model_dump(mode="json", exclude_none=True)
         items = dict(overrides or {})
         for key, value in sections.items():
@@ -579,6 +584,20 @@ class Config(BaseModel):
             else:
                 items[key] = value
         return validate_model(Config, apply_overrides(raw, items), self.display_name)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise TypeError(f"Config is frozen: {name} cannot be set in place; use cfg.replace({{'{name}': ...}}) for a "
+                        f"validated copy")
+
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Config:
+        """pydantic's copy; with ``update``, validated again like :meth:`replace` (a NaN or a section of
+        the wrong shape raises :class:`~sspm_cli.errors.ConfigError` instead of reaching the model)."""
+        if update is not None and not isinstance(update, Mapping):
+            raise TypeError(f"update: a mapping of top-level keys, got {type(update).__name__}")
+        copied = super().model_copy(update=update, deep=deep)
+        if not update:
+            return copied
+        return validate_model(Config, copied.model_dump(exclude_none=True), self.display_name)
 
     @property
     def display_name(self) -> str:

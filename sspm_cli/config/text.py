@@ -14,8 +14,12 @@ _INVISIBLE = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
 
 def shorten(text, limit: int = 200) -> str:
     """``text`` (any value, as ``str``) cut to ``limit`` characters with a count of what is left
-    out: a message never echoes more than that of the input."""
-    text = str(text)
+    out: a message never echoes more than that of the input (an integer too long for Python to write
+    out is described by its size)."""
+    try:
+        text = str(text)
+    except ValueError:
+        return "an integer of more than 4300 digits"
     if len(text) <= limit:
         return text
     return f"{text[:limit]}... ({len(text):,} characters)"

@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable
 
+from ..errors import InputError
 from .sweep import SweepError, evaluate_chunk
 
 #: Chunks in flight per worker thread: enough to hide the round trip, few enough to bound memory.
@@ -69,19 +70,19 @@ MAX_HANDSHAKE_BYTES = 1 << 26
 
 def scheduler_address(text: str) -> tuple[str, str, str, int]:
     """``(address, scheme, host, port)`` of a ``--scheduler`` address (``tcp://host:8786``, ``tls://...``,
-    or ``host:8786`` for tcp); a malformed one is a :class:`SweepError` saying what an address looks like."""
+    or ``host:8786`` for tcp); a malformed one is an :class:`~sspm_cli.errors.InputError` (``scheduler``) saying what an address looks like."""
     shown = repr(text) if text.strip() != text or not text else text
     example = "give tcp://HOST:PORT of a `dask scheduler`, e.g. tcp://127.0.0.1:8786"
     scheme, separator, rest = text.strip().partition("://")
     if not separator:
         scheme, rest = "tcp", text.strip()
     if scheme not in SCHEMES:
-        raise SweepError(f"--scheduler {shown}: the scheme {scheme}:// is not one a remote scheduler speaks "
-                         f"({', '.join(s + '://' for s in SCHEMES)}); {example}")
+        raise InputError("scheduler", f"the scheme {scheme}:// is not one a remote scheduler speaks "
+                         f"({', '.join(s + '://' for s in SCHEMES)}); {example}", value=shown)
     host, colon, port = rest.rpartition(":")
     host = host.strip("[]")
     if not colon or not host or not port.isascii() or not port.isdigit() or not 0 < int(port) < 65536:
-        raise SweepError(f"--scheduler {shown}: not HOST:PORT with a port 1-65535; {example}")
+        raise InputError("scheduler", f"not HOST:PORT with a port 1-65535; {example}", value=shown)
     return f"{scheme}://{rest}", scheme, host, int(port)
 
 
@@ -89,7 +90,7 @@ def probe_scheduler(text: str) -> str:
     """The address of ``--scheduler text`` once something there has spoken Dask's protocol: connected
     within :data:`CONNECT_SECONDS` and sent the first frame of a Dask handshake within
     :data:`HANDSHAKE_SECONDS` (a scheduler speaks first).  Anything else (nothing listening, an HTTP
-    dashboard that waits for a request, a server with a banner) is a one-line :class:`SweepError`."""
+    dashboard that waits for a request, a server with a banner) is a one-line InputError."""
     import socket
     import struct
 
@@ -98,7 +99,7 @@ def probe_scheduler(text: str) -> str:
     try:
         connection = socket.create_connection((host, port), timeout=CONNECT_SECONDS)
     except OSError as exc:
-        raise SweepError(f"--scheduler {address}: cannot connect ({exc.strerror or exc}); {hint}") from None
+        raise InputError("scheduler", f"cannot connect ({exc.strerror or exc}); {hint}", value=address) from None
     if scheme != "tcp":  # the TLS handshake comes first: the Client's own timeout bounds the rest
         connection.close()
         return address
@@ -116,8 +117,8 @@ def probe_scheduler(text: str) -> str:
     if len(head) < 8 or not 0 < struct.unpack("<Q", head)[0] <= MAX_HANDSHAKE_BYTES:
         said = (f"sent no Dask handshake within {HANDSHAKE_SECONDS:g} s (a dashboard's HTTP port?)" if not head
                 else "speaks another protocol, not Dask's")
-        raise SweepError(f"--scheduler {address}: something listens there but {said}; give the scheduler's own "
-                         f"port (8786 by default), or {hint}")
+        raise InputError("scheduler", f"something listens there but {said}; give the scheduler's own "
+                         f"port (8786 by default), or {hint}", value=address)
     return address
 
 
