@@ -84,6 +84,16 @@ class ConfigFile:
     def stem(self) -> str:
         return self.path.stem
 
+    @property
+    def folder_name(self) -> str:
+        """The name of the config's default output folder (``sspm-out/<folder_name>/``): its stem, but for
+        a design that ``sspm optimize`` wrote (``<run>/optimize/optimised.yaml``) the run's name and
+        ``_optimised`` (``rig8_optimised``), so that optimised designs do not all share one folder."""
+        parent = self.path.parent
+        if self.path.stem.endswith("optimised") and parent.name == "optimize" and parent.parent.name:
+            return f"{parent.parent.name}_{self.path.stem}"
+        return self.path.stem
+
 
 def open_config(name: "str | None | ConfigFile") -> ConfigFile:
     """Find and read a config once (a :class:`ConfigFile` is returned as it is)."""

@@ -10,6 +10,14 @@ from .numbers import is_round_off, share as _share
 from .text import literal
 
 
+
+def part_name(part: str, limb: str) -> str:
+    """The joint part's name on a limb of type ``limb`` (its letters: lower joint, strut, upper joint): the
+    parts of a spherical joint are named after it ("upper S, axis 1" on a UPS limb), not after a U joint."""
+    name = PART_NAMES[part]
+    joint = {"lower": limb[:1], "upper": limb[-1:]}.get(name.split(" ", 1)[0])
+    return name.replace(" U,", f" {joint},", 1) if joint in ("U", "S") else name
+
 def _number(value, digits: int = 6) -> str:
     if value is None:
         return "-"
@@ -40,7 +48,7 @@ def coupling_table(report: dict) -> Table:
     table.add_row("theta (eq. 17)", f"{report['theta_deg']:.4f} deg")
     table.add_row("delta (eq. 4)", f"{report['delta']:.6f}")
     for key, value in (report["theta_parts_deg"] or {}).items():
-        table.add_row(f"theta, {key} alone ({PART_NAMES[key]})", f"{value:.4f} deg")
+        table.add_row(f"theta, {key} alone ({part_name(key, report.get('limb', 'UCU'))})", f"{value:.4f} deg")
     if report.get("pose"):
         table.title += " at the pose " + ", ".join(f"{k} = {v:g}" for k, v in report["pose"].items() if v)
     return table

@@ -46,7 +46,11 @@ def simulate(
     others: tuple[ConfigFile, ...] = ()
     if compare is not None:
         others = (open_config(compare),)
-        configs.append(load_config(others[0], compare_set))
+        other = load_config(others[0], compare_set)
+        if other.display_name == configs[0].display_name:  # the same name: tell them apart by the changes
+            changes = ", ".join(compare_set) if compare_set else "again"
+            other = other.replace(name=f"{other.display_name} ({changes})"[:200])
+        configs.append(other)
     elif compare_set:
         raise ConfigError("--compare-set needs --compare OTHER")
     report, times, responses = simulate_configs(configs, column, duration)

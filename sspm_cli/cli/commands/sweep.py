@@ -65,7 +65,7 @@ def sweep(
     objectives = _objectives(plan, pareto)
     _check_size_and_cluster(plan, yes, scheduler, workers)
     # checked, not yet created: nothing is written before the cluster is reached
-    store = SweepFolder.check(out or Path("sspm-out") / config.file.stem / "sweep", plan, [config.file.path])
+    store = SweepFolder.check(out or Path("sspm-out") / config.file.folder_name / "sweep", plan, [config.file.path])
     # a cluster only when there is work to share: one chunk or none runs here (the same numbers)
     local = workers == 0 or (scheduler is None and len(store.pending()) <= 1)
     report = _run(consoles, store, objectives, config.load().display_name, None if local else (scheduler, workers))
