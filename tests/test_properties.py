@@ -203,3 +203,44 @@ def test_extreme_values_never_crash_any_command(bounded_sspm, tmp_path, config, 
     assert result.returncode in (0, 2, 3), (result.returncode, result.stderr[-2000:])
     if result.returncode == 2:
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# the Python API with hostile arguments (issue 27): only the documented errors, naming the argument
+
+#: Any Python value a caller might pass by mistake: scalars of every kind, huge integers, text with
+#: control characters, nested containers, objects, generators.
+_ATOMS = st.one_of(st.none(), st.booleans(), st.integers(), st.integers(min_value=10**300, max_value=10**5000),
+                   st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=30), st.binary(max_size=10),
+                   st.just(object()), st.builds(lambda: (x for x in ())), st.just(Path("configs/case_a.yaml")))
+_VALUES = st.recursive(_ATOMS, lambda inner: st.one_of(st.lists(inner, max_size=4), st.tuples(inner, inner),
+                                                       st.dictionaries(st.one_of(st.text(max_size=5), st.integers()),
+                                                                       inner, max_size=3)), max_leaves=10)
+_KEYS = st.sampled_from(["geometry.h", "struts", "payload.inertia", "payload.inertia.1", "name", "limb",
+                         "damping.weights", "limits.stroke", "geometry", "specs", "nothing.here"])
+
+
+@settings(max_examples=60, deadline=None)
+@given(key=_KEYS, value=_VALUES)
+def test_api_overrides_raise_only_documented_errors(key, value):
+    from sspm_cli.config.load import ConfigError, load_config
+
+    try:
+        load_config("case_a", {key: value})
+    except (ConfigError, TypeError) as exc:
+        message = str(exc)
+        assert "\n" not in message and len(message) < 500, message
+        assert key.split(".")[0] in message or "overrides" in message, message
+
+
+@settings(max_examples=40, deadline=None)
+@given(argument=st.sampled_from(["params", "ranges", "resolution", "parts", "progress"]), value=_VALUES)
+def test_api_coupling_map_arguments_raise_only_documented_errors(argument, value):
+    import sspm_cli as sspm
+
+    config = sspm.load_config("case_a")
+    arguments = {"resolution": 5} | {argument: value}
+    try:
+        sspm.coupling_map(config, **arguments)
+    except (sspm.ConfigError, TypeError, ValueError) as exc:
+        assert argument in str(exc) or "ranges" in str(exc), (argument, str(exc))
