@@ -5,17 +5,28 @@ Each function is a thin door onto a study; the CLI uses the same studies.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from .config.arguments import (check_bool, check_callable, check_config, check_pair, check_params, check_ranges,
-                               check_resolution)
+from .config.arguments import check_bool, check_callable, check_pair, check_params, check_ranges, check_resolution
 from .config.schema import Config
+from .config.text import shown
 from .studies.evaluate import ConfigEvaluation, evaluate_config
 from .studies.maps import MapResult
 from .studies.optimize import OptimizeResult
 from .studies.tolerance import DEFAULT_SAMPLES, MAX_SAMPLES, ToleranceRun
+
+
+def _check_config(config: Any, argument: str = "config") -> Any:
+    """``config`` must be a :class:`~sspm_cli.config.schema.Config`."""
+    if not isinstance(config, Config):
+        hint = (f"; load it first: sspm.load_config({shown(str(config), 80)})" if isinstance(config, (str, os.PathLike))
+                else "; build one with sspm.load_config(...)")
+        raise TypeError(f"{argument}: a Config, got {type(config).__name__} {shown(config, 80)}{hint}")
+    return config
 
 
 def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluation:
@@ -34,7 +45,7 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
         Built from the model's results; the ``sspm evaluate --json`` object is made from it
         (:func:`sspm_cli.reports.evaluate.evaluation_report`).
     """
-    check_config(config)
+    _check_config(config)
     if not isinstance(normalization, str) or normalization not in ("stiffness", "mass"):
         raise ValueError(f"normalization: 'stiffness' or 'mass', got {normalization!r}")
     return evaluate_config(config, normalization)
@@ -75,7 +86,7 @@ def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
     """
     from .studies.maps import coupling_map as study
 
-    check_config(config)
+    _check_config(config)
     return study(config, check_params(params), check_ranges(ranges), check_resolution(resolution),
                  check_bool(parts, "parts"), progress=check_callable(progress, "progress"))
 
@@ -100,7 +111,7 @@ def optimize(config: Config, progress: Callable[[str], None] | None = None) -> O
     """
     from .studies.optimize import run_optimize
 
-    return run_optimize(check_config(config), progress=check_callable(progress, "progress"))
+    return run_optimize(_check_config(config), progress=check_callable(progress, "progress"))
 
 
 def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, weights: str | None = None,
@@ -134,7 +145,7 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
     """
     from .studies.tolerance import Draws, chosen_weight_sampling, run_tolerance
 
-    check_config(config)
+    _check_config(config)
     check_callable(progress, "progress")
     if weights is not None and not isinstance(weights, str):
         raise TypeError(f"weights: 'uniform' or 'loguniform', got {type(weights).__name__}")

@@ -46,6 +46,7 @@ BAD_CALLS = {
     "override nan": (lambda: sspm.load_config("case_a", {"geometry.h": math.nan}), ConfigError,
                      ["geometry.h", "finite"]),
     "replace('geometry.h=1')": (lambda: CFG.replace("geometry.h=1"), TypeError, ["overrides", "mapping"]),
+    "replace(5)": (lambda: CFG.replace(5), TypeError, ["overrides"]),
     "replace({5: 1})": (lambda: CFG.replace({5: 1}), TypeError, ["overrides"]),
     "replace 4301 digits": (lambda: CFG.replace({"payload.mass": 10**4301}), ConfigError, ["payload.mass"]),
     "replace(geometry=generator)": (lambda: CFG.replace(geometry={"h": _generator()}), TypeError, ["geometry.h"]),
@@ -116,7 +117,7 @@ def test_configs_are_frozen():
 
 def test_model_copy_with_changes_is_validated():
     """``model_copy(update=...)`` was a back door (h = NaN gave theta NaN): now it validates like replace."""
-    with pytest.raises(ConfigError, match="geometry.h"):
+    with pytest.raises(ConfigError, match="geometry: h: must be a finite number"):
         CFG.model_copy(update={"geometry": CFG.geometry.model_copy(update={"h": math.nan})})
     changed = CFG.model_copy(update={"geometry": CFG.geometry.model_copy(update={"h": -0.2})})
     assert changed == CFG.replace({"geometry.h": -0.2})

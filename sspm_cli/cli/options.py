@@ -196,7 +196,7 @@ def run_folder(out: Optional[Path], config: ConfigFile, subfolder: str, summary:
                others: tuple = (), owned: tuple = ()) -> RunFolder:
     """Where a command's run goes (:class:`~sspm_cli.render.output.RunFolder`): ``--out``, else
     ``sspm-out/<config file stem>/<subfolder>`` in the working directory (an optimised design's:
-    ``<run>_optimised``, :attr:`~sspm_cli.config.load.ConfigFile.folder_name`); the input configs
+    ``<run>_optimised``, ``ConfigFile.folder_name``); the input configs
     (``config`` and ``others``) are never written over."""
     folder = out if out is not None else Path("sspm-out") / config.folder_name / subfolder
     return RunFolder(folder, summary, protected=[config.path] + [other.path for other in others], owned=owned)

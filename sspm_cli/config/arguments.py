@@ -1,5 +1,5 @@
-"""Checks of the Python API's arguments: a wrong type is a :class:`TypeError`, a wrong value a
-:class:`ValueError` or :class:`~sspm_cli.errors.ConfigError`, each naming the argument (never an internal
+"""Checks of the Python API's arguments: a wrong type is a ``TypeError``, a wrong value a
+``ValueError`` or :class:`~sspm_cli.errors.ConfigError`, each naming the argument (never an internal
 AttributeError or unpacking error from deep inside a study).
 """
 
@@ -19,17 +19,6 @@ from .text import shown
 
 def _kind(value: Any) -> str:
     return type(value).__name__
-
-
-def check_config(config: Any, argument: str = "config") -> Any:
-    """``config`` must be a :class:`~sspm_cli.config.schema.Config`."""
-    from .schema import Config
-
-    if not isinstance(config, Config):
-        hint = (f"; load it first: sspm.load_config({shown(str(config), 80)})" if isinstance(config, (str, os.PathLike))
-                else "; build one with sspm.load_config(...)")
-        raise TypeError(f"{argument}: a Config, got {_kind(config)} {shown(config, 80)}{hint}")
-    return config
 
 
 def check_config_name(name: Any) -> str | None:

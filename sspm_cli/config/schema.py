@@ -17,8 +17,9 @@ from ..model.design import FIXED_H, FIXED_L, horizontal_chord_sq
 from ..model.specs import AT_LEAST, QUANTITY, SPEC_QUANTITIES, TIE_BREAKS
 from ..model.limbs import LIMB_TYPES, LIMBS, effective_weights, free_from_weights, null_weights_rule, tie_violation
 from ..model.objectives import OBJECTIVES
-from .overrides import apply_overrides
+from .overrides import apply_overrides, override_items
 from .text import shorten, shown
+from .frozen import FrozenModel
 from .validation import KeyedError, validate_model
 
 #: Every section: unknown keys refused, no type coercion, and frozen (a validated config is never changed in
@@ -235,10 +236,8 @@ class Limits(BaseModel):
                                                   "rad, < pi/2 (absent: joints unlimited)")
     strut_diameter: float | None = Field(None, gt=0, allow_inf_nan=False, description="strut diameter, m, for "
                                                                                       "interference")
-    # bounded: the Jacobian's rows scale by 1/L_c, and at 1e-300 m its eigenvalues no longer converge
-    characteristic_length: float | None = Field(None, ge=1e-6, le=1e6, allow_inf_nan=False,
-                                                description="L_c of the homogenised Jacobian, m, 1e-6 to 1e6 "
-                                                            "(default r_a)")
+    characteristic_length: float | None = Field(None, ge=1e-6, le=1e6, allow_inf_nan=False,  # 1e-300: no eigenvalues
+                                                description="L_c of the homogenised Jacobian, m, 1e-6 to 1e6 (default r_a)")
 
     @field_validator("stroke", mode="before")
     @classmethod
@@ -397,7 +396,7 @@ class Optimize(BaseModel):
         return [float(v) for v in value]
 
 
-class Config(BaseModel):
+class Config(FrozenModel):
     """A validated design config: the machine (limb type, struts, geometry, payload, damping, legs)
     and the settings of the studies (tolerance, limits, specs, optimize).
 
@@ -573,31 +572,14 @@ class Config(BaseModel):
         ConfigError
             When the changed config is not valid (the same one-line messages as a config file).
         """
-        if overrides is not None and not isinstance(overrides, Mapping):
-            raise TypeError(f"overrides: a mapping {{key.path: value}} such as {{'geometry.h': -0.2}}, got "
-                            f"{type(overrides).__name__} {shorten(repr(overrides), 80)}")
         raw = self.model_dump(mode="json", exclude_none=True)
-        items = dict(overrides or {})
+        items = dict(override_items(overrides))  # a str is a TypeError naming overrides
         for key, value in sections.items():
             if isinstance(value, Mapping):
                 items.update({f"{key}.{inner}": part for inner, part in value.items()})
             else:
                 items[key] = value
         return validate_model(Config, apply_overrides(raw, items), self.display_name)
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise TypeError(f"Config is frozen: {name} cannot be set in place; use cfg.replace({{'{name}': ...}}) for a "
-                        f"validated copy")
-
-    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Config:
-        """pydantic's copy; with ``update``, validated again like :meth:`replace` (a NaN or a section of
-        the wrong shape raises :class:`~sspm_cli.errors.ConfigError` instead of reaching the model)."""
-        if update is not None and not isinstance(update, Mapping):
-            raise TypeError(f"update: a mapping of top-level keys, got {type(update).__name__}")
-        copied = super().model_copy(update=update, deep=deep)
-        if not update:
-            return copied
-        return validate_model(Config, copied.model_dump(exclude_none=True), self.display_name)
 
     @property
     def display_name(self) -> str:
