@@ -5,17 +5,30 @@ Each function is a thin door onto a study; the CLI uses the same studies.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from .config.arguments import check_bool, check_callable, check_pair, check_params, check_ranges, check_resolution
 from .config.schema import Config
+from .config.text import shown
 from .studies.evaluate import ConfigEvaluation, evaluate_config
 from .studies.maps import MapResult
 from .studies.optimize import OptimizeResult
 from .studies.tradeoff.result import TradeoffResult
 from .studies.tolerance import DEFAULT_SAMPLES, MAX_SAMPLES, ToleranceRun
+
+
+def _check_config(config: Any, argument: str = "config") -> Any:
+    """``config`` must be a :class:`~sspm_cli.config.schema.Config`."""
+    if not isinstance(config, Config):
+        hint = (f"; load it first: sspm.load_config({shown(str(config), 80)})" if isinstance(config, (str, os.PathLike))
+                else "; build one with sspm.load_config(...)")
+        raise TypeError(f"{argument}: a Config, got {type(config).__name__} {shown(config, 80)}{hint}")
+    return config
 
 
 def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluation:
@@ -34,7 +47,8 @@ def evaluate(config: Config, normalization: str = "stiffness") -> ConfigEvaluati
         Built from the model's results; the ``sspm evaluate --json`` object is made from it
         (:func:`sspm_cli.reports.evaluate.evaluation_report`).
     """
-    if normalization not in ("stiffness", "mass"):
+    _check_config(config)
+    if not isinstance(normalization, str) or normalization not in ("stiffness", "mass"):
         raise ValueError(f"normalization: 'stiffness' or 'mass', got {normalization!r}")
     return evaluate_config(config, normalization)
 
@@ -53,13 +67,18 @@ def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
         One or two of ``n``, ``r_a``, ``r_b``, ``alpha``, ``beta``, ``h``, the held length (``H``
         or ``L``), ``mass``, ``Ixx``, ``Iyy``, ``Izz``.
     ranges : mapping of str to (float, float), optional
-        ``{name: (low, high)}``; the default ranges are the paper's where it has one.
+        ``{name: (low, high)}`` (two finite numbers each); the default ranges are the paper's where it has one.
     resolution : int or tuple of int
         Points per axis (each >= 2).
     parts : bool
         Also theta of each joint part's damping alone.
     progress : callable, optional
         ``progress(done, total)`` after each batch of grid points.
+
+    Raises
+    ------
+    TypeError, ValueError, ConfigError
+        An argument of the wrong type or value, named in the message (``resolution: ...``).
 
     Returns
     -------
@@ -69,7 +88,9 @@ def coupling_map(config: Config, params: Sequence[str] = ("n", "h"),
     """
     from .studies.maps import coupling_map as study
 
-    return study(config, params, ranges, resolution, parts, progress=progress)
+    _check_config(config)
+    return study(config, check_params(params), check_ranges(ranges), check_resolution(resolution),
+                 check_bool(parts, "parts"), progress=check_callable(progress, "progress"))
 
 
 def optimize(config: Config, progress: Callable[[str], None] | None = None) -> OptimizeResult:
@@ -92,7 +113,7 @@ def optimize(config: Config, progress: Callable[[str], None] | None = None) -> O
     """
     from .studies.optimize import run_optimize
 
-    return run_optimize(config, progress=progress)
+    return run_optimize(_check_config(config), progress=check_callable(progress, "progress"))
 
 
 def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, weights: str | None = None,
@@ -126,6 +147,12 @@ def tolerance(config: Config, samples: int = DEFAULT_SAMPLES, seed: int = 0, wei
     """
     from .studies.tolerance import Draws, chosen_weight_sampling, run_tolerance
 
+    _check_config(config)
+    check_callable(progress, "progress")
+    if weights is not None and not isinstance(weights, str):
+        raise TypeError(f"weights: 'uniform' or 'loguniform', got {type(weights).__name__}")
+    if weight_range is not None:
+        weight_range = check_pair(weight_range, "weight_range")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples: an integer from 1 to {MAX_SAMPLES}, got {samples!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -159,7 +186,7 @@ def export_mjcf(config: Config, path: str | Path, strut_mass: float | None = Non
     from .render.output import write_text
     from .studies.mjcf import mjcf_model
 
-    model = mjcf_model(config, strut_mass, actuators)
+    model = mjcf_model(_check_config(config), strut_mass, actuators)
     return write_text(Path(path), mjcf_text(model))
 
 
@@ -196,6 +223,7 @@ def tradeoff(config: Config, spec: str | Sequence[str], values: Sequence[float] 
     from .studies.tradeoff import limit_axis, run_tradeoff
     from .studies.tradeoff.parallel import refine_on
 
+    config, progress = _check_config(config), check_callable(progress, "progress")
     specs = (spec,) if isinstance(spec, str) else tuple(spec)
     lists = (values,) if isinstance(spec, str) else tuple(values)  # type: ignore[arg-type]
     if not 1 <= len(specs) <= 2 or len(lists) != len(specs) or len(set(specs)) != len(specs):

@@ -17,11 +17,14 @@ from ..model.design import FIXED_H, FIXED_L, horizontal_chord_sq
 from ..model.specs import AT_LEAST, QUANTITY, SPEC_QUANTITIES, TIE_BREAKS
 from ..model.limbs import LIMB_TYPES, LIMBS, effective_weights, free_from_weights, null_weights_rule, tie_violation
 from ..model.objectives import OBJECTIVES
-from .overrides import apply_overrides
-from .text import shorten
+from .overrides import apply_overrides, override_items
+from .text import shorten, shown
+from .frozen import FrozenModel
 from .validation import KeyedError, validate_model
 
-_FIELD = ConfigDict(extra="forbid", strict=True)
+#: Every section: unknown keys refused, no type coercion, and frozen (a validated config is never changed in
+#: place: ``cfg.struts = 7`` raises; :meth:`Config.replace` gives a changed, validated copy).
+_FIELD = ConfigDict(extra="forbid", strict=True, frozen=True)
 FiniteFloat = Field(allow_inf_nan=False)
 
 # Bounds no real machine reaches, so that every result stays finite and memory stays bounded
@@ -233,22 +236,25 @@ class Limits(BaseModel):
                                                   "rad, < pi/2 (absent: joints unlimited)")
     strut_diameter: float | None = Field(None, gt=0, allow_inf_nan=False, description="strut diameter, m, for "
                                                                                       "interference")
-    characteristic_length: float | None = Field(None, gt=0, allow_inf_nan=False,
-                                                description="L_c of the homogenised Jacobian, m (default r_a)")
+    characteristic_length: float | None = Field(None, ge=1e-6, le=1e6, allow_inf_nan=False,  # 1e-300: no eigenvalues
+                                                description="L_c of the homogenised Jacobian, m, 1e-6 to 1e6 (default r_a)")
 
     @field_validator("stroke", mode="before")
     @classmethod
     def _stroke(cls, value):
         def number(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            try:
+                return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            except OverflowError:  # an integer beyond any float
+                return False
         if value is None:
             return value
         if isinstance(value, list):
             if len(value) != 2 or not all(number(v) for v in value) or not 0 < value[0] < value[1]:
-                raise ValueError(f"give [min, max] strut lengths in m with 0 < min < max, got {value!r}")
+                raise ValueError(f"give [min, max] strut lengths in m with 0 < min < max, got {shown(value)}")
             return [float(v) for v in value]
         if not number(value) or value <= 0:
-            raise ValueError(f"give [min, max] strut lengths in m, or one number s > 0 for L +- s, got {value!r}")
+            raise ValueError(f"give [min, max] strut lengths in m, or one number s > 0 for L +- s, got {shown(value)}")
         return float(value)
 
     def stroke_range(self, neutral_length: float) -> tuple[float, float] | None:
@@ -394,7 +400,7 @@ class Optimize(BaseModel):
         return [float(v) for v in value]
 
 
-class Config(BaseModel):
+class Config(FrozenModel):
     """A validated design config: the machine (limb type, struts, geometry, payload, damping, legs)
     and the settings of the studies (tolerance, limits, specs, optimize).
 
@@ -420,9 +426,9 @@ class Config(BaseModel):
     def _struts(cls, value):
         if value > MAX_STRUTS:
             raise ValueError(f"at most {MAX_STRUTS} struts (a limit no real machine reaches, which keeps "
-                             f"memory bounded): give an even number from 6 to {MAX_STRUTS}, got {shorten(value, 20)}")
+                             f"memory bounded): give an even number from 6 to {MAX_STRUTS}, got {shown(value, 20)}")
         if value < 6 or value % 2:
-            raise ValueError(f"struts is 2p with p >= 3: give an even number >= 6, got {value}")
+            raise ValueError(f"struts is 2p with p >= 3: give an even number >= 6, got {shown(value, 20)}")
         return value
 
     @model_validator(mode="after")
@@ -571,7 +577,7 @@ class Config(BaseModel):
             When the changed config is not valid (the same one-line messages as a config file).
         """
         raw = self.model_dump(mode="json", exclude_none=True)
-        items = dict(overrides or {})
+        items = dict(override_items(overrides))  # a str is a TypeError naming overrides
         for key, value in sections.items():
             if isinstance(value, Mapping):
                 items.update({f"{key}.{inner}": part for inner, part in value.items()})
