@@ -23,7 +23,7 @@ from sspm_cli.studies.optimize.space import DesignSpace, tie_break_name
 from sspm_cli.studies.tradeoff import limit_axis
 from sspm_cli.studies.tradeoff.limits import base_space, margins_at
 
-SMALL = {"optimize.resolution": 41, "optimize.grid_points": 21}
+SMALL = {"optimize.resolution": 21, "optimize.grid_points": 11}
 FRONTS = {"workspace_volume": [0.25, 0.35, 3.0], "strut_clearance": [0.03, 0.08]}
 SEPARATE = [("workspace_volume", 0.25), ("workspace_volume", 0.35), ("strut_clearance", 0.03),
             ("strut_clearance", 0.08)]

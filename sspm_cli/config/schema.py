@@ -356,11 +356,9 @@ class Optimize(BaseModel):
     model_config = _FIELD
     h: Literal["held", "free"] = Field("held", description="which step (c) variant carries on to steps (d), (e): "
                                                           "h held at the config's value, or h free")
-    alpha_beta: list[float] = Field([0.0, 0.0], min_length=2, max_length=2,
-                                    description="alpha, beta during step (c), rad")
+    alpha_beta: list[float] = Field([0.0, 0.0], min_length=2, max_length=2, description="alpha, beta during step (c), rad")
     bounds: OptimizeBounds = Field(default_factory=OptimizeBounds)
-    threshold: float = Field(10.0, gt=0, lt=90, allow_inf_nan=False,
-                             description="acceptable coupling angle, deg: theta <= threshold")
+    threshold: float = Field(10.0, gt=0, lt=90, allow_inf_nan=False, description="acceptable coupling angle, deg: theta <= threshold")
     resolution: int = Field(201, ge=11, le=2001, description="map points per axis (steps c and d)")
     tie_break: Literal[tuple(OPTIMIZE_TIE_BREAKS)] = Field(
         "strut_clearance", description="the step (e) quantity that chooses the split of alpha + beta = s*")
@@ -387,10 +385,9 @@ class Optimize(BaseModel):
                                        "coarsened to fit)")
     minimizer: Literal["COBYLA", "COBYQA"] = Field("COBYLA", description="scipy.optimize.minimize method of the "
                                                                          "local refinement")
-    relax_fraction: float = Field(0.1, gt=0, lt=1, allow_inf_nan=False,
-                                  description="the answer's binding specs: each limit relaxed by this fraction of "
-                                              "itself (an at-least limit times 1 - f, an at-most one times 1 + f) "
-                                              "and the answer re-optimised locally, to say what the spec costs")
+    relax_fraction: float = Field(0.1, gt=0, lt=1, allow_inf_nan=False, description=(
+        "the answer's binding specs: each limit relaxed by this fraction of itself (an at-least limit times 1 - f, "
+        "an at-most one times 1 + f) and the answer re-optimised locally, to say what the spec costs"))
 
     @field_validator("alpha_beta")
     @classmethod
