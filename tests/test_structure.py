@@ -132,3 +132,16 @@ def test_the_checks_see_what_they_look_for():
     assert "sspm_cli.config.schema" in graph["sspm_cli.config.load"]
     assert "sspm_cli.errors" in graph["sspm_cli.studies.map_space"]
     assert "sspm_cli.model.samples" in graph["sspm_cli.model.pose_coupling"]   # the import once inside a function
+
+
+def test_every_package_is_listed_for_the_wheel():
+    """pyproject.toml lists the packages by hand (the bundled configs are a package of their own): a
+    package missing there is absent from an installed sspm (``pip install .``) though the source tree
+    imports it."""
+    import tomllib
+
+    listed = set(tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text(encoding="utf-8"))
+                 ["tool"]["setuptools"]["packages"])
+    found = {module_name(path) for path in PACKAGE.rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
+    assert listed - found == {"sspm_cli.configs"}
