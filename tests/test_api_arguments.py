@@ -122,3 +122,14 @@ def test_model_copy_with_changes_is_validated():
     changed = CFG.model_copy(update={"geometry": CFG.geometry.model_copy(update={"h": -0.2})})
     assert changed == CFG.replace({"geometry.h": -0.2})
     assert CFG.model_copy() == CFG
+
+
+@pytest.mark.parametrize("resolution", [10 ** 5000, (10 ** 5000, 5)], ids=["one", "per-axis"])
+def test_a_resolution_of_thousands_of_digits_is_refused_naming_it(resolution):
+    """Python refuses to write out an integer of over 4300 digits: the message of a grid too large must
+    not try (found by the hypothesis test of coupling_map's arguments)."""
+    import sspm_cli as sspm
+
+    with pytest.raises(sspm.ConfigError) as error:
+        sspm.coupling_map(sspm.load_config("case_a"), resolution=resolution)
+    assert "resolution" in str(error.value) and "about 1e5000" in str(error.value)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..config.resolve import design_from_config
 from ..config.schema import MAX_INERTIA_RATIO, MAX_LENGTH, MAX_LENGTH_RATIO, MAX_MASS, Config
+from ..config.text import shown
 from ..errors import InputError, InputRef
 from ..labels import AXES, UNITS
 from .pose import default_pose_range
@@ -199,7 +200,7 @@ def check_resolution(resolution: int | tuple[int, ...], dims: int = 2) -> tuple[
     counts = (resolution,) * dims if isinstance(resolution, (int, np.integer)) else tuple(resolution)
     if len(counts) != dims or any(isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 2
                                   for c in counts):
-        raise MapInputError("resolution", f"give one whole number or {dims} of them, each >= 2 (got {resolution!r})")
+        raise MapInputError("resolution", f"give one whole number or {dims} of them, each >= 2 (got {shown(resolution, 80)})")
     return tuple(int(c) for c in counts)
 
 
@@ -210,12 +211,17 @@ def check_parts(params, parts: bool) -> None:
                                       PARTS_INPUT))
 
 
+def _count(n: int, spec: str = "") -> str:
+    """A count as text; one of thousands of digits as its power of ten (Python refuses to write it out)."""
+    return format(n, spec) if n < 10 ** 100 else f"about 1e{int(math.log10(n))}"
+
+
 def check_points(shape, parts: bool = False) -> tuple[int, ...]:
     """``shape``, if a grid of that many points (with ``parts``: and its five part maps) fits in memory."""
     total = math.prod(shape)
     limit = MAX_POINTS_PARTS if parts else MAX_POINTS
     if total > limit:
-        raise MapInputError("resolution", (f"{total:,} points is more than the {limit:,} this command holds in memory",
-                                           *((" with ", PARTS_INPUT) if parts else ()), "; lower the resolution"),
-                            value="x".join(map(str, shape)))
+        raise MapInputError("resolution", (f"{_count(total, ',')} points is more than the {limit:,} this command "
+                                           f"holds in memory", *((" with ", PARTS_INPUT) if parts else ()),
+                                           "; lower the resolution"), value="x".join(_count(c) for c in shape))
     return tuple(shape)
