@@ -123,3 +123,23 @@ def test_a_large_map_says_its_size_once_the_study_has_accepted_it(sspm, tmp_path
     refused = sspm("map", "--params", "n,h", "--resolution", "11", "--range", "h=1:0", cwd=tmp_path)
     assert refused.returncode == 2 and refused.stderr.startswith("error: --range h=1:0")
     assert "evaluating" not in refused.stderr and not (tmp_path / "sspm-out").exists()
+
+
+def test_a_finaliser_error_after_ctrl_c_is_not_printed_but_one_before_is(monkeypatch):
+    """A Ctrl-C that lands while zipfile builds its ZipFile leaves an object whose ``__del__`` raises
+    AttributeError ('_writing'); Python prints that as "Exception ignored ... Traceback" after sspm's
+    one-line interruption (seen once in .ci/run). Once SIGINT was noted such errors are dropped;
+    before it they are printed as Python prints them."""
+    import types
+
+    import sspm_cli.cli as cli
+
+    seen = []
+    unraisable = types.SimpleNamespace(exc_type=AttributeError, exc_value=AttributeError("_writing"),
+                                       exc_traceback=None, err_msg="Exception ignored in", object=None)
+    monkeypatch.setattr(cli, "_INTERRUPT_SEEN", False)
+    cli._deliver_again(unraisable, previous=seen.append)
+    assert seen == [unraisable]
+    monkeypatch.setattr(cli, "_INTERRUPT_SEEN", True)
+    cli._deliver_again(unraisable, previous=seen.append)
+    assert seen == [unraisable]

@@ -11,7 +11,9 @@ prints, passed down to each command).
 from __future__ import annotations
 
 import functools
+import signal
 import sys
+import threading
 import types
 from typing import TYPE_CHECKING, Any
 
@@ -29,6 +31,10 @@ def _deliver_again(unraisable, previous=sys.__unraisablehook__) -> None:
     would print "Exception ignored ... Traceback" and carry on as if no key was pressed; it is raised
     again, once that callback returns, in the main thread (then handled as every Ctrl-C: one line,
     exit 130)."""
+    if _INTERRUPT_SEEN and not issubclass(unraisable.exc_type, KeyboardInterrupt):
+        # a finaliser of an object that Ctrl-C left half-built (zipfile's ZipFile.__del__ without its
+        # _writing attribute): the interruption, already told in one line, is what happened
+        return
     if issubclass(unraisable.exc_type, KeyboardInterrupt):
         import threading
 
@@ -54,10 +60,27 @@ def _interrupt_after_hook(main_ident) -> None:
         time.sleep(0.001)
 
 
+#: Set once a Ctrl-C (SIGINT) reached this process: later errors of finalisers are its consequences.
+_INTERRUPT_SEEN = False
+
+
+def _note_interrupt(signum, frame) -> None:
+    """SIGINT while sspm runs: noted (:data:`_INTERRUPT_SEEN`), then Python's own KeyboardInterrupt."""
+    global _INTERRUPT_SEEN
+    _INTERRUPT_SEEN = True
+    signal.default_int_handler(signum, frame)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``sspm`` on ``argv`` (default: the process's arguments); returns the exit code."""
     previous = sys.unraisablehook
     sys.unraisablehook = functools.partial(_deliver_again, previous=previous)
+    global _INTERRUPT_SEEN
+    _INTERRUPT_SEEN = False
+    noted = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if noted:
+        signal.signal(signal.SIGINT, _note_interrupt)
     try:
         try:
             from .app import main as run
@@ -67,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         return run(argv)
     finally:
         sys.unraisablehook = previous
+        if noted:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def run() -> None:
