@@ -162,6 +162,21 @@ def parse_sweep_key(text: str, sobol: bool) -> SweepKey:
 # ---------------------------------------------------------------------------------------------
 # the options several commands declare alike
 
+def check_cluster_options(scheduler: Optional[str], workers: Optional[int], work: str) -> None:
+    """``--scheduler`` and ``--workers`` of a command that runs ``work`` on Dask: not both (the
+    cluster's own workers do the work), ``--workers`` >= 0, and a malformed address refused before
+    anything is written."""
+    if workers is not None and scheduler is not None:
+        raise ConfigError(f"--workers {workers}: sizes the local cluster; with --scheduler the cluster's own "
+                          f"workers {work}, so leave --workers out")
+    if scheduler is not None:
+        from ..studies.sweep_dask import scheduler_address
+
+        scheduler_address(scheduler)
+    if workers is not None and workers < 0:
+        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
+
+
 def complete_config(incomplete: str) -> list[str]:
     """Shell completion of a config: the bundled names, then YAML files, that start with ``incomplete``."""
     from ..config.load import bundled_configs

@@ -10,7 +10,7 @@ import typer
 from ...config.load import ConfigError
 from ..exit_codes import EXIT_INTERRUPTED
 from ..consoles import Consoles
-from ..options import CONFIG, ConfigInput, JsonOption, out_option, parse_count, parse_sweep_key
+from ..options import CONFIG, ConfigInput, JsonOption, check_cluster_options, out_option, parse_count, parse_sweep_key
 from ..subcommand import command
 
 
@@ -114,15 +114,7 @@ def _check_size_and_cluster(plan, yes: bool, scheduler: Optional[str], workers: 
     if plan.designs > CONFIRM_DESIGNS and not yes:
         raise SweepError(f"{plan.designs:,} designs is more than {CONFIRM_DESIGNS:,}".replace(",", "_")
                          + f" ({plan.chunks:,} chunks): add --yes to run it")
-    if workers is not None and scheduler is not None:
-        raise ConfigError(f"--workers {workers}: sizes the local cluster; with --scheduler the cluster's own "
-                          f"workers run the chunks, so leave --workers out")
-    if scheduler is not None:
-        from ...studies.sweep_dask import scheduler_address
-
-        scheduler_address(scheduler)  # malformed: refused before anything is written
-    if workers is not None and workers < 0:
-        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
+    check_cluster_options(scheduler, workers, "run the chunks")
 
 
 def _run(consoles: Consoles, store, objectives: list, name: str,

@@ -9,7 +9,7 @@ import typer
 
 from ...config.load import ConfigError
 from ..consoles import Consoles
-from ..options import CONFIG, ConfigInput, JsonOption, out_option, parse_count, run_folder
+from ..options import CONFIG, ConfigInput, JsonOption, check_cluster_options, out_option, parse_count, run_folder
 from ..subcommand import command
 
 
@@ -89,11 +89,7 @@ def _front(consoles: Consoles, cfg, parsed: list, scheduler: Optional[str], work
     """The front (:func:`sspm_cli.api.tradeoff`), in this process or on a Dask cluster."""
     from ... import api
 
-    if workers is not None and scheduler is not None:
-        raise ConfigError(f"--workers {workers}: sizes the local cluster; with --scheduler the cluster's own "
-                          f"workers refine the points, so leave --workers out")
-    if workers is not None and workers < 0:
-        raise ConfigError(f"--workers {workers}: give N >= 1 local workers, or 0 to run in this process")
+    check_cluster_options(scheduler, workers, "refine the points")
     keys = [key for key, _ in parsed]
     arguments = {"spec": keys[0] if len(keys) == 1 else keys,
                  "values": parsed[0][1] if len(keys) == 1 else [values for _, values in parsed],
