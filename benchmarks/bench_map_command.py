@@ -8,7 +8,10 @@ are printed side by side with the medians and the best of each, beside the inter
 start-up; then where the time of this tree's command goes (imports, model, refinement, files; one
 run in this process), and a check that both wrote the same files with the same grid.
 
-Run: python benchmarks/bench_map_command.py [--reference REV] [--repeats 5] [-- map arguments...]
+``--reference`` is a git revision or a checkout's folder (``git worktree add --detach /tmp/map-base main``
+then ``--reference /tmp/map-base``: today's code beside this tree's).
+
+Run: python benchmarks/bench_map_command.py [--reference REV|FOLDER] [--repeats 5] [-- map arguments...]
 """
 
 from __future__ import annotations
@@ -78,7 +81,7 @@ def phases(args: list[str]) -> list[tuple[str, float, float]]:
     done("imports: pydantic, the model, the map study")
     config = load_config("case_a")
     result = coupling_map(config, ("n", "h"), None, int(args[args.index("--resolution") + 1]))
-    done(f"model: {result.points:,} designs")
+    done(f"model only: {result.points:,} designs")
     import scipy.optimize  # noqa: F401
     done("import scipy.optimize (the refinement's SLSQP)")
     report = map_report(result, 10.0)
@@ -110,7 +113,8 @@ def same_output(first: Path, second: Path) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--reference", default=REFERENCE, help="the revision to compare with (git)")
+    parser.add_argument("--reference", default=REFERENCE,
+                        help="the revision to compare with (git), or the folder of a checkout of it")
     parser.add_argument("--repeats", type=int, default=5, help="runs of each, alternating")
     parser.add_argument("args", nargs="*", help="the sspm command line (default: %(default)s)", default=ARGS)
     options = parser.parse_args()
@@ -118,7 +122,10 @@ def main() -> None:
     load = os.getloadavg()
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
-        trees = {"reference": reference_tree(options.reference, scratch / "reference"), "this tree": ROOT}
+        given = Path(options.reference)
+        reference = (given.resolve() if (given / "sspm_cli").is_dir()
+                     else reference_tree(options.reference, scratch / "reference"))
+        trees = {"reference": reference, "this tree": ROOT}
         runs: dict[str, list[tuple[float, float]]] = {name: [] for name in trees}
         startup = [timed([sys.executable, "-c", "pass"], scratch) for _ in range(3)]
         for round_ in range(options.repeats):

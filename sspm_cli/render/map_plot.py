@@ -29,6 +29,28 @@ MASK_COLOR = "#cfcfcf"
 SURFACE_MAX_SIDE = 140  # a 3-D surface of more facets than this per side draws no more detail
 
 
+def prepare() -> None:
+    """Load what the first figure of a process would otherwise load as it is drawn: the font look-ups
+    of its text sizes (matplotlib caches them for the process), the mathtext parser and its fonts (the
+    axis labels), the contour library and PIL's image plugins.  The map command runs this in a
+    background thread while its grid is evaluated; nothing is drawn."""
+    import contourpy  # noqa: F401  (imported by the first contour)
+    from matplotlib import font_manager, mathtext
+    from matplotlib.font_manager import FontProperties
+    from PIL import Image
+
+    Image.preinit()  # (the PNG writer's plugins)
+    with canvas.style():
+        for size in _TEXT_SIZES:
+            for fallback in (True, False):  # (a text's own look-up, without the fallback)
+                font_manager.findfont(FontProperties(size=size), fallback_to_default=fallback)
+        mathtext.MathTextParser("agg").parse("$h$", dpi=canvas.DPI, prop=FontProperties(size=10.0))
+
+
+#: The text sizes (points) of the map figures: legends, marker labels, ticks and axis labels, titles.
+_TEXT_SIZES = (8.0, 8.5, 9.0, 10.0, 11.0, 12.0)
+
+
 def pixel_size(kind: str) -> tuple[int, int]:
     """(width, height) in pixels of the figure ``kind`` ("map", "parts" or "surface")."""
     width, height = SIZES[kind]

@@ -101,6 +101,20 @@ def tolerance_figure(path, series: list[dict], threshold_deg: float, title: str)
 # ---------------------------------------------------------------------------------------------
 # sspm simulate
 
+#: Characters of an 11-point heading per inch of figure width (DejaVu Sans: about 6 points a character).
+TITLE_CHARS_PER_INCH = 11.5
+#: The height of one line of an 11-point heading, in inches.
+HEADING_LINE_INCHES = 0.2
+
+
+def wrap_lines(text: str, width: int) -> str:
+    """``text`` with each of its lines wrapped at spaces to at most ``width`` characters (a word longer
+    than that stays whole)."""
+    import textwrap
+
+    return "\n".join(textwrap.fill(line, width, break_long_words=False, break_on_hyphens=False) or line
+                     for line in text.split("\n"))
+
 @canvas.styled
 def modal_response_figure(path, times, responses: list[dict], excited: int, mode_labels, title: str) -> Figure:
     """The modal coordinates against time, one column per design, one row per mode that moves.
@@ -115,7 +129,14 @@ def modal_response_figure(path, times, responses: list[dict], excited: int, mode
     shown = [row for row in range(len(mode_labels)) if peaks[row].max() > 0]
     still = [mode_labels[row] for row in range(len(mode_labels)) if row not in shown]
     rows, columns = len(shown), len(responses)
-    figure = canvas.new_figure((6.4 * columns + 1.0, 1.3 + 1.75 * rows), layout=None)
+    note = (f"\n$q$ {', '.join(still)}: exactly 0 in every design (other symmetry blocks, not coupled to the "
+            f"excited mode); $q_0$ = the excited coordinate's initial value" if still else "")
+    # the heading wrapped to the figure's width: a line longer than the panels would widen the
+    # (tightly cropped) picture and leave blank space beside them; the figure grows by its lines
+    width = 6.4 * columns + 1.0
+    heading = wrap_lines(title + note, round(TITLE_CHARS_PER_INCH * width))
+    lines = heading.count("\n") + 1
+    figure = canvas.new_figure((width, 0.8 + HEADING_LINE_INCHES * lines + 1.75 * rows), layout=None)
     axes = figure.subplots(rows, columns, sharex=True, squeeze=False)
     for place, row in enumerate(shown):
         limit = 1.12 * peaks[row].max()
@@ -137,8 +158,6 @@ def modal_response_figure(path, times, responses: list[dict], excited: int, mode
                                pad=8)
     for column in range(columns):
         axes[-1, column].set_xlabel("time (s)")
-    note = (f"\n$q$ {', '.join(still)}: exactly 0 in every design (other symmetry blocks, not coupled to the "
-            f"excited mode); $q_0$ = the excited coordinate's initial value" if still else "")
-    figure.suptitle(title + note, fontsize=11, x=0.01, ha="left")
-    figure.tight_layout(rect=(0.0, 0.0, 1.0, 0.97 if still else 0.985))  # room for the suptitle
+    figure.suptitle(heading, fontsize=11, x=0.01, y=0.995, ha="left", va="top")
+    figure.tight_layout()  # (below the heading: tight_layout leaves a figure's suptitle room)
     return canvas.save_png(figure, path, tight=True)

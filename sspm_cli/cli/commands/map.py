@@ -12,10 +12,12 @@ from ...config.load import ConfigError
 from ...studies.map_space import PARAMETERS as MAP_PARAMETERS  # names and default ranges for --help
 from ..consoles import Consoles
 from ..options import CONFIG, ConfigInput, JsonOption, out_option, parse_ranges, parse_resolution, run_folder
-from ..subcommand import command, prefetch
+from ..subcommand import command
 
 _MAP_PARAMETER_HELP = "; ".join(f"{p.name} {p.default}" + (f" {p.plain_unit}" if p.unit else "")
                                 for p in MAP_PARAMETERS.values())
+#: The interpreter's switch interval (s) while the figures' imports run beside the grid (Python's is 5 ms).
+PREPARATION_SWITCH_INTERVAL = 0.0005
 #: Above this many designs the grid's progress is shown (a live bar, or one line into a file or pipe).
 ANNOUNCE_DESIGNS = 1_000_000
 
@@ -49,10 +51,12 @@ def map_(
 
     Example: sspm map --params n,h --set geometry.alpha=0 --set geometry.beta=0 --parts --surface
     """
-    from ... import api
+    # the study itself, not sspm_cli.api: that door imports every study (SciPy's linear algebra and
+    # special functions, the optimiser) before the grid starts; the options are checked here already
     from ...render.map_files import MAP_SUMMARY, write_map_files
     from ...render.tables import map_tables
     from ...reports.map import map_report
+    from ...studies.maps import coupling_map
 
     cfg = config.load()
     names = _two_names(cfg, params)
@@ -61,17 +65,19 @@ def map_(
         if not 0 < threshold < 90:
             raise ConfigError(f"--threshold {threshold:g}: give an angle in degrees between 0 and 90")
         folder = run_folder(out, config.file, f"map-{names[0]}-{names[1]}", MAP_SUMMARY)
-        prefetch("scipy.optimize", "sspm_cli.render.map_plot")  # needed after the grid: refinement, figures
+        figures.start()  # what the refinement and the figures need, loaded while the grid is evaluated
         return folder
 
+    figures = _FigurePreparation()
     with contextlib.ExitStack() as shown:
         progress = _GridProgress(consoles, start, shown)
-        result = api.coupling_map(cfg, names, parse_ranges(range_), parse_resolution(resolution), parts,
-                                  progress=progress)
+        result = coupling_map(cfg, names, parse_ranges(range_), parse_resolution(resolution), parts,
+                              progress=progress)
     folder = progress.folder if progress.folder is not None else start()  # (a study that reported no progress)
     if result.masked == result.points:
         consoles.say("warning: every grid point is masked (no machine exists there); change --range")
     report = map_report(result, threshold)
+    figures.wait()
     with folder:
         details = write_map_files(folder, result, report, parts, surface)
     consoles.say_run(folder, f"wrote {len(details)} files into {folder.folder}")
@@ -91,6 +97,46 @@ def _two_names(cfg, params: str) -> list[str]:
         check_params(cfg, given)
         raise ConfigError(f"--params {params}: give two parameter names separated by a comma, e.g. --params n,h")
     return given
+
+
+class _FigurePreparation:
+    """SciPy's optimiser (the refinement) and matplotlib with the fonts and mathtext of the figures
+    (:func:`sspm_cli.render.map_plot.prepare`), loaded in a background thread while the grid's numpy work
+    runs: on a second core, and in the gaps where numpy holds no lock.  :meth:`wait` before drawing
+    (the preparation sets matplotlib's rc settings while it runs)."""
+
+    def __init__(self):
+        self.thread = None
+
+    def start(self) -> None:
+        import threading
+
+        self.thread = threading.Thread(target=self._load, name="sspm-map-figures", daemon=True)
+        self.thread.start()
+
+    @staticmethod
+    def _load() -> None:
+        import sys
+
+        # while this thread holds the interpreter's lock (imports are Python code) the grid's thread
+        # waits for it after every numpy call, up to the switch interval (5 ms): a shorter one, while
+        # both run, keeps the grid from waiting on the imports
+        interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(interval, PREPARATION_SWITCH_INTERVAL))
+        try:
+            import scipy.optimize  # noqa: F401  (the refinement's SLSQP)
+
+            from ...render import map_plot
+
+            map_plot.prepare()
+        except Exception:  # noqa: BLE001  the command's own imports and figures report any problem
+            return
+        finally:
+            sys.setswitchinterval(interval)
+
+    def wait(self) -> None:
+        if self.thread is not None:
+            self.thread.join()
 
 
 class _GridProgress:
