@@ -202,3 +202,98 @@ def test_laying_out_without_a_draw_gives_the_pixels_matplotlib_does(tmp_path, la
     with canvas.style():
         reference.savefig(theirs, dpi=canvas.DPI, bbox_inches="tight" if tight else None)
     assert np.array_equal(imread(ours), imread(theirs))
+
+
+# ---------------------------------------------------------------------------------------------
+# issue 27's figure polish: pose maps, the 8-strut singular line, simulate.png's width
+
+def _map_figure(config, params, resolution, tmp_path, monkeypatch):
+    """The map of ``params`` (its result and report) and the map.png Figure write_map_files draws."""
+    from sspm_cli.render import map_plot
+    from sspm_cli.render.map_files import write_map_files
+    from sspm_cli.render.output import RunFolder
+    from sspm_cli.reports.map import map_report
+    from sspm_cli.studies.maps import coupling_map
+
+    result = coupling_map(config, params, resolution=resolution)
+    report = map_report(result, 10.0)
+    drawn = {}
+    original = map_plot.map_figure
+
+    def record(*args, **kwargs):
+        drawn["theta"], drawn["mask"] = args[3], args[4]
+        drawn["figure"] = original(*args, **kwargs)
+        return drawn["figure"]
+
+    monkeypatch.setattr(map_plot, "map_figure", record)
+    with RunFolder(tmp_path / "run", "map.json") as out:
+        write_map_files(out, result, report, False, False)
+    return result, report, drawn
+
+
+def test_a_pose_map_marks_its_largest_theta_spans_its_data_and_names_poses(tmp_path, monkeypatch):
+    from rich.console import Console
+
+    from sspm_cli import load_config
+    from sspm_cli.render.tables import map_summary_table
+
+    result, report, drawn = _map_figure(load_config("case_a"), ("x", "z"), 15, tmp_path, monkeypatch)
+    figure = drawn["figure"]
+    texts = legend_texts(figure)
+    assert "neutral pose" in texts and "largest θ" in texts and "config" not in texts
+    low, high = np.nanmin(result.theta_deg), np.nanmax(result.theta_deg)
+    assert 40 < low < high < 60  # Case A over (x, z): about 44-56 deg, nowhere near 0
+    bar = figure.axes[1]
+    assert bar.get_ylim() == pytest.approx((low, high))
+    largest = [line for line in figure.axes[0].get_lines() if line.get_marker() == "^"]
+    assert len(largest) == 1
+    at = np.unravel_index(np.nanargmax(result.theta_deg), result.theta_deg.shape)
+    assert (largest[0].get_xdata()[0], largest[0].get_ydata()[0]) == (result.axes[0][at[0]], result.axes[1][at[1]])
+    console = Console(record=True, width=160, color_system=None)
+    console.print(map_summary_table(report))
+    table = console.export_text()
+    assert f"{result.points:,} poses in" in table and "designs" not in table
+    assert "the neutral pose (white)" in table
+
+
+def test_an_8_strut_alpha_beta_map_masks_the_cells_the_singular_line_crosses(tmp_path, monkeypatch):
+    from sspm_cli import load_config
+    from sspm_cli.model.evaluate import evaluate
+    from sspm_cli.config.resolve import design_from_config
+
+    config = load_config("case_a", ["struts=8", "geometry.alpha=0.3", "geometry.beta=0.2"])
+    result, report, drawn = _map_figure(config, ("alpha", "beta"), 41, tmp_path, monkeypatch)
+    alpha, beta = np.meshgrid(*result.axes, indexing="ij")
+    step = result.spacing()
+    crossed = np.abs(alpha + beta - np.pi / 4) <= (step[0] + step[1]) / 2  # the cells the line runs through
+    assert 30 < crossed.sum() < 3 * 41 and not result.reason.any()  # the grid's own points are real designs
+    assert np.array_equal(drawn["mask"], crossed) and np.array_equal(np.isnan(drawn["theta"]), crossed)
+    assert any("K singular on α + β = π/4" in text for text in legend_texts(drawn["figure"]))
+    # independently: K on the line is singular (its smallest eigenvalue round-off), beside it it is not
+    on_line = evaluate(design_from_config(config, alpha=np.array([0.4, 0.3]), beta=np.pi / 4 - np.array([0.4, 0.3])))
+    beside = evaluate(design_from_config(config, alpha=np.array([0.4]), beta=np.array([np.pi / 4 - 0.4 + step[1] / 2])))
+    for evaluation, singular in ((on_line, True), (beside, False)):
+        lam = evaluation.eigenvalues
+        assert np.all((lam.min(axis=1) < 1e-14 * lam.max(axis=1)) == singular)
+    assert np.nanmax(drawn["theta"]) < np.nanmax(result.theta_deg)  # the ridge's top is among the cells masked
+
+
+def test_simulate_figure_of_one_design_is_as_wide_as_its_panels_and_wraps_its_heading(figures, tmp_path):
+    times = np.linspace(0.0, 1.0, 200)
+    q = np.zeros((times.size, 6))
+    q[:, 1], q[:, 2] = np.cos(20 * times), 1e-4 * np.sin(35 * times)
+    labels = ["yaw", "y-rx 1", "y-rx 2", "heave", "x-ry 1", "x-ry 2"]
+    title = "Free response " + "with a very long heading line, " * 8
+    plots.modal_response_figure(tmp_path / "simulate.png", times, [{"label": "Case A", "q": q, "cross_talk": 1e-4}],
+                                1, labels, title)
+    figure = named(figures, "simulate.png")
+    heading = figure.get_suptitle().split("\n")
+    width = figure.get_figwidth()
+    assert len(heading) > 3 and max(len(line) for line in heading) <= plots.TITLE_CHARS_PER_INCH * width
+    from PIL import Image
+
+    with Image.open(tmp_path / "simulate.png") as image:
+        pixels = np.asarray(image.convert("L"))
+    # the picture (cropped to what is drawn) is no wider than the figure; its right fifth is not blank
+    assert pixels.shape[1] <= width * canvas.DPI * 1.02
+    assert (pixels[:, -pixels.shape[1] // 5:] < 128).any(axis=0).mean() > 0.5

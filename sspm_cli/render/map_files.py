@@ -10,7 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..studies.map_space import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, config_point
+from ..reports.map import neutral_label
+from ..studies.map_singular import singular_cells
+from ..studies.map_space import MASK_DESCRIPTIONS, MASK_REASONS, PARAMETERS, POSE_PARAMETERS, config_point
 from ..studies.maps import MapResult
 from ..labels import PART_NAMES, PARTS
 from .output import RunFolder, atomic_path, write_summary, write_text
@@ -68,13 +70,16 @@ def _subtitle(result: MapResult) -> str:
 
 
 def _markers(report: dict, result: MapResult):
-    """The config's design and the refined optimum as markers (:class:`~sspm_cli.render.map_plot.Marker`)
-    (named as the summary table names them; None for a map without an optimum)."""
+    """The config's design and the refined optimum (over poses: the largest theta) as markers
+    (:class:`~sspm_cli.render.map_plot.Marker`; None for a map without either)."""
     from .map_plot import Marker
 
     p1, p2 = result.params
     point = report["config_point"]
-    config = Marker(point[p1], point[p2], report["theta_at_config_deg"], "config", "config")
+    config = Marker(point[p1], point[p2], report["theta_at_config_deg"], neutral_label(result.params), "config")
+    largest = report.get("largest")
+    if largest is not None:
+        return config, Marker(largest[p1], largest[p2], largest["theta_deg"], "largest θ", "largest")
     best = report["best"]
     if best is None:
         return config, None
@@ -94,6 +99,20 @@ def edge_note(report: dict) -> str | None:
         return "the optimal line lies where the α, β ranges end: widen them to look beyond"
     names = " and ".join(SYMBOLS.get(name, name) for name in edges)
     return f"the refined optimum lies on the edge of the {names} range: the best inside the map, not a minimum"
+
+
+def _drawn_mask(result: MapResult, report: dict):
+    """What a map's figures draw as masked: the masked grid points, and the cells that the singular line
+    alpha + beta = pi/p crosses (:func:`~sspm_cli.studies.map_singular.singular_cells`, whose own grid
+    points are real, nearly singular designs: a bright ridge otherwise).  Returns the mask, theta with
+    NaN there, and the legend's words for it."""
+    mask, theta = result.reason != 0, result.theta_deg
+    words = [MASK_DESCRIPTIONS[name] for name in report["masked_by_reason"]]
+    singular = singular_cells(result)
+    if singular is not None:
+        mask, theta = mask | singular, np.where(singular, np.nan, theta)
+        words.append(f"K singular on α + β = π/{result.config.struts // 2} (the cells it crosses)")
+    return mask, theta, "; ".join(words) or "no design"
 
 
 #: The file that lists a map's files.
@@ -127,9 +146,7 @@ def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool
     labels = {"xlabel": PARAMETERS[p1].axis_label, "ylabel": PARAMETERS[p2].axis_label}
     title = (f"{figure_text(result.config.display_name)}: damping coupling angle θ (eq. 17) over "
              f"({SYMBOLS.get(p1, p1)}, {SYMBOLS.get(p2, p2)})")
-    mask = result.reason != 0
-    reasons = report["masked_by_reason"]
-    mask_label = "; ".join(MASK_DESCRIPTIONS[name] for name in reasons) or "no design"
+    mask, theta, mask_label = _drawn_mask(result, report)
     config_marker, optimum_marker = _markers(report, result)
     files = []
 
@@ -141,24 +158,25 @@ def write_map_files(out: RunFolder, result: MapResult, report: dict, parts: bool
     line, line_label, note = _optimum_line_and_note(report, p1, p2)
     markers = [marker for marker in (config_marker, optimum_marker) if marker is not None]
     subtitle = _subtitle(result)
-    plots_map.map_figure(figure("map", "map.png"), x, y, result.theta_deg, mask, title=title, subtitle=subtitle,
+    plots_map.map_figure(figure("map", "map.png"), x, y, theta, mask, title=title, subtitle=subtitle,
                          threshold_deg=report["threshold_deg"], markers=markers, line=line, line_label=line_label,
-                         mask_label=mask_label, note=note, **labels)
+                         mask_label=mask_label, note=note, span=bool(set(result.params) & set(POSE_PARAMETERS)),
+                         **labels)
     if parts and result.theta_parts_deg is not None:
         weights = ", ".join(f"{w:g}" for w in result.config.effective_weights())
         panels = []
         for k, part in enumerate(PARTS):
             value = report["theta_parts_at_config_deg"][part]
             panels.append({"title": f"$C_{{{part}}}$ alone: {PART_NAMES[part]}",
-                           "theta_deg": result.theta_parts_deg[..., k],
+                           "theta_deg": np.where(mask, np.nan, result.theta_parts_deg[..., k]),
                            "markers": [plots_map.Marker(config_marker.x, config_marker.y, value, "config")]})
-        panels.append({"title": f"weighted sum $B_t$ (w = {weights})", "theta_deg": result.theta_deg,
+        panels.append({"title": f"weighted sum $B_t$ (w = {weights})", "theta_deg": theta,
                        "markers": markers})
         plots_map.parts_figure(figure("parts", "map-parts.png"), x, y, panels, threshold_deg=report["threshold_deg"],
                                mask=mask, mask_label=mask_label, title=f"{figure_text(result.config.display_name)}: θ of each passive-joint part alone "
                                                 f"and of their sum (Figs. 3, 4)\n{subtitle}", **labels)
     if surface:
-        plots_map.surface_figure(figure("surface", "map-surface.png"), x, y, result.theta_deg, title=title,
+        plots_map.surface_figure(figure("surface", "map-surface.png"), x, y, theta, title=title,
                                  subtitle=subtitle, threshold_deg=report["threshold_deg"], markers=markers, **labels)
     if result.points <= CSV_MAX_POINTS:
         write_text(out.file("map-grid.csv"), grid_csv_text(result))

@@ -78,9 +78,13 @@ MARKER_STYLES = {
     "final": {"marker": "D", "ms": 9, "mfc": "#ffb000", "mec": "black", "mew": 1.4},
 }
 MARKER_STYLES["projected"] = {"marker": "D", "ms": 9, "mfc": "none", "mec": "#b07800", "mew": 1.8}
-_TEXT = {"config": "black", "optimum": "#b10000", "other": "#b10000", "final": "black", "projected": "#6b4a00"}
-_FRAME = {"config": "black", "optimum": "#e41a1c", "other": "#e41a1c", "final": "#b07800", "projected": "#b07800"}
-_LAYER = {"config": 6, "other": 7, "optimum": 8, "final": 9, "projected": 9}
+#: The largest theta of a map over poses (what matters there, not a minimum).
+MARKER_STYLES["largest"] = {"marker": "^", "ms": 13, "mfc": "#e41a1c", "mec": "white", "mew": 1.2}
+_TEXT = {"config": "black", "optimum": "#b10000", "other": "#b10000", "final": "black", "projected": "#6b4a00",
+         "largest": "#b10000"}
+_FRAME = {"config": "black", "optimum": "#e41a1c", "other": "#e41a1c", "final": "#b07800", "projected": "#b07800",
+          "largest": "#e41a1c"}
+_LAYER = {"config": 6, "other": 7, "optimum": 8, "final": 9, "projected": 9, "largest": 8}
 #: The shade over the region where the specs fail (``map_figure``'s ``failing``): darkened, hatched.
 FAILING_SHADE = (0.0, 0.0, 0.0, 0.35)
 #: The threshold contour's look: white over a black stroke, so it reads on any colour.
@@ -91,11 +95,15 @@ def _cmap():
     return colormaps[canvas.CMAP].with_extremes(bad=MASK_COLOR)
 
 
-def _norm(*arrays) -> colors.Normalize:
+def _norm(*arrays, span: bool = False) -> colors.Normalize:
     """0 to the largest theta on a square-root scale: the low, acceptable end (where the design
-    choices are) gets as much colour as the rest."""
+    choices are) gets as much colour as the rest.  ``span``: the smallest to the largest theta on a
+    linear scale instead (a map over poses, whose theta lies far from 0 and whose largest matters)."""
     finite = [a[np.isfinite(a)] for a in arrays]
     top = max([float(a.max()) for a in finite if a.size] + [1e-9])
+    if span:
+        low = min([float(a.min()) for a in finite if a.size] + [top])
+        return colors.Normalize(vmin=low, vmax=top if top > low else low + 1e-9)
     return colors.PowerNorm(gamma=0.5, vmin=0.0, vmax=top)
 
 
@@ -108,6 +116,12 @@ def _extent(x, y):
 def _label_bar(bar, norm, threshold_deg) -> None:
     """Colour bar ticks that read on the square-root scale (dense near 0), the threshold among them
     and marked across the bar."""
+    if not isinstance(norm, colors.PowerNorm):  # a linear scale over the data's span: matplotlib's own ticks
+        bar.set_label("coupling angle θ (deg)")
+        if norm.vmin < threshold_deg < norm.vmax:
+            bar.ax.axhline(threshold_deg, color="white", lw=2.0)
+            bar.ax.axhline(threshold_deg, color="black", lw=0.8)
+        return
     candidates = [0, 0.5, 1, 2, 5, 10, 20, 30, 45, 60, 75, 90]
     ticks = sorted({t for t in candidates if t <= norm.vmax} | ({threshold_deg} if threshold_deg <= norm.vmax else set()))
     bar.set_ticks(ticks)
@@ -136,7 +150,11 @@ def _heat(ax, x, y, theta, norm, threshold_deg, mask) -> None:
     cmap = _cmap()
     # the colour map's own lookup (index floor(N x), the top value in the last colour), on a float32 table
     table = cmap(np.arange(cmap.N)).astype(np.float32)
-    index = np.minimum((np.sqrt(np.where(finite, theta, 0.0) / norm.vmax) * cmap.N).astype(np.intp), cmap.N - 1)
+    if isinstance(norm, colors.PowerNorm):
+        share = np.sqrt(np.where(finite, theta, 0.0) / norm.vmax)
+    else:  # a linear scale from vmin
+        share = np.clip((np.where(finite, theta, norm.vmin) - norm.vmin) / (norm.vmax - norm.vmin), 0.0, 1.0)
+    index = np.minimum((share * cmap.N).astype(np.intp), cmap.N - 1)
     rgba = table[index.T]
     rgba[~finite.T] = colors.to_rgba(MASK_COLOR, 1.0)
     ax.imshow(rgba, origin="lower", extent=_extent(x, y), aspect="auto", interpolation="nearest")
@@ -242,18 +260,19 @@ def _title_pad(markers: list[Marker], y) -> float:
 @canvas.styled
 def map_figure(path, x, y, theta_deg, mask, *, xlabel: str, ylabel: str, title: str, subtitle: str,
                threshold_deg: float, markers=(), line=None, line_label: str = "", mask_label: str = "no design",
-               note: str | None = None, failing=None, failing_label: str = "") -> Figure:
+               note: str | None = None, failing=None, failing_label: str = "", span: bool = False) -> Figure:
     """The coupling map heatmap (Figs. 5-7): theta (len(x), len(y)) in degrees.
 
     ``markers``: the points to mark (those outside the map are left out, of the figure and of its
     legend); ``line``: the two ends ((x0, y0), (x1, y1)) of an optimal line to draw (the
     alpha + beta = s* line; not drawn when it is a single point), ``line_label`` what it is;
     ``note``: a last title line; ``failing``: (len(x), len(y)) bool, a region to shade darker (where
-    the specs fail), ``failing_label`` what it is.
+    the specs fail), ``failing_label`` what it is; ``span``: the colour scale runs over theta's span,
+    linearly (:func:`_norm`).
     """
     figure = canvas.new_figure(SIZES["map"])
     ax = figure.subplots()
-    norm = _norm(theta_deg)
+    norm = _norm(theta_deg, span=span)
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(y[0], y[-1])
     _label_bar(figure.colorbar(ScalarMappable(norm=norm, cmap=_cmap()), ax=ax, pad=0.02), norm, threshold_deg)

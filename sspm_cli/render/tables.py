@@ -316,6 +316,8 @@ def _edge_warning(best: dict) -> str:
 def map_summary_table(report: dict) -> Table:
     """The parameters and grid, the white point, the best grid point, the refined optimum and the
     acceptable region of a coupling map."""
+    from ..reports.map import neutral_label, point_noun  # (here: the other commands' tables do not need the map)
+
     table = Table(title=f"{literal(report['name'])}: coupling map over ({', '.join(report['params'])}) "
                         f"({report['limb']}, {report['struts']} struts, {report['constraint']})", title_justify="left")
     table.add_column("")
@@ -326,13 +328,14 @@ def map_summary_table(report: dict) -> Table:
         table.add_row(f"range of {name}", f"[{low:.6g}, {high:.6g}]" + (f" {unit}" if unit else ""))
     n1, n2 = report["resolution"]
     rate = report["designs_per_second"]
-    table.add_row("resolution", f"{n1} x {n2} = {report['points']:,} designs in {report['seconds']:.3g} s"
-                  + (f" ({rate:,.0f} designs/s)" if rate else ""))
+    noun = point_noun(report["params"])  # a map over poses evaluates poses
+    table.add_row("resolution", f"{n1} x {n2} = {report['points']:,} {noun} in {report['seconds']:.3g} s"
+                  + (f" ({rate:,.0f} {noun}/s)" if rate else ""))
     masked = report["masked"]
     reasons = ", ".join(f"{name.replace('_', ' ')} {count:,}" for name, count in report["masked_by_reason"].items())
     table.add_row("masked points", f"{masked:,}" + (f" ({reasons})" if reasons else ""))
     inside = "" if report["config_point"]["inside_map"] else " (outside the map)"
-    table.add_row("the config (white)", f"{_map_point(report, report['config_point'])}: "
+    table.add_row(f"the {neutral_label(report['params'])} (white)", f"{_map_point(report, report['config_point'])}: "
                   f"theta = {_map_theta(report['theta_at_config_deg'])}{inside}")
     grid = report["grid_best"]
     table.add_row("best grid point", "-" if grid is None else f"{_map_point(report, grid)}: "

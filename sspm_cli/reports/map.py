@@ -23,6 +23,20 @@ POSE_MAP_NO_LIMITS_NOTE = ("theta on the model at a moved pose (README); the con
                            "pose is masked")
 
 
+def point_noun(params) -> str:
+    """What a map's grid points are, for its table and figure: ``poses`` over pose coordinates only,
+    ``points`` over a pose coordinate and a design parameter, else ``designs``."""
+    poses = [name in POSE_PARAMETERS for name in params]
+    return "poses" if all(poses) else "points" if any(poses) else "designs"
+
+
+def neutral_label(params) -> str:
+    """The name of the white point of a map of ``params``: the config's design, on a map over poses at
+    its neutral pose."""
+    poses = [name in POSE_PARAMETERS for name in params]
+    return "neutral pose" if all(poses) else "config, neutral pose" if any(poses) else "config"
+
+
 def map_report(result: MapResult, threshold_deg: float) -> dict:
     """The plain-data summary of a map (the ``sspm map --json`` object, ``files`` added by the caller),
     with its refined optimum (:attr:`~sspm_cli.studies.maps.MapResult.refined`)."""
