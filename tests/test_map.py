@@ -324,3 +324,26 @@ def test_equal_inertia_gives_curves_of_zeros_and_says_so():
     report = map_report(result, 10.0)
     assert report["zero_curves"] and "Ixx = Iyy" in report["note"]
     assert not map_report(coupling_map(load_config("case_a"), ("n", "h"), resolution=11), 10.0)["zero_curves"]
+
+
+def test_the_map_command_imports_only_what_it_uses_and_restores_the_switch_interval(tmp_path):
+    """The command loads SciPy's optimiser and matplotlib in a background thread while the grid runs
+    (issue 30): none of the other studies (the API door imports them all), and the interpreter's switch
+    interval is Python's own again once the command has run."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = ("import json, sys; from sspm_cli.cli import main; "
+              f"code = main(['map', '-q', 'case_a', '--params', 'n,h', '--resolution', '5', '--out', {str(tmp_path / 'm')!r}]); "
+              "print(json.dumps([code, sys.getswitchinterval(), sorted(sys.modules)]))")
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, check=True,
+                          env=dict(os.environ, PYTHONPATH=str(root)))
+    code, interval, modules = json.loads(done.stdout.splitlines()[-1])
+    assert code == 0 and interval == 0.005 and {"scipy.optimize", "matplotlib"} <= set(modules)
+    unused = {"sspm_cli.api", "sspm_cli.studies.optimize", "sspm_cli.studies.tolerance", "sspm_cli.studies.simulate",
+              "sspm_cli.studies.tradeoff", "sspm_cli.model.dynamics"}
+    assert not unused & set(modules), unused & set(modules)
+    assert (tmp_path / "m" / "map.png").exists()
