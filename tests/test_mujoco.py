@@ -13,7 +13,7 @@ The exported file is loaded by MuJoCo and MuJoCo's own model is compared with ss
   sspm's twelve damped roots;
 - a free response from a small displacement along one mode follows ``sspm simulate`` for one second.
 
-Tolerances (docs/mujoco.md): the struts' mass moves each root by at most half the model's
+Tolerances (docs/commands/export.md): the struts' mass moves each root by at most half the model's
 ``mass_bound`` relative (``|ds| / |s| <= 1/2 max eig(M^-1 dM)``); measured 3.5e-5 with the default
 ``mass_bound`` 5e-4, so roots to 2.5e-4 of ``|s|``.  The decay rates ``Re s`` (damping ratios near 4e-4)
 also see the welds' soft-constraint damping (time constant 2e-4 s, damping ratio 1): measured 3 % of
@@ -224,17 +224,18 @@ def test_the_cli_refuses_bad_mjcf_input_in_one_line(sspm, tmp_path, args, messag
 
 
 def test_the_docs_example_drives_the_model(tmp_path, monkeypatch):
-    """docs/mujoco.md's five lines: 100 N in every strut heaves the platform towards K^-1 J^T f."""
+    """The MuJoCo example of docs/commands/export.md: 100 N in every strut heaves the platform towards
+    K^-1 J^T f."""
     from pathlib import Path
 
     from sspm_cli.model.matrices import strut_jacobian
 
-    text = (Path(__file__).parents[1] / "docs" / "mujoco.md").read_text()
-    code = text.split("```python\n", 1)[1].split("```", 1)[0]
-    assert len(code.strip().splitlines()) == 5
+    text = (Path(__file__).parents[1] / "docs" / "commands" / "export.md").read_text()
+    blocks = [block.split("```", 1)[0] for block in text.split("```python\n")[1:]]
+    (code,) = [block for block in blocks if block.startswith("import mujoco")]
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
-    exec(compile(code, "docs/mujoco.md", "exec"), namespace)
+    exec(compile(code, "docs/commands/export.md", "exec"), namespace)
     data, model = namespace["data"], namespace["model"]
     assert model.nu == 6                                 # --actuators: one force per strut
     assert (tmp_path / "case_a.xml").exists() and data.time == pytest.approx(0.2)
