@@ -316,8 +316,8 @@ else:
     Specs = create_model(
         "Specs", __base__=SpecsSection, __module__=__name__,
         __doc__="What a design must achieve (step (e)); each optional.",
-        **{name: (ExcursionSpecs, Field(default_factory=ExcursionSpecs)) if spec is None else spec
-           for name, spec in _spec_fields().items()})
+        **{name: (ExcursionSpecs, Field(default_factory=ExcursionSpecs, description=ExcursionSpecs.__doc__))
+           if spec is None else spec for name, spec in _spec_fields().items()})
 
 
 #: What step (e) of ``sspm optimize`` can minimise (``optimize.objective``), and what each needs: from the
@@ -357,7 +357,7 @@ class Optimize(BaseModel):
     h: Literal["held", "free"] = Field("held", description="which step (c) variant carries on to steps (d), (e): "
                                                           "h held at the config's value, or h free")
     alpha_beta: list[float] = Field([0.0, 0.0], min_length=2, max_length=2, description="alpha, beta during step (c), rad")
-    bounds: OptimizeBounds = Field(default_factory=OptimizeBounds)
+    bounds: OptimizeBounds = Field(default_factory=OptimizeBounds, description="search ranges of n, h, alpha, beta")
     threshold: float = Field(10.0, gt=0, lt=90, allow_inf_nan=False, description="acceptable coupling angle, deg: theta <= threshold")
     resolution: int = Field(201, ge=11, le=2001, description="map points per axis (steps c and d)")
     tie_break: Literal[tuple(OPTIMIZE_TIE_BREAKS)] = Field(
@@ -409,14 +409,14 @@ class Config(FrozenModel):
     name: str | None = Field(None, description="a name for tables and titles")
     limb: Literal[LIMB_TYPES] = Field(description="limb type")
     struts: int = Field(description="strut count 2p, even, >= 6")
-    geometry: Geometry
-    payload: Payload
-    damping: Damping
-    legs: Legs = Field(default_factory=Legs)
-    tolerance: Tolerance = Field(default_factory=Tolerance)
-    limits: Limits = Field(default_factory=Limits)
-    specs: Specs = Field(default_factory=Specs)
-    optimize: Optimize = Field(default_factory=Optimize)
+    geometry: Geometry = Field(description="where the joints are and which length the design holds")
+    payload: Payload = Field(description="the moving mass: its mass and principal moments of inertia")
+    damping: Damping = Field(description="the viscous friction of the passive joints")
+    legs: Legs = Field(default_factory=Legs, description="the struts' axial stiffness (optional)")
+    tolerance: Tolerance = Field(default_factory=Tolerance, description="random perturbations for sspm tolerance")
+    limits: Limits = Field(default_factory=Limits, description="what the hardware allows (step (e))")
+    specs: Specs = Field(default_factory=Specs, description="what a design must achieve (step (e))")
+    optimize: Optimize = Field(default_factory=Optimize, description="the settings of sspm optimize")
 
     @field_validator("struts")
     @classmethod
