@@ -44,6 +44,7 @@ plugins:
       default_handler: python
       handlers:
         python:
+          paths: [.]   # this checkout's sspm_cli, not an installed copy
           options:
             docstring_style: numpy
             show_source: false

@@ -11,7 +11,9 @@
 
 from __future__ import annotations
 
+import importlib
 import inspect
+import json
 import re
 import sys
 import types
@@ -60,16 +62,23 @@ def _bounds(field: Any) -> str:
             value = getattr(item, key, None)
             if value is not None:
                 found.append(form.format(f"{value:g}" if isinstance(value, float) else value))
+    if len(found) == 2 and found[0].split()[0] == found[1].split()[0] and "items" in found[0]:
+        return f"exactly {found[0].split()[0]} items"
     return ", ".join(found)
+
+
+def _yaml(value: Any) -> str:
+    """A default as it is written in a config: ``true``, ``held``, ``[0.2, 1.0]``."""
+    return json.dumps(value) if isinstance(value, (bool, list)) else str(value)
 
 
 def _default(field: Any) -> str:
     if field.default_factory is not None:
         value = field.default_factory()
-        return "its keys' defaults" if isinstance(value, BaseModel) else f"`{value!r}`"
+        return "its keys' defaults" if isinstance(value, BaseModel) else f"`{_yaml(value)}`"
     if field.default is PydanticUndefined:
         return "required"
-    return "absent" if field.default is None else f"`{field.default!r}`"
+    return "absent" if field.default is None else f"`{_yaml(field.default)}`"
 
 
 def _section_models(annotation: Any) -> list[type[BaseModel]]:
@@ -97,17 +106,29 @@ def configs_page() -> str:
            "it (`sspm schema` prints it as JSON Schema). *absent*: the key may be left out (`null`); a "
            "section's own keys have defaults unless *required*. Bad values get one line naming the key and "
            "what is allowed ([input rules](../input-rules.md)).\n"]
-    queue: list = [("", Config)]
+    queue: list = [("", Config, ())]
     while queue:
-        prefix, model = queue.pop(0)
+        prefix, model, shared = queue.pop(0)
         title = f"`{prefix.rstrip('.')}`" if prefix else "The top level"
-        doc = inspect.cleandoc(model.__doc__ or "") if prefix else ""
-        out.append(f"\n## {title}\n\n" + (f"{' '.join(doc.split())}\n\n" if doc else ""))
+        doc = " ".join(inspect.cleandoc(model.__doc__ or "").split()) if prefix else ""
+        if shared:
+            doc = f"`<key>` is each of {', '.join(f'`{k}`' for k in shared)}. {doc}"
+        out.append(f"\n## {title}\n\n" + (f"{doc}\n\n" if doc else ""))
         out.append("| key | type | default | bounds | description |\n|---|---|---|---|---|\n")
         found: list = []
         out.append("\n".join(_config_rows(model, prefix, found)) + "\n")
-        queue.extend(found)
+        queue[0:0] = _shared_sections(found, prefix)   # each section followed by its own
     return "".join(out)
+
+
+def _shared_sections(found: list, prefix: str) -> list:
+    """The sections below one section, those of one model (``tolerance.r_a``, ``tolerance.r_b``, ...) as
+    one: ``(prefix, model, keys sharing it)``."""
+    by_model: dict = {}
+    for key, model in found:
+        by_model.setdefault(model, []).append(key[len(prefix):].rstrip("."))
+    return [(f"{prefix}{keys[0]}." if len(keys) == 1 else f"{prefix}<key>.", model, () if len(keys) == 1 else keys)
+            for model, keys in by_model.items()]
 
 
 def _markdown_docstring(text: str) -> str:
@@ -175,8 +196,9 @@ def cli_page() -> str:
 
 def api_page() -> str:
     """The public names of ``sspm_cli``, each rendered by mkdocstrings from its numpydoc docstring."""
-    import sspm_cli
-
+    # the package root's table of public names, read at run time: the root imports nothing of the cli
+    # (the layers never import the root; this page is about it)
+    sspm_cli = importlib.import_module((__package__ or "sspm_cli").partition(".")[0])
     out = [_HEADER.format(command=COMMAND, source="sspm_cli/__init__.py (__all__) and the docstrings"),
            "# Python API\n\n", "`import sspm_cli as sspm`: the names below are the public API (`sspm_cli.__all__`)."
            " Each command has a function; results are frozen objects with `to_dict()` where they are printed "
