@@ -1,8 +1,8 @@
 """Every page of the documentation (README.md and docs/**/*.md) does what it shows.
 
-The rules of the code blocks (docs/development.md says them to writers):
+The rules of the code blocks (the plan of issue 28; a page's writer keeps to them):
 
-- ```bash: one command per line, run in a fresh folder per page (the lines of a page share it, in
+- ```bash (or sh, shell): one command per line, run in a fresh folder per page (the lines of a page share it, in
   order). ``sspm ...`` runs in this process through the CLI and must exit 0, or the code a trailing
   ``# exits N`` states. ``pip install ...`` is not run: every extra it names must exist in pyproject.toml.
   ``cd``, ``ls`` and ``cat`` are allowed (their paths must exist); nothing else, no pipes. A line run
@@ -154,7 +154,7 @@ def run_page(page: Path, pages: Pages, root: Path) -> str:
     cwd = root
     for number, (lang, body) in enumerate(blocks(page.read_text(encoding="utf-8")), 1):
         where = f"{page.relative_to(ROOT)}, block {number} ({lang})"
-        if lang in ("bash", "sh", "shell", "console"):
+        if lang in ("bash", "sh", "shell"):
             for line in body.splitlines():
                 cwd = run_shell_line(line, pages, root, cwd, where)
         elif lang == "python":
