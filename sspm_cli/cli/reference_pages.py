@@ -231,6 +231,9 @@ def main(argv: list[str] | None = None) -> int:
     """Write the pages (from the repository's top), or with ``--check`` say which are stale (exit 1)."""
     args = sys.argv[1:] if argv is None else argv
     root = Path.cwd()
+    if not (root / "mkdocs.yml").is_file():
+        print(f"error: no mkdocs.yml here: run {COMMAND} from the repository's top", file=sys.stderr)
+        return 2
     if "--check" in args:
         found = stale(root)
         for path in found:
