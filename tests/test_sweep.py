@@ -159,6 +159,30 @@ def test_local_cluster_gives_bit_identical_results(tmp_path, client):
     assert (tmp_path / "there" / "pareto.png").stat().st_size > 0
 
 
+def _worker_settings():
+    import os
+
+    import dask
+
+    return ({name: os.environ.get(name) for name in ("MALLOC_TRIM_THRESHOLD_", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")},
+            dask.config.get("distributed.worker.profile.enabled"))
+
+
+def test_local_cluster_workers_keep_glibc_malloc_and_one_blas_thread():
+    """sspm's own local cluster (a real worker process): Dask's default MALLOC_TRIM_THRESHOLD_=65536 (2.3x
+    the CPU a design costs) is not set in its workers, the BLAS pools have one thread, the profiler is
+    off, everything listens on 127.0.0.1, and a chunk gives the rows it gives in this process."""
+    plan = plan_sweep(load_config("case_a"), [SweepKey("geometry.n", 0.3, 0.9, 3)], chunk_size=3)
+    with sweep_dask.dask_client(workers=1) as remote:
+        settings = remote.run(_worker_settings)
+        rows, _ = remote.submit(evaluate_chunk, plan.manifest(), 0).result()
+        addresses = [remote.scheduler.address, *settings]
+    assert list(settings.values()) == [({"MALLOC_TRIM_THRESHOLD_": None, "OPENBLAS_NUM_THREADS": "1",
+                                         "OMP_NUM_THREADS": "1"}, False)]
+    assert all(address.startswith("tcp://127.0.0.1:") for address in addresses), addresses
+    assert_bit_identical(rows, evaluate_chunk(plan.manifest(), 0)[0])
+
+
 def test_chunk_size_changes_rows_only_at_round_off():
     """Chunks are a setting of the sweep; another chunking gives the same rows to round-off."""
     one = evaluate_chunk(spec_plan(chunk_size=24).manifest(), 0)[0]

@@ -122,10 +122,32 @@ def probe_scheduler(text: str) -> str:
     return address
 
 
+#: Dask settings of a local cluster (set while it runs: a worker process takes its environment and
+#: config from them).  Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536`` in every worker by default,
+#: which fixes glibc's mmap threshold at 128 kB: each of a chunk's large numpy temporaries (a block of
+#: step (e) workspace samples is megabytes) is then mapped, page-faulted in and unmapped again, and a
+#: design costs 2.3x the CPU it costs in this process (measured: 744,000 page faults for 192 designs
+#: against 32,000).  ``None`` unsets it (glibc's own adaptive thresholds).  The BLAS pools stay at one
+#: thread (one single-threaded worker per core).  The statistical profiler (for a dashboard this cluster
+#: does not start) is off, and the housekeeping ticks are slower: idle, the scheduler, nannies and
+#: workers took 12 % of a core between them at Dask's defaults, 2.4 % at these.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    **{f"distributed.nanny.pre-spawn-environ.{name}": 1
+       for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")},
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 @contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None, processes: bool = True):
     """A ``dask.distributed`` Client: of the scheduler at ``scheduler`` (e.g. ``tcp://host:8786``), or of
-    a LocalCluster of ``workers`` single-threaded workers (default: this machine's cores), closed after."""
+    a LocalCluster of ``workers`` single-threaded workers (default: this machine's cores) on 127.0.0.1, set
+    up as :data:`LOCAL_CLUSTER_CONFIG` says, closed after.  Workers started apart run chunks up to 2.3x faster
+    with that trim threshold raised: ``MALLOC_TRIM_THRESHOLD_=268435456 dask worker ADDRESS``."""
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -140,12 +162,15 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, proces
         finally:
             client.close()
         return
+    import dask
+
     count = workers or os.cpu_count() or 1
-    with _workers_ignore_ctrl_c():
-        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=processes, dashboard_address=None,
-                               silence_logs=logging.ERROR)
-    with cluster, Client(cluster) as client:
-        yield client
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        with _workers_ignore_ctrl_c():
+            cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=processes,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+        with cluster, Client(cluster) as client:
+            yield client
 
 
 @contextmanager
