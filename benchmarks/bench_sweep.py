@@ -11,7 +11,7 @@ into a temporary folder; "now" is this checkout.  Every run is a fresh process w
 ``PYTHONPATH`` (its Dask workers inherit it), the four kinds of run interleaved, ``REPEATS`` times each;
 medians are printed.  The wall time counts the chunks only (a local cluster's start-up is printed apart),
 "CPU here" is this process's CPU over the run (the scheduler, the client, the Parquet files), "chunk CPU"
-the workers' own thread CPU inside the chunks.  With other jobs on the machine the absolute figures are
+the workers' own thread CPU inside the chunks (per design: what a design costs where it runs).  With other jobs on the machine the absolute figures are
 inflated; the ratios of runs made side by side are what the benchmark is for.  Last, the two trees'
 datasets are compared column by column: the numbers must be identical.
 """
@@ -96,19 +96,19 @@ def identical(first: Path, second: Path) -> str:
     return "identical"
 
 
-def report(results: dict, side: int, repeats: int) -> None:
+def report(results: dict, side: int, repeats: int, load: float) -> None:
     median = {kind: {key: statistics.median(r[key] for r in runs) for key in runs[0]} for kind, runs in results.items()}
     designs = side * side
     print(f"sspm sweep case_a --specs: {side} x {side} = {designs:,} designs in chunks of 64, median of {repeats}; "
-          f"load before the run {os.getloadavg()[0]:.1f}")
+          f"load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end")
     print(f"  {'run':<22} {'wall s':>8} {'designs/s':>10} {'ms/design':>10} {'CPU here s':>11} {'chunk CPU s':>12}"
-          f" {'start-up s':>11}")
+          f" {'CPU ms/design':>14} {'start-up s':>11}")
     rate = {}
     for (tree, workers), m in median.items():
         rate[tree, workers] = designs / m["wall"]
         label = f"{tree}, " + ("in-process" if workers == 0 else f"{workers} workers")
         print(f"  {label:<22} {m['wall']:8.2f} {rate[tree, workers]:10.1f} {1e3 * m['wall'] / designs:10.2f} "
-              f"{m['cpu_here']:11.2f} {m['chunk_cpu']:12.2f} {m['startup']:11.1f}")
+              f"{m['cpu_here']:11.2f} {m['chunk_cpu']:12.2f} {1e3 * m['chunk_cpu'] / designs:14.2f} {m['startup']:11.1f}")
     for tree in ("before", "now"):
         print(f"  {tree}: 2 workers / in-process {rate[tree, 2] / rate[tree, 0]:.2f}x")
     print(f"  now / before: in-process {rate['now', 0] / rate['before', 0]:.2f}x, 2 workers "
@@ -122,6 +122,7 @@ def main() -> None:
         return
     side = int(sys.argv[1]) if len(sys.argv) > 1 else 32
     repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 3
+    load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as folder:
         trees = {"before": export_before(Path(folder)), "now": ROOT}
         results: dict = {kind: [] for kind in KINDS}
@@ -129,7 +130,7 @@ def main() -> None:
             for tree, workers in KINDS:
                 out = Path(folder) / f"{tree}-{workers}-{repeat}"
                 results[tree, workers].append(launch(trees[tree], side, workers, out))
-        report(results, side, repeats)
+        report(results, side, repeats, load)
         print("  rows, before and now (in-process): "
               + identical(Path(folder) / "before-0-0", Path(folder) / "now-0-0")
               + "; now, in-process and 2 workers: " + identical(Path(folder) / "now-0-0", Path(folder) / "now-2-0"))
