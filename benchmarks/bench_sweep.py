@@ -12,7 +12,10 @@ into a temporary folder; "now" is this checkout.  Every run is a fresh process w
 medians are printed.  The wall time counts the chunks only (a local cluster's start-up is printed apart),
 "CPU here" is this process's CPU over the run (the scheduler, the client, the Parquet files), "chunk CPU"
 the workers' own thread CPU inside the chunks (per design: what a design costs where it runs).  With other jobs on the machine the absolute figures are
-inflated; the ratios of runs made side by side are what the benchmark is for.  Last, the two trees'
+inflated; the ratios of runs made side by side are what the benchmark is for, and the 2-worker speed-up
+needs free cores: with Linux's ``sched_autogroup`` on, the processes of one session share one session's
+part of a busy machine, so two workers get no more CPU than one process (chunk CPU / wall shows it); the
+chunk CPU per design then says whether a design costs on a worker what it costs in-process.  Last, the two trees'
 datasets are compared column by column: the numbers must be identical.
 """
 
