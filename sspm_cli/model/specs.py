@@ -64,7 +64,11 @@ class Quantity:
     requirement (``None``: reported, never required) and the limits it needs (``limits`` keys).
 
     ``bounds`` (pydantic's ``gt``, ``ge``, ``lt``, ``le``) and ``description`` make its config field
-    (``specs.<name>``, :class:`sspm_cli.config.schema.Specs`), which is built from this table."""
+    (``specs.<name>``, :class:`sspm_cli.config.schema.Specs`), which is built from this table.
+
+    ``relax_step`` (in ``unit``) is the quantity's absolute step where a relative one means nothing:
+    a limit of 0 is relaxed by it (``sspm optimize``'s binding specs) and a margin against a limit of
+    0 is measured in it (:func:`relative_margin`)."""
 
     name: str
     label: str
@@ -73,31 +77,54 @@ class Quantity:
     needs: tuple[str, ...] = ()
     bounds: Mapping[str, float] = field(default_factory=dict, hash=False)
     description: str = ""
+    relax_step: float | None = None
 
 
 QUANTITIES = (
     Quantity("workspace_volume", "workspace volume", "m^3", AT_LEAST, ("stroke",), {"gt": 0},
-             "constant-orientation translational workspace, m^3, at least"),
+             "constant-orientation translational workspace, m^3, at least", 0.01),
     *(Quantity(f"excursions.{axis}", f"excursion {axis}", "m" if axis in "xyz" else "rad", AT_LEAST, ("stroke",),
-               {"gt": 0}, f"at least, {'m' if axis in 'xyz' else 'rad'}")
+               {"gt": 0}, f"at least, {'m' if axis in 'xyz' else 'rad'}", 0.01)
       for axis in AXES),
     Quantity("condition_number", "condition number (neutral)", "", AT_MOST, (), {"ge": 1},
-             "homogenised Jacobian at the neutral pose, at most"),
+             "homogenised Jacobian at the neutral pose, at most", 0.5),
     Quantity("manipulability", "manipulability (neutral)", "", None),
     Quantity("global_conditioning", "global conditioning index", "", AT_LEAST, ("stroke",), {"gt": 0, "le": 1},
-             "mean of 1/cond over the workspace, at least"),
+             "mean of 1/cond over the workspace, at least", 0.01),
     Quantity("singularity_margin", "singularity margin", "", AT_LEAST, ("stroke",), {"gt": 0},
-             "min over the workspace of sigma_min(J_h), at least"),
+             "min over the workspace of sigma_min(J_h), at least", 0.01),
     Quantity("strut_clearance", "strut clearance", "m", AT_LEAST, ("stroke", "strut_diameter"), {},
-             "min strut centre-line distance minus strut_diameter, m, at least"),
+             "min strut centre-line distance minus strut_diameter, m, at least", 0.005),
     Quantity("frequency_spread", "frequency spread", "", AT_MOST, (), {"ge": 1},
-             "omega_max / omega_min of the undamped modes, at most"),
+             "omega_max / omega_min of the undamped modes, at most", 0.5),
     Quantity("accuracy", "accuracy (neutral)", "", AT_MOST, (), {"gt": 0},
-             "max singular value of J_h^-1 at the neutral pose, at most"),
+             "max singular value of J_h^-1 at the neutral pose, at most", 0.1),
     Quantity("coupling_over_workspace", "coupling over the workspace", "deg", AT_MOST, ("stroke",),
-             {"gt": 0, "lt": 90}, "largest coupling angle theta over the workspace samples, deg, at most"),
+             {"gt": 0, "lt": 90}, "largest coupling angle theta over the workspace samples, deg, at most", 1.0),
 )
 QUANTITY = {q.name: q for q in QUANTITIES}
+
+
+def relative_margin(name: str, value, required: float):
+    """The margin of ``value`` against the limit ``required`` of spec ``name``, ``>= 0`` when met:
+    relative, ``value / required - 1`` (at least) or ``1 - value / required`` (at most), for a limit
+    above 0; below 0 the same shortfall over ``|required|``; for a limit of 0, in units of the
+    quantity's :attr:`Quantity.relax_step` (a relative margin is undefined there)."""
+    at_least = QUANTITY[name].sense == AT_LEAST
+    if required > 0:
+        ratio = value / required
+        return ratio - 1.0 if at_least else 1.0 - ratio
+    scale = abs(required) if required != 0 else QUANTITY[name].relax_step
+    return (value - required if at_least else required - value) / scale
+
+
+def margin_value(name: str, margin, required: float):
+    """The value whose :func:`relative_margin` against ``required`` is ``margin`` (its inverse)."""
+    at_least = QUANTITY[name].sense == AT_LEAST
+    if required > 0:
+        return (margin + 1.0) * required if at_least else (1.0 - margin) * required
+    scale = abs(required) if required != 0 else QUANTITY[name].relax_step
+    return required + margin * scale if at_least else required - margin * scale
 #: The quantities a config can require (``specs``): every one with a sense.
 SPEC_QUANTITIES = tuple(q for q in QUANTITIES if q.sense is not None)
 #: The quantities that can split an alpha + beta line in ``sspm optimize`` (``optimize.tie_break``), the
@@ -385,12 +412,9 @@ class SpecEvaluation:
 
     def margins(self) -> dict:
         """name -> (N,) relative margin of every spec given, ``>= 0`` when met: ``value / required - 1``
-        (at least) or ``1 - value / required`` (at most); NaN where the value is."""
-        out = {}
-        for name, required in self.required.items():
-            ratio = self.values[name] / required
-            out[name] = ratio - 1.0 if QUANTITY[name].sense == AT_LEAST else 1.0 - ratio
-        return out
+        (at least) or ``1 - value / required`` (at most) (:func:`relative_margin`: a limit <= 0 too); NaN
+        where the value is."""
+        return {name: relative_margin(name, self.values[name], required) for name, required in self.required.items()}
 
     @property
     def passed(self):

@@ -19,6 +19,7 @@ from ..config.text import visible
 from ..model.design import FIXED_H
 from ..model.objectives import NEUTRAL, OBJECTIVES
 from ..model.objectives import workspace_sample_count
+from ..model.specs import QUANTITY
 from ..studies.optimize import NEUTRAL_IN_STROKE, OptimizeResult, StepResult
 from ..studies.optimize.answer import Answer, BindingSpec, FeasibleWithout
 from ..studies.optimize.robustness import DEFAULT_WEIGHT_FACTOR, Robustness
@@ -323,13 +324,20 @@ def answer_verdict(answer: Answer) -> str:
 def binding_words(entry: BindingSpec, answer: Answer) -> str:
     """What relaxing one binding spec buys, in words ("at most": a local re-solve from the answer)."""
     if entry.relaxed_limit is None:
-        return f"{entry.spec} at its limit {entry.limit:g}: a limit of 0 or the stroke itself has no relative step"
+        return f"{entry.spec} at its limit {entry.limit:g}: the stroke itself, not relaxed"
     what = "theta" if answer.objective == "neutral" else answer.objective
     value = entry.theta_deg_relaxed if answer.objective == "neutral" else entry.objective_deg_relaxed
     now = answer.theta_deg if answer.objective == "neutral" else answer.objective_deg
     gain = "" if value is None or now is None else f" ({value - now:+.3g} deg)"
+    step = (f"a limit of 0: by its absolute step {entry.relax_step:g}{_unit(entry.spec)}"
+            if entry.relax_step is not None else f"{100 * answer.relax_fraction:g} %")
     return (f"{entry.spec} relaxed from {entry.limit:.4g} to {entry.relaxed_limit:.4g} "
-            f"({100 * answer.relax_fraction:g} %): {what} at most {_deg(value)}{gain}")
+            f"({step}): {what} at most {_deg(value)}{gain}")
+
+
+def _unit(spec: str) -> str:
+    unit = QUANTITY[spec].unit if spec in QUANTITY else ""
+    return f" {unit}" if unit else ""
 
 
 def weights_about(robustness: Robustness) -> str:

@@ -8,26 +8,33 @@ only: the words are :mod:`sspm_cli.reports.optimize`'s."""
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 
-import numpy as np
 
 from ...config.schema import Config
 from ...plain_data import finite_or_none
 from .archive import Archive
 from .problem import SearchProblem
-from .relax import BINDING_MARGIN, Resolve, relaxed_limit, resolve_all
+from .relax import BINDING_MARGIN, Resolve, relax_step, relaxed_limit, resolve_all
 from .robustness import Robustness, robustness
-from .space import violation
-from .violation import LeastViolation, least_violation
+from .settings import ORDER
+from .violation import LeastViolation, least_violation, ranked_without
+
+
+#: Private, for benchmarks/bench_answer.py only: ``off`` skips the answer's re-solves and its
+#: least-violation stage (the rest of the answer block is cheap), so a whole run can be timed without them.
+BENCH_SWITCH = "_SSPM_BENCH_ANSWER"
 
 
 @dataclass(frozen=True)
 class BindingSpec:
-    """A spec met at its limit by the answer, and the answer re-optimised with that limit relaxed
-    (``relaxed_limit`` None: no relative step, nothing re-solved).  The re-solve is local, from the
-    answer: its theta is an upper bound of the relaxed problem's optimum."""
+    """A spec met at its limit by the answer, and the answer re-optimised with that limit relaxed:
+    by ``optimize.relax_fraction`` of the limit, or for a limit of 0 by the quantity's absolute
+    ``relax_step`` (``relaxed_limit`` None: the neutral strut length inside an absolute stroke, nothing
+    re-solved).  The re-solve is local, from the answer: its theta is an upper bound of the relaxed
+    problem's optimum."""
 
     spec: str
     limit: float
@@ -37,9 +44,11 @@ class BindingSpec:
     objective_deg_relaxed: float | None
     design: dict | None
     evaluations: int
+    relax_step: float | None = None
 
     def to_dict(self) -> dict:
         return {"spec": self.spec, "limit": self.limit, "margin": self.margin, "relaxed_limit": self.relaxed_limit,
+                "relax_step": self.relax_step,
                 "theta_deg_relaxed": self.theta_deg_relaxed, "objective_deg_relaxed": self.objective_deg_relaxed,
                 "design": self.design, "evaluations": self.evaluations, "upper_bound": True}
 
@@ -60,10 +69,13 @@ class Shortfall:
 
 @dataclass(frozen=True)
 class FeasibleWithout:
-    """Whether dropping ``spec`` alone makes the problem feasible, as far as the run's designs show:
-    ``feasible`` when one of them meets every other spec (then ``design``, its theta and objective,
-    upper bounds, are the least objective's of those), else the design violating the others least
-    (``violation_of_others``); and how many designs were searched."""
+    """Whether dropping ``spec`` alone makes the problem feasible: the run's designs (the search's and
+    the least-violation stage's) re-ranked without it, then re-solved, warm-started (:func:`_feasible_without`).
+    ``feasible`` when a design meeting every other spec was found: then ``design``, its theta and
+    objective are the best such design after a local re-solve (upper bounds of the optimum without
+    ``spec``); else the design violating the others least (``violation_of_others``, after a local
+    minimisation of that violation).  ``searched``: the designs looked at, ``re_solved`` of them by the
+    re-solves."""
 
     spec: str
     feasible: bool
@@ -72,11 +84,13 @@ class FeasibleWithout:
     design: dict | None
     violation_of_others: float
     searched: int
+    re_solved: int = 0
 
     def to_dict(self) -> dict:
         return {"spec": self.spec, "feasible": self.feasible, "theta_deg": self.theta_deg,
                 "objective_deg": self.objective_deg, "design": self.design,
-                "violation_of_others": self.violation_of_others, "searched": self.searched}
+                "violation_of_others": self.violation_of_others, "searched": self.searched,
+                "re_solved": self.re_solved}
 
 
 @dataclass(frozen=True)
@@ -128,7 +142,7 @@ def _binding(problem: SearchProblem, final: dict, specs: dict, fraction: float) 
     for name in names:
         result = found.get(name)
         out.append(BindingSpec(spec=name, limit=float(specs[name]["required"]), margin=float(specs[name]["margin"]),
-                               relaxed_limit=relaxed[name],
+                               relaxed_limit=relaxed[name], relax_step=relax_step(name, float(specs[name]["required"])),
                                theta_deg_relaxed=None if result is None else result.theta_deg,
                                objective_deg_relaxed=None if result is None else result.objective_deg,
                                design=None if result is None else result.point,
@@ -142,30 +156,38 @@ def _shortfalls(specs: dict) -> tuple[Shortfall, ...]:
                  for name, entry in specs.items() if not entry["ok"])
 
 
-def _feasible_without(archives: list[Archive], required: dict, failing) -> tuple[FeasibleWithout, ...]:
-    """For each failing spec, whether dropping it alone makes the problem feasible, as far as the run's
-    designs (the search's and the least-violation stage's) show: the least objective among those
-    meeting every other spec, else the least violation of the others."""
-    out = []
+def _feasible_without(problem: SearchProblem, archives: list[Archive], failing, hunted: dict,
+                      ranked: dict) -> tuple[FeasibleWithout, ...]:
+    """For each failing spec, whether dropping it alone makes the problem feasible.  The grid's full
+    spec evaluation does not depend on which specs are constraints, so the run's designs are re-ranked
+    without it (``ranked``: :func:`~.violation.ranked_without`); where none meets the others, their
+    total violation was minimised from the least violating one (``hunted``, in the least-violation
+    stage's lockstep, each stopping once it meets them); where a design meets them, the objective is
+    minimised from the best such design with the others as constraints (warm started, one lockstep):
+    the theta reached is an upper bound of the optimum without that spec."""
+    required = problem.space.required
+    others = {f.spec: {name: limit for name, limit in required.items() if name != f.spec} for f in failing}
+    starts = {spec: point for spec, (met, point, _) in ranked.items() if met}
+    starts |= {spec: found.point for spec, found in hunted.items() if found.point is not None}
+    solved = dict(zip(starts, resolve_all(problem, [(others[spec], point) for spec, point in starts.items()])))
     searched = sum(archive.size for archive in archives)
-    for shortfall in failing:
-        others = [name for name in required if name != shortfall.spec]
-        best: tuple | None = None
-        for archive in archives:
-            if not archive.size:
-                continue
-            v = violation(archive.margins, others) if others else np.zeros(archive.size)
-            value = np.where(np.isfinite(archive.objective) & (v == 0), archive.objective, np.inf)
-            index = int(np.argmin(value)) if np.isfinite(value).any() else int(np.lexsort((archive.objective, v))[0])
-            key = (0 if np.isfinite(value[index]) else 1, float(value[index]), float(v[index]))
-            if best is None or key < best[0]:
-                best = (key, archive, index)
-        assert best is not None  # the run's archive holds its answer
-        (missing, _, least), archive, index = best
-        out.append(FeasibleWithout(spec=shortfall.spec, feasible=missing == 0,
-                                   theta_deg=finite_or_none(archive.theta_deg[index]),
-                                   objective_deg=finite_or_none(archive.objective[index]), design=archive.point(index),
-                                   violation_of_others=least, searched=searched))
+    out = []
+    for spec in others:
+        extra = sum(r.evaluations for r in (hunted.get(spec), solved.get(spec)) if r is not None)
+        result = solved.get(spec)
+        if result is not None and result.point is not None:
+            point, least = result.point, 0.0
+        elif spec in starts:
+            point, least = starts[spec], 0.0
+        elif hunted[spec].violation < ranked[spec][2]:
+            point, least = hunted[spec].least, hunted[spec].violation
+        else:
+            point, least = ranked[spec][1], ranked[spec][2]
+        assert point is not None
+        alone = problem.space.evaluate({name: [point[name]] for name in ORDER})
+        out.append(FeasibleWithout(spec=spec, feasible=spec in starts, theta_deg=finite_or_none(alone.theta_deg[0]),
+                                   objective_deg=finite_or_none(alone.objective[0]), design=point,
+                                   violation_of_others=least, searched=searched + extra, re_solved=extra))
     return tuple(out)
 
 
@@ -179,13 +201,18 @@ def make_answer(config: Config, problem: SearchProblem, archive: Archive, start:
     theta = finite_or_none(archive.theta_deg[final_index])
     feasible = all(entry["ok"] for entry in specs.values())
     fraction = settings.relax_fraction
-    binding = _binding(problem, final, specs, fraction) if feasible else ()
+    # private: benchmarks/bench_answer.py times whole runs without the answer's searches
+    searches = os.environ.get(BENCH_SWITCH) != "off"
+    binding = _binding(problem, final, specs, fraction) if feasible and searches else ()
     failing = () if feasible else _shortfalls(specs)
     lowest: LeastViolation | None = None
     without: tuple[FeasibleWithout, ...] = ()
-    if not feasible:
-        lowest, extra = least_violation(problem, final, say)
-        without = _feasible_without([archive, extra], problem.space.required, failing)
+    if not feasible and searches:
+        others = {f.spec: {name: limit for name, limit in problem.space.required.items() if name != f.spec}
+                  for f in failing}
+        lowest, extra, hunted = least_violation(problem, final, say, [archive], others)
+        ranked = {spec: ranked_without([archive, extra], list(rest)) for spec, rest in others.items()}
+        without = _feasible_without(problem, [archive, extra], failing, hunted, ranked)
     return Answer(theta_deg=theta, threshold_deg=float(settings.threshold),
                   decoupled=theta is not None and theta <= settings.threshold, feasible=feasible,
                   objective=problem.space.objective.name, objective_deg=finite_or_none(archive.objective[final_index]),

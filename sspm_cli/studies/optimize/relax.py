@@ -7,18 +7,18 @@ the changed problem's: "at most" in the report's words."""
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 
-from ...model.specs import AT_LEAST, QUANTITY
+from ...model.specs import AT_LEAST, QUANTITY, margin_value, relative_margin
 from ...plain_data import finite_or_none
 from .archive import Archive
 from .problem import Entry, SearchProblem
-from .refine import _Local, _Rounds, _run_minimisers, _Stops, _settles, constrained_minimum
+from .refine import EVALUATIONS_PER_VARIABLE, _Local, _minimizer_options, _Rounds, _run_minimisers, _Stops, _settles, \
+    constrained_minimum
 from .space import NAN_MARGIN, NEUTRAL_IN_STROKE
 
 #: A spec is binding at the answer when it is met with a relative margin below this.
@@ -28,13 +28,43 @@ BINDING_MARGIN = 1e-3
 RESOLVE_EVALUATIONS_PER_VARIABLE = 12
 
 
+def relax_step(name: str, limit: float) -> float | None:
+    """The absolute step a limit of 0 is relaxed by (the spec registry's
+    :attr:`~sspm_cli.model.specs.Quantity.relax_step`), None for any other limit (a relative step)."""
+    return QUANTITY[name].relax_step if limit == 0 and name != NEUTRAL_IN_STROKE else None
+
+
 def relaxed_limit(name: str, limit: float, fraction: float) -> float | None:
-    """``limit`` relaxed by ``fraction`` of itself (an at-least limit lowered, an at-most one raised);
-    None where a relative step means nothing: a limit of 0 (the relative margin of step (e) is then
-    undefined) and the neutral strut length inside an absolute stroke (the config's own validity)."""
-    if name == NEUTRAL_IN_STROKE or limit == 0:
+    """``limit`` relaxed by ``fraction`` of its size (an at-least limit lowered, an at-most one raised);
+    a limit of 0 by the quantity's absolute :func:`relax_step`; None for the neutral strut length
+    inside an absolute stroke (the config's own validity)."""
+    if name == NEUTRAL_IN_STROKE:
         return None
-    return limit * (1.0 - fraction) if QUANTITY[name].sense == AT_LEAST else limit * (1.0 + fraction)
+    at_least = QUANTITY[name].sense == AT_LEAST
+    if limit == 0:
+        step = QUANTITY[name].relax_step
+        return None if step is None else (-step if at_least else step)
+    if limit < 0:
+        return limit * (1.0 + fraction) if at_least else limit * (1.0 - fraction)
+    return limit * (1.0 - fraction) if at_least else limit * (1.0 + fraction)
+
+
+def violation_minimum(local: _Local, start: dict, method: str, rho: float,
+                      per_variable: int = EVALUATIONS_PER_VARIABLE) -> dict:
+    """The total violation minimised from ``start`` over the unit box, with no constraint, in at most
+    ``per_variable`` evaluations per variable."""
+    from scipy.optimize import Bounds, minimize  # here: keeps `sspm --help` fast
+
+    u0 = local.problem.u(start)
+    d = u0.size
+
+    def total(u) -> float:
+        return float(np.sum(np.maximum(0.0, -local.values(u)[1])))
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        result = minimize(total, u0, method=method, bounds=Bounds(np.zeros(d), np.ones(d)),
+                          options=_minimizer_options(method, per_variable * d, rho))
+    return local.problem.point(np.clip(result.x, 0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -48,6 +78,8 @@ class Resolve:
     objective_deg: float | None
     evaluations: int
     seconds: float
+    violation: float = 0.0          # the least total violation of ``required`` among its designs
+    least: dict | None = None       # the design of that least violation
 
     @property
     def feasible(self) -> bool:
@@ -55,12 +87,11 @@ class Resolve:
 
 
 def changed_margin(name: str, margin, limit: float, changed: float):
-    """The relative margin against ``changed`` of a value whose margin against ``limit`` is ``margin``."""
+    """The margin against ``changed`` of a value whose margin against ``limit`` is ``margin``
+    (:func:`~sspm_cli.model.specs.relative_margin`)."""
     if changed == limit:
         return margin
-    if QUANTITY[name].sense == AT_LEAST:
-        return (margin + 1.0) * limit / changed - 1.0
-    return 1.0 - (1.0 - margin) * limit / changed
+    return relative_margin(name, margin_value(name, margin, limit), changed)
 
 
 class _Variant(SearchProblem):
@@ -107,21 +138,37 @@ class _Apart(_Stops):
                 self.reason.setdefault(k, "met every spec at zero")
 
 
+class _Met(_Stops):
+    """Violation re-solves never join: each stops alone once it meets its own specs."""
+
+    def after(self, starts: list[int], u: list, entries: list) -> None:
+        for k, entry in zip(starts, entries):
+            if bool(np.all(entry.margin_vector >= 0.0)) and np.isfinite(entry.theta_deg):
+                self.reason.setdefault(k, "met every spec")
+
+
 def _result(variant: _Variant, local: _Local, start: Entry, found: dict | None, seconds: float) -> Resolve:
     archive = Archive()
     visited = [start] + list(local.cache.values()) + ([] if found is None else variant.entries([found]))
     variant.archive(archive, visited, "re-solve")
     feasible = archive.ranked(np.arange(archive.size))
     best = int(feasible[0]) if feasible.size else None
+    usable = np.flatnonzero(np.isfinite(archive.theta_deg))
+    least = int(usable[np.argmin(archive.violation()[usable])]) if usable.size else 0
     return Resolve(required=variant.space.required, point=None if best is None else archive.point(best),
                    theta_deg=None if best is None else finite_or_none(archive.theta_deg[best]),
                    objective_deg=None if best is None else finite_or_none(archive.objective[best]),
-                   evaluations=archive.size, seconds=seconds)
+                   evaluations=archive.size, seconds=seconds, violation=float(archive.violation()[least]),
+                   least=archive.point(least))
 
 
-def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]]) -> list[Resolve]:
+def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]], least_violation: bool = False,
+                budgets: list[int] | None = None) -> list[Resolve]:
     """Each ``(required, start)`` of ``changes``: the objective minimised with the specs ``required``
-    (every one a constraint) from the design ``start``, all in lockstep (module docstring)."""
+    (every one a constraint) from the design ``start``, all in lockstep (module docstring); with
+    ``least_violation``, the total violation of ``required`` minimised instead (no constraint), each
+    stopping once it meets its specs.  ``budgets``: each change's evaluations per variable (default
+    :data:`RESOLVE_EVALUATIONS_PER_VARIABLE`)."""
     if not changes:
         return []
     clock = time.perf_counter()
@@ -129,13 +176,18 @@ def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]]) -> list[R
     starts = Archive()
     entries = base.entries([dict(start) for _, start in changes])
     base.archive(starts, entries, "start")
-    stops = _Apart()
+    stops = _Met() if least_violation else _Apart()
     # the rounds evaluate through _Batch: SearchProblem's ``entries`` is all they use of it
     rounds = _Rounds(cast(SearchProblem, _Batch(base, variants)), len(variants), stops) \
         if base.settings.minimizer == "COBYLA" and len(variants) > 1 else None
     locals_ = [_Local(variant, rounds, k, stops) for k, variant in enumerate(variants)]
     rho = 0.5 / max(base.settings.grid_points - 1, 1)
-    solve = functools.partial(constrained_minimum, per_variable=RESOLVE_EVALUATIONS_PER_VARIABLE)
+    budget = budgets or [RESOLVE_EVALUATIONS_PER_VARIABLE] * len(changes)
+    minimum = violation_minimum if least_violation else constrained_minimum
+
+    def solve(local: _Local, start: dict, method: str, rho: float) -> dict:
+        return minimum(local, start, method, rho, per_variable=budget[local.start])
+
     found, _ = _run_minimisers(locals_, starts, list(range(len(variants))), base.settings.minimizer, rho, rounds,
                                solve)
     seconds = time.perf_counter() - clock

@@ -25,7 +25,8 @@ from ...plain_data import finite_or_none
 from .archive import Archive, evaluate_into
 from .grid import FIRST_BATCH, LARGEST_BATCH, _cell_points, _split_points, _take_points
 from .problem import SearchProblem
-from .refine import EVALUATIONS_PER_VARIABLE, Refinement, _cell_key, _Local, _minimizer_options, refine
+from .refine import EVALUATIONS_PER_VARIABLE, Refinement, _cell_key
+from .relax import RESOLVE_EVALUATIONS_PER_VARIABLE, resolve_all
 from .settings import ORDER, grid_axes
 from .space import violation
 
@@ -64,22 +65,6 @@ class LeastViolation:
                          "budget": self.budget, "bound_closed": self.closed, "next_bound": self.next_bound},
                 "refinement": {"starts": len(r.starts), "evaluations": r.evaluations},
                 "designs_evaluated": self.designs_evaluated, "seconds": self.seconds}
-
-
-def violation_minimum(local: _Local, start: dict, method: str, rho: float) -> dict:
-    """The total violation minimised from ``start`` over the unit box, with no constraint."""
-    from scipy.optimize import Bounds, minimize  # here: keeps `sspm --help` fast
-
-    u0 = local.problem.u(start)
-    d = u0.size
-
-    def total(u) -> float:
-        return float(np.sum(np.maximum(0.0, -local.values(u)[1])))
-
-    with np.errstate(invalid="ignore", divide="ignore"):
-        result = minimize(total, u0, method=method, bounds=Bounds(np.zeros(d), np.ones(d)),
-                          options=_minimizer_options(method, EVALUATIONS_PER_VARIABLE * d, rho))
-    return local.problem.point(np.clip(result.x, 0.0, 1.0))
 
 
 def _least(archive: Archive, among=None) -> int:
@@ -150,9 +135,32 @@ def _starts(archive: Archive, count: int) -> list[int]:
     return starts
 
 
-def least_violation(problem: SearchProblem, answer: dict, say) -> tuple[LeastViolation, Archive]:
+def ranked_without(archives: list[Archive], others: list[str]) -> tuple[bool, dict, float]:
+    """The designs of ``archives`` ranked with only the specs ``others``: (whether one meets them all,
+    the one of least objective among those, else the one violating them least, that violation)."""
+    best: tuple | None = None
+    for archive in archives:
+        if not archive.size:
+            continue
+        v = violation(archive.margins, others) if others else np.zeros(archive.size)
+        v = np.where(np.isfinite(archive.theta_deg), v, np.inf)
+        value = np.where(np.isfinite(archive.objective) & (v == 0), archive.objective, np.inf)
+        index = int(np.argmin(value)) if np.isfinite(value).any() else int(np.lexsort((archive.objective, v))[0])
+        key = (0 if np.isfinite(value[index]) else 1, float(value[index]), float(v[index]))
+        if best is None or key < best[0]:
+            best = (key, archive.point(index))
+    assert best is not None  # the run's archive holds its answer
+    (missing, _, least), point = best
+    return missing == 0, point, least
+
+
+def least_violation(problem: SearchProblem, answer: dict, say, seen: list[Archive] = (),
+                    hunts: dict | None = None) -> tuple[LeastViolation, Archive, dict]:
     """The least-violation stage (module docstring), the run's ``answer`` one more start; returns the
-    result and its archive."""
+    result, its archive and the hunts: for each ``{name: required}`` of ``hunts`` whose specs no
+    design of ``seen`` or of the stage's grid meets, the total violation of those specs minimised from
+    the design violating them least, in the same lockstep as the stage's refinement
+    (:func:`~.relax.resolve_all`; name -> :class:`~.relax.Resolve`)."""
     clock = time.perf_counter()
     archive = Archive()
     say(f"answer: no design meets every spec; the grid again, minimising the total violation "
@@ -161,7 +169,18 @@ def least_violation(problem: SearchProblem, answer: dict, say) -> tuple[LeastVio
     own = int(evaluate_into(archive, problem.space, {name: [answer[name]] for name in ORDER}, "answer")[0])
     starts = _starts(archive, VIOLATION_STARTS)
     starts = starts if own in starts else starts[:max(0, len(starts) - 1)] + [own]
-    refinement = refine(problem, archive, starts, lambda text: None, solve=violation_minimum)
+    hunts = hunts or {}
+    ranked = {name: ranked_without([*seen, archive], list(required)) for name, required in hunts.items()}
+    hunt = [name for name in hunts if not ranked[name][0]]
+    changes = [(problem.space.required, archive.point(index)) for index in starts]
+    changes += [(hunts[name], ranked[name][1]) for name in hunt]
+    found = resolve_all(problem, changes, least_violation=True,
+                        budgets=[EVALUATIONS_PER_VARIABLE] * len(starts) + [RESOLVE_EVALUATIONS_PER_VARIABLE] * len(hunt))
+    mine = found[:len(starts)]
+    evaluate_into(archive, problem.space, {name: [r.least[name] for r in mine] for name in ORDER}, "refinement")
+    refinement = Refinement(starts=[{"start": archive.point(index), "result": r.least, "evaluations": r.evaluations}
+                                    for index, r in zip(starts, mine)],
+                            evaluations=sum(r.evaluations for r in mine), seconds=mine[0].seconds if mine else 0.0)
     best = _least(archive)
     return LeastViolation(
         point=archive.point(best), theta_deg=finite_or_none(archive.theta_deg[best]),
@@ -169,4 +188,5 @@ def least_violation(problem: SearchProblem, answer: dict, say) -> tuple[LeastVio
         margins={name: finite_or_none(m[best]) for name, m in archive.margins.items()}, cells=cells,
         cells_taken=walk.position, evaluated=walk.evaluated, budget=VIOLATION_EVALUATIONS, closed=walk.closed,
         next_bound=finite_or_none(bound[order[walk.position]]) if walk.position < order.size else None,
-        refinement=refinement, designs_evaluated=archive.size, seconds=time.perf_counter() - clock), archive
+        refinement=refinement, designs_evaluated=archive.size, seconds=time.perf_counter() - clock), archive, \
+        dict(zip(hunt, found[len(starts):]))
