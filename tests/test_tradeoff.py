@@ -124,14 +124,14 @@ def test_cli_writes_the_front(tmp_path):
     assert [p["limits"]["strut_clearance"] for p in report["points"]] == [0.03, 0.06]
     assert report["monotonicity"].startswith("monotone")
     assert all("never worse" in p["guarantee"] for p in report["points"])
-    assert sorted(path.name for path in out.glob("point-*.yaml")) == ["point-01.yaml", "point-02.yaml"]
+    assert sorted(path.name for path in (out / "points").glob("point-*.yaml")) == ["point-01.yaml", "point-02.yaml"]
     assert (out / "tradeoff.csv").read_text().count("\n") == 3 and (out / "tradeoff.png").stat().st_size > 0
     # a second run into the same folder replaces the first one's files (one commit, points included)
     again = CliRunner().invoke(app, ["tradeoff", "case_a", "--spec", "strut_clearance=0.03", "--set",
                                      "optimize.resolution=21", "--set", "optimize.grid_points=11", "--json",
                                      "--out", str(out)])
     assert again.exit_code == 0, again.output
-    assert sorted(path.name for path in out.glob("point-*.yaml")) == ["point-01.yaml"]
+    assert sorted(path.name for path in (out / "points").glob("point-*.yaml")) == ["point-01.yaml"]
 
 
 @pytest.mark.parametrize("spec, words", [("foo=1:2:3", "not a spec with a limit"),

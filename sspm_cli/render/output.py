@@ -166,28 +166,44 @@ class RunFolder:
         return self._names[name]
 
     def file(self, name: str) -> Path:
-        """Where a writer writes the file ``name`` of this run (a temporary folder until the commit)."""
+        """Where a writer writes the file ``name`` of this run (a temporary folder until the commit);
+        ``sub/name``: a file of the run's own subfolder ``sub``, which the commit puts in place whole
+        (replacing the previous run's)."""
         if self.staging is None:
             raise RuntimeError("RunFolder.file: write inside a 'with' block of the run folder")
-        return self.staging / self._name(name)
+        path = self.staging / self._name(name)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return path
 
     def final(self, name: str) -> Path:
         """Where the file ``name`` of this run ends up (the path its summary lists)."""
         return self.folder / self._name(name)
 
+    def _listed(self) -> list[Path]:
+        """Every file the previous run's summary lists (anywhere)."""
+        if self.summary is None:
+            return []
+        try:
+            files = json.loads((self.folder / self.summary).read_text(encoding="utf-8")).get("files", [])
+        except (OSError, ValueError, AttributeError):
+            files = []
+        if isinstance(files, dict):
+            files = list(files.values())
+        return [Path(str(path)) for path in files if isinstance(path, (str, int, float))]
+
+    def _blocked(self, final: Path) -> bool:
+        """Whether the folder ``final`` stands where this run puts its subfolder of the same name and is
+        not the previous run's (holds anything that run's summary does not list)."""
+        listed = {os.path.realpath(path) for path in self._listed()}
+        for root, folders, files in os.walk(final):
+            if any(os.path.realpath(os.path.join(root, name)) not in listed for name in files):
+                return True
+        return False
+
     def _previous(self) -> list[Path]:
         """The files of the previous run of this command: its summary, the files it listed and
         the ``owned`` names, each directly inside the folder."""
-        listed = []
-        if self.summary is not None:
-            listed.append(self.folder / self.summary)
-            try:
-                files = json.loads((self.folder / self.summary).read_text(encoding="utf-8")).get("files", [])
-            except (OSError, ValueError, AttributeError):
-                files = []
-            if isinstance(files, dict):
-                files = list(files.values())
-            listed += [Path(str(path)) for path in files if isinstance(path, (str, int, float))]
+        listed = ([self.folder / self.summary] if self.summary is not None else []) + self._listed()
         listed += [self.folder / name for name in self.owned]
         inside = os.path.realpath(self.folder)
         return [path for path in listed
@@ -199,7 +215,8 @@ class RunFolder:
         assert self.staging is not None
         finals = {name: self.folder / name for name in os.listdir(self.staging)}
         summary = self._names.get(self.summary) if self.summary is not None else None
-        blocked = [str(final) for final in finals.values() if final.is_dir() and not final.is_symlink()]
+        blocked = [str(final) for name, final in finals.items() if final.is_dir() and not final.is_symlink()
+                   and (not (self.staging / name).is_dir() or self._blocked(final))]
         if blocked:
             self.discard()
             raise WriteError(f"{blocked[0]}: is a folder, where sspm writes a file of this run; move it away or "
@@ -232,6 +249,8 @@ class RunFolder:
 #: The plan of a commit, written into the staging folder before its first change to the destination:
 #: a run killed part-way through its renames (SIGKILL cannot be held) is finished from it by the next run.
 COMMIT_PLAN = ".commit.json"
+#: A previous run's subfolder is moved into the staging folder under this prefix as its own is moved in.
+REPLACED_PREFIX = ".replaced-"
 
 
 def _put_in_place(staging: Path, folder: Path, stale: list[str], summary: str | None) -> None:
@@ -244,8 +263,12 @@ def _put_in_place(staging: Path, folder: Path, stale: list[str], summary: str | 
         write_text(plan, json.dumps({"stale": stale, "summary": summary}))
     for name in stale:
         (folder / name).unlink(missing_ok=True)
-    names = [name for name in os.listdir(staging) if name not in (COMMIT_PLAN, summary)]
+    names = [name for name in os.listdir(staging) if name not in (COMMIT_PLAN, summary)
+             and not name.startswith(REPLACED_PREFIX)]
     for name in names + ([summary] if summary is not None and (staging / summary).exists() else []):
+        if (staging / name).is_dir() and (folder / name).is_dir():
+            # the previous run's subfolder: moved into the staging folder, removed with it
+            os.replace(folder / name, staging / f"{REPLACED_PREFIX}{name}")
         os.replace(staging / name, folder / name)
 
 

@@ -1,6 +1,6 @@
 """The files of ``sspm tradeoff``: ``tradeoff.csv`` (one row a point), ``tradeoff.png`` (theta* against
 the limit with the threshold, the infeasible points' region and the config's own limit; a heatmap for
-two specs), ``tradeoff.json`` and each point's optimised config as ``point-NN.yaml``; and its tables."""
+two specs), ``tradeoff.json`` and each point's optimised config as ``points/point-NN.yaml``; and its tables."""
 
 from __future__ import annotations
 
@@ -17,8 +17,13 @@ from .output import RunFolder, write_summary, write_text
 from .text import figure_text, literal
 
 TRADEOFF_SUMMARY = "tradeoff.json"
+#: The folder of the points' optimised configs, inside the run folder.
+POINTS_FOLDER = "points"
+
+
 def point_name(index: int) -> str:
-    return f"point-{index:02d}.yaml"
+    """Point ``index``'s optimised config, inside the run folder."""
+    return f"{POINTS_FOLDER}/point-{index:02d}.yaml"
 
 
 def tradeoff_csv(report: dict) -> str:
@@ -107,7 +112,8 @@ def tradeoff_figure(path: Path, report: dict) -> Path:
 
 def write_tradeoff_files(out: RunFolder, report: dict, yaml_texts: list[str]) -> list[dict]:
     """tradeoff.csv, tradeoff.png and tradeoff.json (last, listing every file) and each point's
-    optimised config as ``point-NN.yaml``, all into the run folder in one commit."""
+    optimised config as ``points/point-NN.yaml``, all into the run folder in one commit (the previous
+    run's ``points/`` replaced whole)."""
     write_text(out.file("tradeoff.csv"), tradeoff_csv(report))
     files = [{"path": str(out.final("tradeoff.csv")), "kind": "the front, one row a point (CSV)"}]
     tradeoff_figure(out.file("tradeoff.png"), report)

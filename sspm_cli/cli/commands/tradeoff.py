@@ -54,7 +54,7 @@ def tradeoff(
     that one limit changed (the same procedure and guarantee), every other spec unchanged. Steps (a)-(d),
     the grid stage and the refinements are shared between the points, so a looser limit never gives a
     worse optimum (checked). Writes tradeoff.csv, tradeoff.png, tradeoff.json and each point's optimised
-    design as point-NN.yaml. Exit code 3 when no point meets every specification.
+    design as points/point-NN.yaml. Exit code 3 when no point meets every specification.
 
     Example: sspm tradeoff case_a --spec workspace_volume=0.15:0.5:8
     """
