@@ -42,9 +42,11 @@ def _run(args: list[str], answer: bool) -> tuple[float, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     with tempfile.TemporaryDirectory() as out:
         clock = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "sspm_cli", "optimize", *args, "--out", out], env=env, check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+        done = subprocess.run([sys.executable, "-m", "sspm_cli", "optimize", *args, "--out", out], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT, text=True)
         wall = time.perf_counter() - clock
+    if done.returncode not in (0, 3):  # 3: the answer is not decoupled or not feasible (--check's code)
+        raise SystemExit(f"sspm optimize {' '.join(args)} failed:\n{done.stderr}")
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 

@@ -51,16 +51,54 @@ design evaluated), :mod:`.problem` (the unit box of the search coordinates), :mo
 :mod:`.evolution` (the global searches), :mod:`.refine` (the local minimisers), :mod:`.steps` (steps
 (a)-(d)), :mod:`.procedure` (:func:`run_optimize`) and :mod:`.result` (the typed result).  Everything
 that evaluates many designs is batched; the words of the report are :mod:`sspm_cli.reports.optimize`'s.
+
+The public interface is this package's names (``__all__``): what a command runs (:func:`run_optimize`
+and its typed result) and the pieces another study reuses to run the procedure many times with the
+work shared (``sspm tradeoff``), listed above ``__all__``; the modules' other names are this package's own.
 """
 
-from .procedure import run_optimize
+from .archive import Archive, evaluate_into
+from .grid import FIRST_BATCH, LARGEST_BATCH, ORDER_EXACT, GridPlan, GridSearch, best_record, plan_grid, split_points, \
+    take_points
+from .problem import Entry, SearchProblem
+from .procedure import at_bounds, best_of, design_point, inside_space, meets_alone, objective_record, run_optimize, \
+    special_family, verified_best
+from .refine import LocalProblem, Lockstep, Refinement, Stops, refine, refinement_starts, run_minimisers, start_record
 from .result import DesignPoint, OptimizeResult, StageResult, StepResult
-from .settings import Settings
-from .space import NEUTRAL_IN_STROKE, DesignSpace
-from .steps import OptimizeError
+from .settings import ORDER, Settings, line_splits, resolve_settings, start_point
+from .space import NAN_MARGIN, NEUTRAL_IN_STROKE, DesignSpace, Evaluated, tie_break_name, violation
+from .steps import OptimizeError, best_split, mechanism_drawing, specs_entry, step_c, step_d, step_result, steps_a_b, \
+    with_split
 
 #: The former name of :class:`OptimizeResult`.
 OptimizeRun = OptimizeResult
 
-__all__ = ["DesignPoint", "DesignSpace", "NEUTRAL_IN_STROKE", "OptimizeError", "OptimizeResult", "OptimizeRun",
-           "Settings", "StageResult", "StepResult", "run_optimize"]
+# The public interface (``__all__``): what a command runs, :func:`run_optimize` and its typed result;
+# then the pieces of the procedure another study reuses to run it many times with the work shared
+# (``sspm tradeoff``, :mod:`sspm_cli.studies.tradeoff`), and nothing else of this package:
+#
+# - the config resolved: :func:`resolve_settings`, :class:`Settings`, :func:`tie_break_name`,
+#   :class:`DesignSpace` (:attr:`~DesignSpace.required` replaced to change the specs), :func:`start_point`;
+# - steps (a)-(d): :func:`steps_a_b`, :func:`step_c`, :func:`step_d`, :func:`step_result`,
+#   :func:`specs_entry`, :func:`mechanism_drawing`;
+# - the designs evaluated: :class:`Archive`, :func:`evaluate_into`, :class:`Evaluated`, :func:`violation`,
+#   :data:`NAN_MARGIN`, :data:`ORDER`;
+# - the grid stage as a plan and its batches: :func:`plan_grid` (:class:`GridPlan`: the cells in
+#   order), :func:`split_points`, :func:`take_points`, :data:`FIRST_BATCH`, :data:`LARGEST_BATCH`,
+#   :data:`ORDER_EXACT`, :class:`GridSearch`, :func:`best_record`;
+# - the refinement: :class:`SearchProblem`, :class:`Entry`, :func:`refinement_starts`, :func:`refine`,
+#   :class:`Refinement`, and its lockstep parts: :class:`LocalProblem` (one start's view),
+#   :class:`Lockstep` (the rounds, with an ``evaluate`` of its own), :class:`Stops`,
+#   :func:`run_minimisers`, :func:`start_record`;
+# - the answer: :func:`inside_space`, :func:`verified_best`, :func:`meets_alone`, :func:`line_splits`,
+#   :func:`with_split`, :func:`best_split`, :func:`at_bounds`, :func:`special_family`,
+#   :func:`objective_record`, :func:`best_of`, :func:`design_point`.
+__all__ = ["DesignPoint", "OptimizeError", "OptimizeResult", "OptimizeRun", "StageResult", "StepResult",
+           "run_optimize"] + [
+          "Archive", "DesignSpace", "Entry", "Evaluated", "FIRST_BATCH", "GridPlan", "GridSearch", "LARGEST_BATCH",
+          "LocalProblem", "Lockstep", "NAN_MARGIN", "NEUTRAL_IN_STROKE", "ORDER", "ORDER_EXACT", "Refinement",
+          "SearchProblem", "Settings", "Stops", "at_bounds", "best_of", "best_record", "best_split", "design_point",
+          "evaluate_into", "inside_space", "line_splits", "mechanism_drawing", "meets_alone", "objective_record",
+          "plan_grid", "refine", "refinement_starts", "resolve_settings", "run_minimisers", "special_family",
+          "specs_entry", "split_points", "start_point", "start_record", "step_c", "step_d", "step_result",
+          "steps_a_b", "take_points", "tie_break_name", "verified_best", "violation", "with_split"]

@@ -210,7 +210,7 @@ def make_answer(config: Config, problem: SearchProblem, archive: Archive, start:
     if not feasible and searches:
         others = {f.spec: {name: limit for name, limit in problem.space.required.items() if name != f.spec}
                   for f in failing}
-        lowest, extra, hunted = least_violation(problem, final, say, [archive], others)
+        lowest, extra, hunted = least_violation(problem, final, say, (archive,), others)
         ranked = {spec: ranked_without([archive, extra], list(rest)) for spec, rest in others.items()}
         without = _feasible_without(problem, [archive, extra], failing, hunted, ranked)
     return Answer(theta_deg=theta, threshold_deg=float(settings.threshold),

@@ -103,7 +103,7 @@ def _cell_points(axes: dict, settings: Settings) -> dict:
     return {"n": N.ravel(), "h": H.ravel(), "alpha": alpha, "beta": beta, "s": S.ravel()}
 
 
-def _split_points(cells: dict, index: np.ndarray, fractions: np.ndarray, settings: Settings) -> dict:
+def split_points(cells: dict, index: np.ndarray, fractions: np.ndarray, settings: Settings) -> dict:
     """Every split of the cells ``index``; a line that touches the bounds in one point has one split."""
     s = cells["s"][index]
     (a_lo, a_hi), (b_lo, b_hi) = settings.bounds["alpha"], settings.bounds["beta"]
@@ -115,7 +115,7 @@ def _split_points(cells: dict, index: np.ndarray, fractions: np.ndarray, setting
             "cell": index[rows]}
 
 
-def _take_points(points: dict, index) -> dict:
+def take_points(points: dict, index) -> dict:
     return {name: np.asarray(points[name])[index] for name in ORDER}
 
 
@@ -141,7 +141,7 @@ def coarsened(space: DesignSpace, settings: Settings, axes: dict, cells: dict, o
     """The least stride k such that the designs of the cells ``order`` at every k-th grid point of
     each axis that pass the neutral clearance check fit ``budget``: (k, (cells,) whether a cell is on
     that coarser grid, its axes)."""
-    points = _split_points(cells, order, axes["f"], settings)
+    points = split_points(cells, order, axes["f"], settings)
     survivors = np.bincount(points["cell"][space.clearance_bound(space.design(points))],
                             minlength=cells["n"].size)
     shape = (axes["n"].size, axes["h"].size, axes["s"].size)
@@ -154,7 +154,7 @@ def coarsened(space: DesignSpace, settings: Settings, axes: dict, cells: dict, o
 
 
 @dataclass
-class _Plan:
+class GridPlan:
     """The grid's cells, which pass the neutral-pose checks, and the order they are taken in."""
 
     axes: dict
@@ -169,7 +169,7 @@ class _Plan:
     head: int = 0              # ORDER_BOUND: the first-pass cells at the start of ``order``
 
 
-def _plan(problem: SearchProblem) -> _Plan:
+def plan_grid(problem: SearchProblem) -> GridPlan:
     """Step (e), 1's cells in order; the workspace objectives (about 100 times theta's cost) with a
     budget of their own, the grid coarsened to fit it where there is no bound to stop on."""
     space, settings = problem.space, problem.settings
@@ -183,7 +183,7 @@ def _plan(problem: SearchProblem) -> _Plan:
     passing &= np.isfinite(cell_key)
     order = np.flatnonzero(passing)[np.argsort(cell_key[passing], kind="stable")]
     objective_budget = settings.objective_evaluations if space.objective.workspace else None
-    plan = _Plan(axes, cells, usable, how, cell_key, order, settings.full_evaluations, objective_budget)
+    plan = GridPlan(axes, cells, usable, how, cell_key, order, settings.full_evaluations, objective_budget)
     fits = plan.budget if objective_budget is None else min(plan.budget, objective_budget)
     if how == ORDER_ALL:  # no bound to stop on: every design of a grid that fits the budget
         plan.stride, on_grid, plan.axes = coarsened(space, settings, axes, cells, order, fits)
@@ -197,9 +197,9 @@ def _plan(problem: SearchProblem) -> _Plan:
 
 @dataclass
 class _Walk:
-    """The state of the walk through the cells of a :class:`_Plan`."""
+    """The state of the walk through the cells of a :class:`GridPlan`."""
 
-    plan: _Plan
+    plan: GridPlan
     evaluated: list = field(default_factory=list)
     checked: int = 0
     best: int | None = None
@@ -227,7 +227,7 @@ class _Walk:
         end = plan.head if self.position < plan.head else plan.order.size
         chunk = plan.order[self.position:min(self.position + take, end)]
         self.position += chunk.size
-        points = _split_points(plan.cells, chunk, plan.axes["f"], problem.settings)
+        points = split_points(plan.cells, chunk, plan.axes["f"], problem.settings)
         self.checked += points["n"].size
         survivors = np.flatnonzero(space.clearance_bound(space.design(points)))
         # only a design whose bound is below the best found can beat it
@@ -243,7 +243,7 @@ class _Walk:
         self.batch = min(2 * self.batch, LARGEST_BATCH)
         if not survivors.size:
             return False
-        indices = evaluate_into(archive, space, _take_points(points, survivors), "grid", want)
+        indices = evaluate_into(archive, space, take_points(points, survivors), "grid", want)
         self.objective_evaluations += int(want.sum())
         self.evaluated.extend(indices.tolist())
         ranked = archive.ranked(np.asarray(self.evaluated) if plan.how != ORDER_EXACT else indices)
@@ -253,7 +253,7 @@ class _Walk:
         return False
 
 
-def _walk(problem: SearchProblem, archive: Archive, plan: _Plan) -> _Walk:
+def _walk(problem: SearchProblem, archive: Archive, plan: GridPlan) -> _Walk:
     walk = _Walk(plan)
     while walk.position < plan.order.size and walk.room():
         if walk.bound_closed(archive):
@@ -271,7 +271,7 @@ def run(problem: SearchProblem, archive: Archive, say) -> GridSearch:
     (``optimize.full_evaluations``, and ``optimize.objective_evaluations`` for the workspace objectives)."""
     clock = time.perf_counter()
     space, settings = problem.space, problem.settings
-    plan = _plan(problem)
+    plan = plan_grid(problem)
     axes, order, how = plan.axes, plan.order, plan.how
     designs = int(plan.usable.size * axes["f"].size)
     what = "theta" if space.objective is NEUTRAL else space.objective.short if how == ORDER_EXACT else "theta at neutral"

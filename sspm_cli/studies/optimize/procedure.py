@@ -47,7 +47,7 @@ def at_bounds(point: dict, settings: Settings) -> list[str]:
     return out
 
 
-def _meets_alone(archive: Archive, space: DesignSpace, index: int) -> bool:
+def meets_alone(archive: Archive, space: DesignSpace, index: int) -> bool:
     """Whether the design meets every spec when evaluated alone, as its optimised config will be."""
     return all(entry["ok"] for entry in specs_entry(space, archive.point(index)).values())
 
@@ -57,7 +57,7 @@ def verified_best(archive: Archive, space: DesignSpace, among: np.ndarray) -> in
     its evaluation alone in the last digit (sums over workspace samples), so a margin of +1e-17 in the
     batch may be -1e-17 in the optimised config; the next feasible design is taken then."""
     for index in archive.ranked(among)[:VERIFY_CANDIDATES]:
-        if _meets_alone(archive, space, int(index)):
+        if meets_alone(archive, space, int(index)):
             return int(index)
     return archive.best(among)
 
@@ -72,7 +72,7 @@ def special_family(space: DesignSpace, point: dict) -> list[dict]:
             for name in FAMILIES if residuals[name][0] < FAMILY_TOLERANCE]
 
 
-def _inside(archive: Archive, settings: Settings, h_held: float) -> np.ndarray:
+def inside_space(archive: Archive, settings: Settings, h_held: float) -> np.ndarray:
     """Archive indices of the designs inside the search space (bounds, and h held where it is)."""
     ok = np.ones(archive.size, dtype=bool)
     for name in ("n", "alpha", "beta") + (("h",) if settings.h == "free" else ()):
@@ -102,27 +102,27 @@ def _answer(archive: Archive, space: DesignSpace, settings: Settings, h_held: fl
     """The answer's archive index and the best design's before its re-split: the best design of the
     run, checked alone; re-split by the tie-break where the objective does not depend on the split,
     else the best of every split of its own alpha + beta line."""
-    best = verified_best(archive, space, _inside(archive, settings, h_held))
+    best = verified_best(archive, space, inside_space(archive, settings, h_held))
     if space.objective.split_free:
         final_index = resplit(archive, space, best, settings, "final split")
-        if final_index != best and not _meets_alone(archive, space, final_index):
+        if final_index != best and not meets_alone(archive, space, final_index):
             final_index = best
         return final_index, best
     point = archive.point(best)
     evaluate_into(archive, space, with_split(point, *line_splits(point["alpha"] + point["beta"], settings.bounds)),
                   "final split")
-    best = verified_best(archive, space, _inside(archive, settings, h_held))
+    best = verified_best(archive, space, inside_space(archive, settings, h_held))
     return best, best
 
 
-def _best_of(archive: Archive, index: int | None) -> dict | None:
+def best_of(archive: Archive, index: int | None) -> dict | None:
     return None if index is None else {"point": archive.point(index),
                                        "theta_deg": finite_or_none(archive.theta_deg[index]),
                                        "objective_deg": finite_or_none(archive.objective[index]),
                                        "violation": float(archive.violation()[index]), "origin": archive.origin[index]}
 
 
-def _design_point(config: Config, archive: Archive, index: int) -> DesignPoint:
+def design_point(config: Config, archive: Archive, index: int) -> DesignPoint:
     point = archive.point(index)
     return DesignPoint(**point, theta_deg=finite_or_none(archive.theta_deg[index]),
                        objective_deg=finite_or_none(archive.objective[index]),
@@ -162,10 +162,10 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     # the procedure's own designs are candidates too (those inside the search space)
     evaluate_into(archive, space, {name: [start[name]] for name in ORDER}, "start")
     evaluate_into(archive, space, {name: [carried[name]] for name in ORDER}, "c")
-    procedure = archive.best(_inside(archive, settings, h_held))
+    procedure = archive.best(inside_space(archive, settings, h_held))
     problem = SearchProblem(space, settings, h_held)
     stage = SEARCHES[settings.search](problem, archive, say)
-    refinement = refine(problem, archive, refinement_starts(archive, settings, _inside(archive, settings, h_held)), say)
+    refinement = refine(problem, archive, refinement_starts(archive, settings, inside_space(archive, settings, h_held)), say)
     refined = (archive.best(np.flatnonzero([o.startswith("refinement") for o in archive.origin]))
                if refinement.starts else None)
     final_index, best = _answer(archive, space, settings, h_held)
@@ -175,8 +175,8 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
     bounds_hit, families = at_bounds(final, settings), special_family(space, final)
     search = StageResult(method=settings.search, coordinates=tuple(settings.coordinates), stage=stage,
                          refinement=refinement, minimizer=settings.minimizer,
-                         best={"procedure": _best_of(archive, procedure), "global": _best_of(archive, stage.best),
-                               "refinement": _best_of(archive, refined), "final": _best_of(archive, final_index)},
+                         best={"procedure": best_of(archive, procedure), "global": best_of(archive, stage.best),
+                               "refinement": best_of(archive, refined), "final": best_of(archive, final_index)},
                          designs_evaluated=archive.size, objective=space.objective.name)
     objective = objective_record(space, start, final)
     answer = make_answer(config, problem, archive, start, final_index, specs, say)
@@ -187,7 +187,7 @@ def run_optimize(config: Config, progress: Callable[[str], None] | None = None) 
                              origin=archive.origin[best], special_family=families, objective=objective["name"],
                              objective_deg=objective["value_deg"]))
     return OptimizeResult(config=config, settings=settings, start=start, steps={step.key: step for step in steps},
-                          maps=maps, final=_design_point(config, archive, final_index), specs_ok=not failing,
+                          maps=maps, final=design_point(config, archive, final_index), specs_ok=not failing,
                           failing=tuple(failing), search=search, at_bounds=tuple(bounds_hit),
                           special_family=tuple(families), objective=objective,
                           drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},

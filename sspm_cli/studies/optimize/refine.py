@@ -1,7 +1,7 @@
 """Step (e), 2: the local refinement.  SciPy ``COBYLA`` (or ``COBYQA``) with every required spec as a
 constraint (``margin >= 0``) from several starts; theta on its smooth epigraph ``min t_1 + t_2``,
 ``t_k >= +-G_k`` (:mod:`sspm_cli.model.epigraph`), any other objective as it is.  COBYLA's starts run
-in lockstep threads (:class:`_Rounds`), one batch of designs per round; every point visited joins the
+in lockstep threads (:class:`Lockstep`), one batch of designs per round; every point visited joins the
 archive."""
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ MERGE_DISTANCE = 1e-4
 
 
 class _Stopped(Exception):
-    """Raised in a minimiser's callback to end that refinement early (:class:`_Stops`)."""
+    """Raised in a minimiser's callback to end that refinement early (:class:`Stops`)."""
 
 
 #: A refinement's objective at most this (deg) is zero: theta's own round-off is about 1e-14 deg, and
@@ -50,7 +50,7 @@ def _settles(entry: Entry) -> bool:
     return bool(np.all(entry.margin_vector >= 0.0) and entry.objective <= SETTLED_DEG)
 
 
-class _Stops:
+class Stops:
     """When refinements end before their minimiser does: every one once a design meets every spec at
     objective zero (:func:`_settles`), and a start whose point of a round lies within
     :data:`MERGE_DISTANCE` of an earlier running start's.  The answer keeps every point visited, so
@@ -78,17 +78,21 @@ class _Stops:
                     break
 
 
-class _Rounds:
+#: The former name of :class:`Stops` (tests/test_optimize.py's).
+_Stops = Stops
+
+
+class Lockstep:
     """The refinements from several starts in lockstep, one batch per round.
 
     Each start's minimiser runs in its own thread and, for a point it has not seen, waits in its
     callback until every start still running has asked for one (or finished); the round's points
     are then evaluated together (a batch of k designs costs little more than one).  A round holds
     the next new point of every running start, so its make-up, every number and every stop
-    (:class:`_Stops`, decided here, under the lock) do not depend on thread timing.
+    (:class:`Stops`, decided here, under the lock) do not depend on thread timing.
     """
 
-    def __init__(self, problem: SearchProblem, running: int, stops: _Stops, evaluate=None):
+    def __init__(self, problem: SearchProblem, running: int, stops: Stops, evaluate=None):
         self.problem, self.running, self.stops = problem, running, stops
         #: ``evaluate(starts, points) -> entries``: how a round is evaluated (default: the problem's
         #: :meth:`~.problem.SearchProblem.entries`; ``sspm tradeoff`` evaluates once for several limits)
@@ -130,15 +134,15 @@ class _Rounds:
         self.condition.notify_all()
 
 
-class _Local:
+class LocalProblem:
     """One refinement's view of the :class:`SearchProblem`: every point it asks for is evaluated once
     and kept (COBYQA asks for the constraints at the same point many times); with ``rounds``, new
-    points are evaluated in the lockstep batches of :class:`_Rounds` as start ``start``."""
+    points are evaluated in the lockstep batches of :class:`Lockstep` as start ``start``."""
 
-    def __init__(self, problem: SearchProblem, rounds: _Rounds | None = None, start: int = 0,
-                 stops: _Stops | None = None):
+    def __init__(self, problem: SearchProblem, rounds: Lockstep | None = None, start: int = 0,
+                 stops: Stops | None = None):
         self.problem, self.rounds, self.start = problem, rounds, start
-        self.stops = stops if stops is not None else _Stops()
+        self.stops = stops if stops is not None else Stops()
         self.cache: dict = {}
 
     def values(self, u):
@@ -172,7 +176,7 @@ def _minimizer_options(method: str, budget: int, rho: float) -> dict:
     return {"maxiter": budget, "rhobeg": rho, "tol": REFINE_TOLERANCE}
 
 
-def _direct_minimum(local: _Local, u0: np.ndarray, method: str, rho: float,
+def _direct_minimum(local: LocalProblem, u0: np.ndarray, method: str, rho: float,
                     per_variable: int = EVALUATIONS_PER_VARIABLE) -> np.ndarray:
     """The objective minimised as it is (its minimum over samples or draws has no smooth form)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
@@ -190,7 +194,7 @@ def _direct_minimum(local: _Local, u0: np.ndarray, method: str, rho: float,
     return result.x
 
 
-def _epigraph_minimum(local: _Local, u0: np.ndarray, method: str, rho: float,
+def _epigraph_minimum(local: LocalProblem, u0: np.ndarray, method: str, rho: float,
                       per_variable: int = EVALUATIONS_PER_VARIABLE) -> np.ndarray:
     """theta minimised on its epigraph ``min t_1 + t_2``, ``t_k >= +-G_k`` (eq. 17's two blocks)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: keeps `sspm --help` fast
@@ -212,7 +216,7 @@ def _epigraph_minimum(local: _Local, u0: np.ndarray, method: str, rho: float,
     return result.x[:d]
 
 
-def constrained_minimum(local: _Local, start: dict, method: str, rho: float,
+def constrained_minimum(local: LocalProblem, start: dict, method: str, rho: float,
                         per_variable: int = EVALUATIONS_PER_VARIABLE) -> dict:
     """Minimise the objective subject to ``margin >= MARGIN_TARGET`` of every required spec from
     ``start`` (SciPy ``COBYLA`` or ``COBYQA``), with an initial step ``rho`` in normalised coordinates
@@ -270,8 +274,8 @@ class Refinement:
     seconds: float
 
 
-def _run_minimisers(locals_: list[_Local], archive: Archive, starts: list[int], method: str, rho: float,
-                    rounds: _Rounds | None, solve=None) -> tuple[list, list]:
+def run_minimisers(locals_: list[LocalProblem], archive: Archive, starts: list[int], method: str, rho: float,
+                    rounds: Lockstep | None, solve=None) -> tuple[list, list]:
     """Each start's minimiser (``solve(local, start, method, rho)``, default :func:`constrained_minimum`),
     in lockstep threads with ``rounds``, else one after another: (the results, why each stopped early
     (or None))."""
@@ -306,7 +310,7 @@ def _run_minimisers(locals_: list[_Local], archive: Archive, starts: list[int], 
     return found, stopped
 
 
-def _start_record(archive: Archive, space, index: int, local: _Local, result, stopped, k: int) -> dict:
+def start_record(archive: Archive, space, index: int, local: LocalProblem, result, stopped, k: int) -> dict:
     """Refinement ``k``'s record; its visited points and its result join the archive."""
     begin = archive.point(index)
     visited = local.problem.archive(archive, list(local.cache.values()), f"refinement {k}")
@@ -330,7 +334,7 @@ def _start_record(archive: Archive, space, index: int, local: _Local, result, st
 
 
 def refine(problem: SearchProblem, archive: Archive, starts: list[int], say, solve=None) -> Refinement:
-    """Step (e), 2: the constrained minimiser from each start (or ``solve``, as :func:`_run_minimisers`
+    """Step (e), 2: the constrained minimiser from each start (or ``solve``, as :func:`run_minimisers`
     takes it); every visited point joins the archive."""
     clock = time.perf_counter()
     settings, space = problem.settings, problem.space
@@ -339,11 +343,11 @@ def refine(problem: SearchProblem, archive: Archive, starts: list[int], say, sol
     lockstep = settings.minimizer == "COBYLA" and len(starts) > 1
     what = "theta" if space.objective is NEUTRAL else space.objective.short
     progress.refinement_e(say, [archive.objective[index] for index in starts], settings.minimizer, lockstep, what)
-    stops = _Stops()
-    rounds = _Rounds(problem, len(starts), stops) if lockstep else None
-    locals_ = [_Local(problem, rounds, k, stops) for k in range(len(starts))]
-    found, stopped = _run_minimisers(locals_, archive, starts, settings.minimizer, rho, rounds, solve)
-    records = [_start_record(archive, space, index, local, found[k - 1], stopped[k - 1], k)
+    stops = Stops()
+    rounds = Lockstep(problem, len(starts), stops) if lockstep else None
+    locals_ = [LocalProblem(problem, rounds, k, stops) for k in range(len(starts))]
+    found, stopped = run_minimisers(locals_, archive, starts, settings.minimizer, rho, rounds, solve)
+    records = [start_record(archive, space, index, local, found[k - 1], stopped[k - 1], k)
                for k, (index, local) in enumerate(zip(starts, locals_), 1)]
     return Refinement(starts=records, evaluations=sum(record["evaluations"] for record in records),
                       seconds=time.perf_counter() - clock)

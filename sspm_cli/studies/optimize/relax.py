@@ -17,7 +17,7 @@ from ...model.specs import AT_LEAST, QUANTITY, margin_value, relative_margin
 from ...plain_data import finite_or_none
 from .archive import Archive
 from .problem import Entry, SearchProblem
-from .refine import EVALUATIONS_PER_VARIABLE, _Local, _minimizer_options, _Rounds, _run_minimisers, _Stops, _settles, \
+from .refine import EVALUATIONS_PER_VARIABLE, LocalProblem, _minimizer_options, Lockstep, run_minimisers, Stops, _settles, \
     constrained_minimum
 from .space import NAN_MARGIN, NEUTRAL_IN_STROKE
 
@@ -49,7 +49,7 @@ def relaxed_limit(name: str, limit: float, fraction: float) -> float | None:
     return limit * (1.0 - fraction) if at_least else limit * (1.0 + fraction)
 
 
-def violation_minimum(local: _Local, start: dict, method: str, rho: float,
+def violation_minimum(local: LocalProblem, start: dict, method: str, rho: float,
                       per_variable: int = EVALUATIONS_PER_VARIABLE) -> dict:
     """The total violation minimised from ``start`` over the unit box, with no constraint, in at most
     ``per_variable`` evaluations per variable."""
@@ -128,7 +128,7 @@ class _Batch:
         return [self.variants[point["variant"]].adapt(entry) for point, entry in zip(points, raw)]
 
 
-class _Apart(_Stops):
+class _Apart(Stops):
     """Re-solves never join (they start together, with different specs): each stops alone once it
     meets its own specs at objective zero."""
 
@@ -138,7 +138,7 @@ class _Apart(_Stops):
                 self.reason.setdefault(k, "met every spec at zero")
 
 
-class _Met(_Stops):
+class _Met(Stops):
     """Violation re-solves never join: each stops alone once it meets its own specs."""
 
     def after(self, starts: list[int], u: list, entries: list) -> None:
@@ -147,7 +147,7 @@ class _Met(_Stops):
                 self.reason.setdefault(k, "met every spec")
 
 
-def _result(variant: _Variant, local: _Local, start: Entry, found: dict | None, seconds: float) -> Resolve:
+def _result(variant: _Variant, local: LocalProblem, start: Entry, found: dict | None, seconds: float) -> Resolve:
     archive = Archive()
     visited = [start] + list(local.cache.values()) + ([] if found is None else variant.entries([found]))
     variant.archive(archive, visited, "re-solve")
@@ -178,17 +178,17 @@ def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]], least_vio
     base.archive(starts, entries, "start")
     stops = _Met() if least_violation else _Apart()
     # the rounds evaluate through _Batch: SearchProblem's ``entries`` is all they use of it
-    rounds = _Rounds(cast(SearchProblem, _Batch(base, variants)), len(variants), stops) \
+    rounds = Lockstep(cast(SearchProblem, _Batch(base, variants)), len(variants), stops) \
         if base.settings.minimizer == "COBYLA" and len(variants) > 1 else None
-    locals_ = [_Local(variant, rounds, k, stops) for k, variant in enumerate(variants)]
+    locals_ = [LocalProblem(variant, rounds, k, stops) for k, variant in enumerate(variants)]
     rho = 0.5 / max(base.settings.grid_points - 1, 1)
     budget = budgets or [RESOLVE_EVALUATIONS_PER_VARIABLE] * len(changes)
     minimum = violation_minimum if least_violation else constrained_minimum
 
-    def solve(local: _Local, start: dict, method: str, rho: float) -> dict:
+    def solve(local: LocalProblem, start: dict, method: str, rho: float) -> dict:
         return minimum(local, start, method, rho, per_variable=budget[local.start])
 
-    found, _ = _run_minimisers(locals_, starts, list(range(len(variants))), base.settings.minimizer, rho, rounds,
+    found, _ = run_minimisers(locals_, starts, list(range(len(variants))), base.settings.minimizer, rho, rounds,
                                solve)
     seconds = time.perf_counter() - clock
     return [_result(variant, local, variant.adapt(entry), result, seconds)

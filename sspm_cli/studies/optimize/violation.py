@@ -23,7 +23,7 @@ import numpy as np
 from ...model.epigraph import usable_theta_deg
 from ...plain_data import finite_or_none
 from .archive import Archive, evaluate_into
-from .grid import FIRST_BATCH, LARGEST_BATCH, _cell_points, _split_points, _take_points
+from .grid import FIRST_BATCH, LARGEST_BATCH, _cell_points, split_points, take_points
 from .problem import SearchProblem
 from .refine import EVALUATIONS_PER_VARIABLE, Refinement, _cell_key
 from .relax import RESOLVE_EVALUATIONS_PER_VARIABLE, resolve_all
@@ -104,7 +104,7 @@ def _walk(problem: SearchProblem, archive: Archive, budget: int) -> tuple[_Walk,
         chunk = order[walk.position:walk.position + max(1, batch // axes["f"].size)]
         walk.position += chunk.size
         batch = min(2 * batch, LARGEST_BATCH)
-        points = _split_points(cells, chunk, axes["f"], settings)
+        points = split_points(cells, chunk, axes["f"], settings)
         lower = bound[points["cell"]]
         clearance = space.clearance_margin(space.design(points))
         if clearance is not None:
@@ -113,7 +113,7 @@ def _walk(problem: SearchProblem, archive: Archive, budget: int) -> tuple[_Walk,
         walk.trimmed = keep.size > budget - walk.evaluated
         keep = keep[:budget - walk.evaluated]
         if keep.size:
-            indices = evaluate_into(archive, space, _take_points(points, keep), "least-violation grid")
+            indices = evaluate_into(archive, space, take_points(points, keep), "least-violation grid")
             walk.evaluated += keep.size
             walk.best = min(walk.best, float(archive.violation()[_least(archive, indices)]))
     walk.closed |= walk.position >= order.size and not walk.trimmed
@@ -154,7 +154,7 @@ def ranked_without(archives: list[Archive], others: list[str]) -> tuple[bool, di
     return missing == 0, point, least
 
 
-def least_violation(problem: SearchProblem, answer: dict, say, seen: list[Archive] = (),
+def least_violation(problem: SearchProblem, answer: dict, say, seen: tuple[Archive, ...] = (),
                     hunts: dict | None = None) -> tuple[LeastViolation, Archive, dict]:
     """The least-violation stage (module docstring), the run's ``answer`` one more start; returns the
     result, its archive and the hunts: for each ``{name: required}`` of ``hunts`` whose specs no
@@ -177,7 +177,8 @@ def least_violation(problem: SearchProblem, answer: dict, say, seen: list[Archiv
     found = resolve_all(problem, changes, least_violation=True,
                         budgets=[EVALUATIONS_PER_VARIABLE] * len(starts) + [RESOLVE_EVALUATIONS_PER_VARIABLE] * len(hunt))
     mine = found[:len(starts)]
-    evaluate_into(archive, problem.space, {name: [r.least[name] for r in mine] for name in ORDER}, "refinement")
+    evaluate_into(archive, problem.space, {name: [r.least[name] for r in mine if r.least is not None] for name in ORDER},
+                  "refinement")
     refinement = Refinement(starts=[{"start": archive.point(index), "result": r.least, "evaluations": r.evaluations}
                                     for index, r in zip(starts, mine)],
                             evaluations=sum(r.evaluations for r in mine), seconds=mine[0].seconds if mine else 0.0)

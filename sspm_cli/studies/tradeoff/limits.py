@@ -17,7 +17,7 @@ import numpy as np
 from ...config.schema import Config
 from ...errors import ConfigError, InputError, InputRef
 from ...model.specs import AT_LEAST, QUANTITY
-from ..optimize.space import DesignSpace
+from ..optimize import DesignSpace
 
 #: At most this many points on a front (each is an optimisation; two --spec multiply).
 MAX_POINTS = 400

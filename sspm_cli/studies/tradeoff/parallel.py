@@ -6,11 +6,8 @@ from __future__ import annotations
 
 from typing import Callable
 
-from ..optimize.archive import Archive, evaluate_into
-from ..optimize.problem import SearchProblem
-from ..optimize.refine import Refinement, refine
-from ..optimize.settings import ORDER, Settings
-from ..optimize.space import DesignSpace, Evaluated
+from ..optimize import Archive, DesignSpace, evaluate_into, Evaluated, ORDER, refine, Refinement, \
+    SearchProblem, Settings
 from .shared import Shared
 
 

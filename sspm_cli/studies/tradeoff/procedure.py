@@ -9,15 +9,10 @@ import numpy as np
 
 from ...config.schema import Config
 from ...model.objectives import NEUTRAL, OBJECTIVES
-from ..optimize.archive import Archive, evaluate_into
-from ..optimize.problem import SearchProblem
-from ..optimize.procedure import _best_of, _meets_alone, verified_best, _design_point, _inside, at_bounds, objective_record, \
-    special_family
-from ..optimize.refine import Refinement, refinement_starts
-from ..optimize.result import OptimizeResult, StageResult
-from ..optimize.settings import ORDER, Settings, line_splits, resolve_settings, start_point
-from ..optimize.space import DesignSpace, tie_break_name
-from ..optimize.steps import best_split, mechanism_drawing, specs_entry, step_c, step_d, step_result, steps_a_b, \
+from ..optimize import Archive, at_bounds, best_of, best_split, design_point, DesignSpace, evaluate_into, \
+    inside_space, line_splits, mechanism_drawing, meets_alone, objective_record, OptimizeResult, ORDER, \
+    Refinement, refinement_starts, resolve_settings, SearchProblem, Settings, special_family, specs_entry, \
+    StageResult, start_point, step_c, step_d, step_result, steps_a_b, tie_break_name, verified_best, \
     with_split
 from ...config.schema import OPTIMIZE_TIE_BREAKS
 from .limits import LimitAxis, TradeoffError, base_space, point_config, point_limits
@@ -74,7 +69,7 @@ def _starts(shared: Shared, k: int, settings: Settings, h_held: float, axes, ans
     objective among them), and its own grid best where that differs from the looser point's (a
     basin the looser limit did not reach first); the loosest point: its own grid best."""
     view = shared.view(k)
-    inside = _inside(view, settings, h_held)
+    inside = inside_space(view, settings, h_held)
     looser = [j for j in answers if _looser(axes, shared.limits, j, k)]
     if settings.refine_starts == 0 or any(view.feasible()[answers[j]] for j in looser):
         return []
@@ -99,7 +94,7 @@ def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h
 
     def best(k: int) -> int:
         view = shared.view(k)
-        return view.best(_inside(view, settings, h_held))
+        return view.best(inside_space(view, settings, h_held))
 
     for position, k in enumerate(order):
         if pool is not None and position == 1:
@@ -123,7 +118,7 @@ def _answers(shared: Shared, settings: Settings, h_held: float) -> list[tuple[in
     bests = []
     for k, space in enumerate(shared.spaces):
         view = shared.view(k)
-        bests.append(verified_best(view, space, _inside(view, settings, h_held)))
+        bests.append(verified_best(view, space, inside_space(view, settings, h_held)))
     designs = {}
     for best in sorted(set(bests)):
         point = shared.base.point(best)
@@ -145,7 +140,7 @@ def _answers(shared: Shared, settings: Settings, h_held: float) -> list[tuple[in
         v = view.violation()[indices]
         allowed = (v <= v[-1] + 1e-12) & np.isfinite(view.theta_deg[indices])
         final = int(indices[best_split(view.tie_value[indices], OPTIMIZE_TIE_BREAKS[space.tie], allowed)])
-        out.append((final if final == best or _meets_alone(view, space, final) else best, best))
+        out.append((final if final == best or meets_alone(view, space, final) else best, best))
     return out
 
 
@@ -161,14 +156,14 @@ def _point(shared: Shared, k: int, config: Config, settings: Settings, common: d
     steps = dict(common["steps"]) | {"e": step_result("e", space, common["d_point"], specs=d_specs, failing=[
         name for name, entry in d_specs.items() if not entry["ok"]])}
     bounds_hit, families = at_bounds(final, settings), special_family(space, final)
-    inside = _inside(view, settings, h_held)
+    inside = inside_space(view, settings, h_held)
     inside = inside[inside < common["procedure_designs"]]  # the designs of steps (c), (d) and the start
     procedure = view.best(inside) if inside.size else None
     refined = view.best(common["refined"][k]) if common["refined"][k].size else None
     search = StageResult(method="grid", coordinates=tuple(settings.coordinates), stage=grid, refinement=refinement,
                          minimizer=settings.minimizer,
-                         best={"procedure": _best_of(view, procedure), "global": _best_of(view, grid.best),
-                               "refinement": _best_of(view, refined), "final": _best_of(view, final_index)},
+                         best={"procedure": best_of(view, procedure), "global": best_of(view, grid.best),
+                               "refinement": best_of(view, refined), "final": best_of(view, final_index)},
                          designs_evaluated=view.size, objective=space.objective.name)
     key = tuple(final.values())
     if key not in common["objectives"]:  # the same for every point with this answer
@@ -178,7 +173,7 @@ def _point(shared: Shared, k: int, config: Config, settings: Settings, common: d
                                    origin=view.origin[best], special_family=families, objective=objective["name"],
                                    objective_deg=objective["value_deg"])
     return OptimizeResult(config=config, settings=settings, start=start, steps=steps, maps=common["maps"],
-                          final=_design_point(config, view, final_index), specs_ok=not failing,
+                          final=design_point(config, view, final_index), specs_ok=not failing,
                           failing=tuple(failing), search=search, at_bounds=tuple(bounds_hit),
                           special_family=tuple(families), objective=objective,
                           drawings={"before": mechanism_drawing(space, start), "after": mechanism_drawing(space, final)},

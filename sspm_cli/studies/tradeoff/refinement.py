@@ -10,25 +10,24 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..optimize.problem import Entry, SearchProblem
-from ..optimize.refine import Refinement, _Local, _Rounds, _run_minimisers, _start_record, _Stops
-from ..optimize.space import NAN_MARGIN
+from ..optimize import Entry, LocalProblem, Lockstep, NAN_MARGIN, Refinement, run_minimisers, SearchProblem, \
+    start_record, Stops
 from .limits import margins_at
 from .shared import Shared
 
 
-class _GroupStops(_Stops):
-    """:class:`~sspm_cli.studies.optimize.refine._Stops` kept apart for each point: starts of
+class _GroupStops(Stops):
+    """:class:`~sspm_cli.studies.optimize.refine.Stops` kept apart for each point: starts of
     different points never join (their constraints differ), and a point's start settling at zero
     ends only that point's refinements."""
 
     def __init__(self, groups: list[int]):
         super().__init__()
         self.groups = groups
-        self.by_group: dict[int, _Stops] = {}
+        self.by_group: dict[int, Stops] = {}
 
-    def _of(self, group: int) -> _Stops:
-        return self.by_group.setdefault(group, _Stops())
+    def _of(self, group: int) -> Stops:
+        return self.by_group.setdefault(group, Stops())
 
     def check(self, start: int) -> None:
         self._of(self.groups[start]).check(start)
@@ -68,11 +67,11 @@ def refine_points(shared: Shared, problems: list[SearchProblem], starts: list[li
 
     stops = _GroupStops(groups)
     lockstep = settings.minimizer == "COBYLA"
-    rounds = _Rounds(base, len(flat), stops, evaluate) if lockstep else None
+    rounds = Lockstep(base, len(flat), stops, evaluate) if lockstep else None
     say(f"step (e): {len(flat)} refinements of {len(problems)} points with {settings.minimizer}"
         + (" in one lockstep" if lockstep else ""))
-    locals_ = [_Local(problems[position[j]], rounds, j, stops) for j in range(len(flat))]
-    found, stopped = _run_minimisers(locals_, shared.base, flat, settings.minimizer,
+    locals_ = [LocalProblem(problems[position[j]], rounds, j, stops) for j in range(len(flat))]
+    found, stopped = run_minimisers(locals_, shared.base, flat, settings.minimizer,
                                      0.5 / max(settings.grid_points - 1, 1), rounds)
     seconds = time.perf_counter() - clock
     out, j = [], 0
@@ -80,7 +79,7 @@ def refine_points(shared: Shared, problems: list[SearchProblem], starts: list[li
         view, begin = shared.view(k), shared.base.size
         records = []
         for i, index in enumerate(mine, 1 if first is None else first[p]):
-            records.append(_start_record(view, shared.spaces[k], index, locals_[j], found[j], stopped[j], i))
+            records.append(start_record(view, shared.spaces[k], index, locals_[j], found[j], stopped[j], i))
             j += 1
         shared.sync(view, k)
         out.append((Refinement(starts=records, evaluations=sum(r["evaluations"] for r in records), seconds=seconds),

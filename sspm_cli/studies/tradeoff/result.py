@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Mapping
 
 from ...config.schema import Config
-from ..optimize.result import DesignPoint, OptimizeResult
+from ..optimize import DesignPoint, OptimizeResult
 from .limits import LimitAxis
 
 #: A spec met with a relative margin below this binds (as ``sspm optimize`` reports ``binding``).

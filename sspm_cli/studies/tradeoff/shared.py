@@ -13,12 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...model.design import Design
-from ..optimize.archive import Archive
-from ..optimize.grid import FIRST_BATCH, LARGEST_BATCH, ORDER_EXACT, GridSearch, _plan, _Plan, _split_points, \
-    _take_points, best_record
-from ..optimize.problem import SearchProblem
-from ..optimize.space import DesignSpace, Evaluated, violation
-from ..optimize.settings import ORDER, Settings
+from ..optimize import Archive, best_record, DesignSpace, Evaluated, FIRST_BATCH, GridPlan, GridSearch, \
+    LARGEST_BATCH, ORDER, ORDER_EXACT, plan_grid, SearchProblem, Settings, split_points, take_points, \
+    violation
 from .limits import base_margins, margins_at
 
 
@@ -77,11 +74,11 @@ class _PointWalk:
     position: int = 0                          # of the shared order, where the point stopped
 
 
-def _step(shared: Shared, problem: SearchProblem, plan: _Plan, walks: list, position: int, take: int) -> int:
+def _step(shared: Shared, problem: SearchProblem, plan: GridPlan, walks: list, position: int, take: int) -> int:
     """One batch of whole cells for every point still walking; returns the next position."""
     chunk = plan.order[position:position + take]
     position += chunk.size
-    points = _split_points(plan.cells, chunk, plan.axes["f"], problem.settings)
+    points = split_points(plan.cells, chunk, plan.axes["f"], problem.settings)
     design: Design = shared.space.design(points)
     own = {}
     for k, walk in enumerate(walks):
@@ -94,7 +91,7 @@ def _step(shared: Shared, problem: SearchProblem, plan: _Plan, walks: list, posi
         walk.checked += int(walk.passing[points["cell"]].sum())
     need = np.unique(np.concatenate(list(own.values()))) if own else np.empty(0, dtype=int)
     if need.size:
-        added = shared.base.add(shared.space.evaluate(_take_points(points, need)), "grid")
+        added = shared.base.add(shared.space.evaluate(take_points(points, need)), "grid")
         where = dict(zip(need.tolist(), added.tolist()))
     for k, keep in own.items():
         walk = walks[k]
@@ -109,7 +106,7 @@ def _step(shared: Shared, problem: SearchProblem, plan: _Plan, walks: list, posi
     return position
 
 
-def _record(shared: Shared, plan: _Plan, walk: _PointWalk, k: int, seconds: float, settings: Settings) -> GridSearch:
+def _record(shared: Shared, plan: GridPlan, walk: _PointWalk, k: int, seconds: float, settings: Settings) -> GridSearch:
     """Point ``k``'s grid stage, as ``sspm optimize`` reports one."""
     order = plan.order
     mine = walk.passing[order]
@@ -129,7 +126,7 @@ def shared_grid(shared: Shared, loosest: SearchProblem, say) -> list[GridSearch]
     """Step (e), 1 for every point at once (module docstring); ``loosest``: the problem of the loosest
     limits, whose necessary conditions let through every design that any point's do."""
     clock = time.perf_counter()
-    plan = _plan(loosest)
+    plan = plan_grid(loosest)
     if plan.how != ORDER_EXACT:
         raise AssertionError("the shared grid takes the cells in the objective's own order")
     cells = shared.space.design(plan.cells)
