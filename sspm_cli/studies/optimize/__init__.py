@@ -66,7 +66,8 @@ from .procedure import at_bounds, best_of, design_point, inside_space, meets_alo
 from .refine import LocalProblem, Lockstep, Refinement, Stops, refine, refinement_starts, run_minimisers, start_record
 from .result import DesignPoint, OptimizeResult, StageResult, StepResult
 from .settings import ORDER, Settings, line_splits, resolve_settings, start_point
-from .space import NAN_MARGIN, NEUTRAL_IN_STROKE, DesignSpace, Evaluated, tie_break_name, violation
+from .space import NAN_MARGIN, NEUTRAL_IN_STROKE, DesignSpace, Evaluated, tie_break_name
+from .space import violation as total_violation  # not ``violation``: the name of the least-violation module
 from .steps import OptimizeError, best_split, mechanism_drawing, specs_entry, step_c, step_d, step_result, steps_a_b, \
     with_split
 
@@ -81,7 +82,7 @@ OptimizeRun = OptimizeResult
 #   :class:`DesignSpace` (:attr:`~DesignSpace.required` replaced to change the specs), :func:`start_point`;
 # - steps (a)-(d): :func:`steps_a_b`, :func:`step_c`, :func:`step_d`, :func:`step_result`,
 #   :func:`specs_entry`, :func:`mechanism_drawing`;
-# - the designs evaluated: :class:`Archive`, :func:`evaluate_into`, :class:`Evaluated`, :func:`violation`,
+# - the designs evaluated: :class:`Archive`, :func:`evaluate_into`, :class:`Evaluated`, :func:`total_violation`,
 #   :data:`NAN_MARGIN`, :data:`ORDER`;
 # - the grid stage as a plan and its batches: :func:`plan_grid` (:class:`GridPlan`: the cells in
 #   order), :func:`split_points`, :func:`take_points`, :data:`FIRST_BATCH`, :data:`LARGEST_BATCH`,
@@ -101,4 +102,4 @@ __all__ = ["DesignPoint", "OptimizeError", "OptimizeResult", "OptimizeRun", "Sta
           "evaluate_into", "inside_space", "line_splits", "mechanism_drawing", "meets_alone", "objective_record",
           "plan_grid", "refine", "refinement_starts", "resolve_settings", "run_minimisers", "special_family",
           "specs_entry", "split_points", "start_point", "start_record", "step_c", "step_d", "step_result",
-          "steps_a_b", "take_points", "tie_break_name", "verified_best", "violation", "with_split"]
+          "steps_a_b", "take_points", "tie_break_name", "total_violation", "verified_best", "with_split"]

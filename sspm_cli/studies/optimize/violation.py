@@ -9,8 +9,9 @@ split), so the cells are fully evaluated in increasing bound, in growing batches
 where its bound is no lower than the least violation found, until the least violation found is at most
 the next cell's bound (it is then the grid's least) or :data:`VIOLATION_EVALUATIONS` designs were
 evaluated.  Then the refinement of step (e), 2, in lockstep, minimising the violation itself (SciPy
-COBYLA or COBYQA, no constraints) from the least-violating designs of distinct cells and the run's own
-answer.
+COBYLA or COBYQA, no constraints, :data:`VIOLATION_PER_VARIABLE` evaluations per variable) from the
+least-violating designs of distinct cells and the run's own answer; in the same lockstep, each hunt
+of ``feasible_without`` (:func:`least_violation`).
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ from ...plain_data import finite_or_none
 from .archive import Archive, evaluate_into
 from .grid import FIRST_BATCH, LARGEST_BATCH, _cell_points, split_points, take_points
 from .problem import SearchProblem
-from .refine import EVALUATIONS_PER_VARIABLE, Refinement, _cell_key
-from .relax import RESOLVE_EVALUATIONS_PER_VARIABLE, resolve_all
+from .refine import Refinement, _cell_key
+from .relax import resolve_all
 from .settings import ORDER, grid_axes
 from .space import violation
 
@@ -34,6 +35,11 @@ from .space import violation
 VIOLATION_EVALUATIONS = 256
 #: Refinements of the violation: the least-violating grid designs of distinct cells, and the run's answer.
 VIOLATION_STARTS = 2
+#: Evaluations per variable of each refinement of the violation (it starts at the grid's least; on
+#: the 10-strut Case B 25 found no less than 12 (0.5840 against 0.5841) at twice the cost), and of each
+#: hunt of a failing spec's ``feasible_without`` (it starts at the least violation found of the others).
+VIOLATION_PER_VARIABLE = 12
+HUNT_PER_VARIABLE = 8
 
 
 @dataclass(frozen=True)
@@ -175,7 +181,7 @@ def least_violation(problem: SearchProblem, answer: dict, say, seen: tuple[Archi
     changes = [(problem.space.required, archive.point(index)) for index in starts]
     changes += [(hunts[name], ranked[name][1]) for name in hunt]
     found = resolve_all(problem, changes, least_violation=True,
-                        budgets=[EVALUATIONS_PER_VARIABLE] * len(starts) + [RESOLVE_EVALUATIONS_PER_VARIABLE] * len(hunt))
+                        budgets=[VIOLATION_PER_VARIABLE] * len(starts) + [HUNT_PER_VARIABLE] * len(hunt))
     mine = found[:len(starts)]
     evaluate_into(archive, problem.space, {name: [r.least[name] for r in mine if r.least is not None] for name in ORDER},
                   "refinement")

@@ -15,7 +15,7 @@ import numpy as np
 from ...model.design import Design
 from ..optimize import Archive, best_record, DesignSpace, Evaluated, FIRST_BATCH, GridPlan, GridSearch, \
     LARGEST_BATCH, ORDER, ORDER_EXACT, plan_grid, SearchProblem, Settings, split_points, take_points, \
-    violation
+    total_violation
 from .limits import base_margins, margins_at
 
 
@@ -55,7 +55,7 @@ class Shared:
     def ranked(self, k: int, indices: np.ndarray) -> np.ndarray:
         """The designs ``indices`` that meet point ``k``'s specs, least objective first."""
         indices = np.asarray(indices, dtype=int)
-        ok = (violation(self.margins(k, indices)) == 0) & np.isfinite(self.base.theta_deg[indices]) \
+        ok = (total_violation(self.margins(k, indices)) == 0) & np.isfinite(self.base.theta_deg[indices]) \
             & np.isfinite(self.base.objective[indices])
         chosen = indices[ok]
         return chosen[np.argsort(self.base.objective[chosen], kind="stable")]
