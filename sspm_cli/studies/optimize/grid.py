@@ -116,6 +116,7 @@ def split_points(cells: dict, index: np.ndarray, fractions: np.ndarray, settings
 
 
 def take_points(points: dict, index) -> dict:
+    """The designs ``index`` of a batch ``points`` (n, h, alpha, beta)."""
     return {name: np.asarray(points[name])[index] for name in ORDER}
 
 

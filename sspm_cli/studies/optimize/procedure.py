@@ -116,6 +116,7 @@ def _answer(archive: Archive, space: DesignSpace, settings: Settings, h_held: fl
 
 
 def best_of(archive: Archive, index: int | None) -> dict | None:
+    """The record of the archive's design ``index`` in a stage's ``best`` (None: no design)."""
     return None if index is None else {"point": archive.point(index),
                                        "theta_deg": finite_or_none(archive.theta_deg[index]),
                                        "objective_deg": finite_or_none(archive.objective[index]),
@@ -123,6 +124,7 @@ def best_of(archive: Archive, index: int | None) -> dict | None:
 
 
 def design_point(config: Config, archive: Archive, index: int) -> DesignPoint:
+    """The archive's design ``index`` as the run's typed :class:`DesignPoint`, with its config."""
     point = archive.point(index)
     return DesignPoint(**point, theta_deg=finite_or_none(archive.theta_deg[index]),
                        objective_deg=finite_or_none(archive.objective[index]),
