@@ -63,7 +63,8 @@ from .grid import FIRST_BATCH, LARGEST_BATCH, ORDER_EXACT, GridPlan, GridSearch,
 from .problem import Entry, SearchProblem
 from .procedure import at_bounds, best_of, design_point, inside_space, meets_alone, objective_record, run_optimize, \
     special_family, verified_best
-from .refine import LocalProblem, Lockstep, Refinement, Stops, refine, refinement_starts, run_minimisers, start_record
+from .refine import EVALUATIONS_PER_VARIABLE, LocalProblem, Lockstep, Refinement, Stops, constrained_minimum, refine, \
+    refinement_starts, run_minimisers, start_record
 from .result import DesignPoint, OptimizeResult, StageResult, StepResult
 from .settings import ORDER, Settings, line_splits, resolve_settings, start_point
 from .space import NAN_MARGIN, NEUTRAL_IN_STROKE, DesignSpace, Evaluated, tie_break_name
@@ -90,13 +91,14 @@ OptimizeRun = OptimizeResult
 # - the refinement: :class:`SearchProblem`, :class:`Entry`, :func:`refinement_starts`, :func:`refine`,
 #   :class:`Refinement`, and its lockstep parts: :class:`LocalProblem` (one start's view),
 #   :class:`Lockstep` (the rounds, with an ``evaluate`` of its own), :class:`Stops`,
-#   :func:`run_minimisers`, :func:`start_record`;
+#   :func:`run_minimisers` (each start's :func:`constrained_minimum`, its budget
+#   :data:`EVALUATIONS_PER_VARIABLE`), :func:`start_record`;
 # - the answer: :func:`inside_space`, :func:`verified_best`, :func:`meets_alone`, :func:`line_splits`,
 #   :func:`with_split`, :func:`best_split`, :func:`at_bounds`, :func:`special_family`,
 #   :func:`objective_record`, :func:`best_of`, :func:`design_point`.
 __all__ = ["DesignPoint", "OptimizeError", "OptimizeResult", "OptimizeRun", "StageResult", "StepResult",
            "run_optimize"] + [
-          "Archive", "DesignSpace", "Entry", "Evaluated", "FIRST_BATCH", "GridPlan", "GridSearch", "LARGEST_BATCH",
+          "Archive", "DesignSpace", "EVALUATIONS_PER_VARIABLE", "constrained_minimum", "Entry", "Evaluated", "FIRST_BATCH", "GridPlan", "GridSearch", "LARGEST_BATCH",
           "LocalProblem", "Lockstep", "NAN_MARGIN", "NEUTRAL_IN_STROKE", "ORDER", "ORDER_EXACT", "Refinement",
           "SearchProblem", "Settings", "Stops", "at_bounds", "best_of", "best_record", "best_split", "design_point",
           "evaluate_into", "inside_space", "line_splits", "mechanism_drawing", "meets_alone", "objective_record",

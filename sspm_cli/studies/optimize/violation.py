@@ -40,6 +40,9 @@ VIOLATION_STARTS = 2
 #: hunt of a failing spec's ``feasible_without`` (it starts at the least violation found of the others).
 VIOLATION_PER_VARIABLE = 12
 HUNT_PER_VARIABLE = 8
+#: ``feasible_without``: the grid cells of least neutral-pose bound of the other specs, for each failing
+#: spec, whose every split is evaluated besides the walk's.
+HUNT_CELLS = 3
 
 
 @dataclass(frozen=True)
@@ -89,6 +92,10 @@ class _Walk:
     best: float = np.inf
     trimmed: bool = False
     closed: bool = False
+    cells: dict | None = None         # the grid's cells, their usable ones and neutral-pose margins
+    usable: np.ndarray | None = None
+    margins: dict | None = None
+    fractions: np.ndarray | None = None
 
 
 def _walk(problem: SearchProblem, archive: Archive, budget: int) -> tuple[_Walk, np.ndarray, np.ndarray, int]:
@@ -102,7 +109,7 @@ def _walk(problem: SearchProblem, archive: Archive, budget: int) -> tuple[_Walk,
     margins = space.neutral_margins(design)
     bound = np.where(usable, violation(margins) if margins else 0.0, np.inf)
     order = np.flatnonzero(usable)[np.argsort(bound[usable], kind="stable")]
-    walk, batch = _Walk(), FIRST_BATCH
+    walk, batch = _Walk(cells=cells, usable=usable, margins=margins, fractions=axes["f"]), FIRST_BATCH
     while walk.position < order.size and walk.evaluated < budget:
         if bound[order[walk.position]] >= walk.best:
             walk.closed = True
@@ -160,6 +167,24 @@ def ranked_without(archives: list[Archive], others: list[str]) -> tuple[bool, di
     return missing == 0, point, least
 
 
+def _hunt_cells(problem: SearchProblem, archive: Archive, walk: _Walk, hunts: dict) -> None:
+    """For each ``{name: required}`` of ``hunts``, every split of the :data:`HUNT_CELLS` grid cells of
+    least neutral-pose violation bound of those specs alone, evaluated into ``archive`` (one batch):
+    the walk took the cells in the bound of every spec, so a design that fails only the dropped spec
+    badly may not be among its designs."""
+    assert walk.cells is not None and walk.usable is not None and walk.margins is not None and walk.fractions is not None
+    chosen: list[np.ndarray] = []
+    for required in hunts.values():
+        names = [name for name in required if name in walk.margins]
+        bound = np.where(walk.usable, violation(walk.margins, names) if names else 0.0, np.inf)
+        chosen.append(np.argsort(bound, kind="stable")[:HUNT_CELLS])
+    cells = np.unique(np.concatenate(chosen)) if chosen else np.empty(0, dtype=int)
+    if cells.size:
+        points = split_points(walk.cells, cells, walk.fractions, problem.settings)
+        evaluate_into(archive, problem.space, take_points(points, np.arange(points["n"].size)),
+                      "least-violation grid, a spec dropped")
+
+
 def least_violation(problem: SearchProblem, answer: dict, say, seen: tuple[Archive, ...] = (),
                     hunts: dict | None = None) -> tuple[LeastViolation, Archive, dict]:
     """The least-violation stage (module docstring), the run's ``answer`` one more start; returns the
@@ -172,10 +197,11 @@ def least_violation(problem: SearchProblem, answer: dict, say, seen: tuple[Archi
     say(f"answer: no design meets every spec; the grid again, minimising the total violation "
         f"(at most {VIOLATION_EVALUATIONS:,} full evaluations)")
     walk, bound, order, cells = _walk(problem, archive, VIOLATION_EVALUATIONS)
+    hunts = hunts or {}
+    _hunt_cells(problem, archive, walk, hunts)
     own = int(evaluate_into(archive, problem.space, {name: [answer[name]] for name in ORDER}, "answer")[0])
     starts = _starts(archive, VIOLATION_STARTS)
     starts = starts if own in starts else starts[:max(0, len(starts) - 1)] + [own]
-    hunts = hunts or {}
     ranked = {name: ranked_without([*seen, archive], list(required)) for name, required in hunts.items()}
     hunt = [name for name in hunts if not ranked[name][0]]
     changes = [(problem.space.required, archive.point(index)) for index in starts]

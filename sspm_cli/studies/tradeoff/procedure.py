@@ -104,7 +104,8 @@ def _refine(shared: Shared, problems: list[SearchProblem], settings: Settings, h
             break
         starts = _starts(shared, k, settings, h_held, axes, answers, grid_bests)
         if starts:
-            ((records[k], _),) = refine_points(shared, [problems[k]], [starts], lambda text: None, groups=[k])
+            ((records[k], _),) = refine_points(shared, [problems[k]], [starts], lambda text: None, groups=[k],
+                                               warm=frozenset(answers.values()))
         answers[k] = best(k)
     say(f"step (e): {sum(len(r.starts) for r in records)} refinements for "
         f"{sum(1 for r in records if r.starts)} of {len(problems)} points; the others take a looser point's answer")

@@ -10,10 +10,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..optimize import Entry, LocalProblem, Lockstep, NAN_MARGIN, Refinement, run_minimisers, SearchProblem, \
-    start_record, Stops
+from ..optimize import EVALUATIONS_PER_VARIABLE, Entry, LocalProblem, Lockstep, NAN_MARGIN, Refinement, \
+    constrained_minimum, run_minimisers, SearchProblem, start_record, Stops
 from .limits import margins_at
 from .shared import Shared
+
+
+#: Evaluations per variable of a refinement that starts at a looser point's answer (a nearby problem's
+#: optimum, as the answer's re-solves of a relaxed limit do: about half the refinement's own).
+WARM_EVALUATIONS_PER_VARIABLE = 12
 
 
 class _GroupStops(Stops):
@@ -46,11 +51,13 @@ def entry_at(entry: Entry, limits: dict, names: list[str]) -> Entry:
 
 
 def refine_points(shared: Shared, problems: list[SearchProblem], starts: list[list[int]], say,
-                  first: list[int] | None = None, groups: list[int] | None = None) -> list[tuple[Refinement, np.ndarray]]:
+                  first: list[int] | None = None, groups: list[int] | None = None,
+                  warm: frozenset = frozenset()) -> list[tuple[Refinement, np.ndarray]]:
     """Each point's minimisers from its ``starts`` (shared archive indices), all in one lockstep with
     COBYLA (COBYQA: one after another, SciPy runs one at a time); returns each point's record and the
     shared archive indices its refinements added (``first``: each point's first refinement number;
-    ``groups``: the point number of each problem, default their order)."""
+    ``groups``: the point number of each problem, default their order).  A start in ``warm`` (a looser
+    point's answer) gets :data:`WARM_EVALUATIONS_PER_VARIABLE`, any other the refinement's own budget."""
     clock = time.perf_counter()
     settings = problems[0].settings
     numbers = list(range(len(problems))) if groups is None else groups
@@ -71,8 +78,13 @@ def refine_points(shared: Shared, problems: list[SearchProblem], starts: list[li
     say(f"step (e): {len(flat)} refinements of {len(problems)} points with {settings.minimizer}"
         + (" in one lockstep" if lockstep else ""))
     locals_ = [LocalProblem(problems[position[j]], rounds, j, stops) for j in range(len(flat))]
+    budgets = [WARM_EVALUATIONS_PER_VARIABLE if index in warm else EVALUATIONS_PER_VARIABLE for index in flat]
+
+    def solve(local: LocalProblem, start: dict, method: str, rho: float) -> dict:
+        return constrained_minimum(local, start, method, rho, per_variable=budgets[local.start])
+
     found, stopped = run_minimisers(locals_, shared.base, flat, settings.minimizer,
-                                     0.5 / max(settings.grid_points - 1, 1), rounds)
+                                    0.5 / max(settings.grid_points - 1, 1), rounds, solve)
     seconds = time.perf_counter() - clock
     out, j = [], 0
     for p, (k, mine) in enumerate(zip(numbers, starts)):
