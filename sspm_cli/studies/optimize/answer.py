@@ -19,7 +19,6 @@ from .archive import Archive
 from .problem import SearchProblem
 from .relax import BINDING_MARGIN, Resolve, relax_step, relaxed_limit, resolve_all
 from .robustness import Robustness, robustness
-from .settings import ORDER
 from .violation import LeastViolation, least_violation, ranked_without
 
 
@@ -167,27 +166,23 @@ def _feasible_without(problem: SearchProblem, archives: list[Archive], failing, 
     the theta reached is an upper bound of the optimum without that spec."""
     required = problem.space.required
     others = {f.spec: {name: limit for name, limit in required.items() if name != f.spec} for f in failing}
-    starts = {spec: point for spec, (met, point, _) in ranked.items() if met}
+    starts = {spec: found[1] for spec, found in ranked.items() if found[0]}
     starts |= {spec: found.point for spec, found in hunted.items() if found.point is not None}
     solved = dict(zip(starts, resolve_all(problem, [(others[spec], point) for spec, point in starts.items()])))
     searched = sum(archive.size for archive in archives)
     out = []
     for spec in others:
         extra = sum(r.evaluations for r in (hunted.get(spec), solved.get(spec)) if r is not None)
-        result = solved.get(spec)
+        result, hunt = solved.get(spec), hunted.get(spec)
         if result is not None and result.point is not None:
-            point, least = result.point, 0.0
-        elif spec in starts:
-            point, least = starts[spec], 0.0
-        elif hunted[spec].violation < ranked[spec][2]:
-            point, least = hunted[spec].least, hunted[spec].violation
+            point, least, theta, objective = result.point, 0.0, result.theta_deg, result.objective_deg
+        elif hunt is not None and hunt.violation < ranked[spec][2]:
+            point, least, theta, objective = hunt.least, hunt.violation, hunt.least_theta_deg, hunt.least_objective_deg
         else:
-            point, least = ranked[spec][1], ranked[spec][2]
-        assert point is not None
-        alone = problem.space.evaluate({name: [point[name]] for name in ORDER})
-        out.append(FeasibleWithout(spec=spec, feasible=spec in starts, theta_deg=finite_or_none(alone.theta_deg[0]),
-                                   objective_deg=finite_or_none(alone.objective[0]), design=point,
-                                   violation_of_others=least, searched=searched + extra, re_solved=extra))
+            _, point, least, theta, objective = ranked[spec]
+        out.append(FeasibleWithout(spec=spec, feasible=spec in starts, theta_deg=theta, objective_deg=objective,
+                                   design=point, violation_of_others=least, searched=searched + extra,
+                                   re_solved=extra))
     return tuple(out)
 
 

@@ -79,7 +79,9 @@ class Resolve:
     evaluations: int
     seconds: float
     violation: float = 0.0          # the least total violation of ``required`` among its designs
-    least: dict | None = None       # the design of that least violation
+    least: dict | None = None       # the design of that least violation, its theta and objective (deg)
+    least_theta_deg: float | None = None
+    least_objective_deg: float | None = None
 
     @property
     def feasible(self) -> bool:
@@ -159,7 +161,8 @@ def _result(variant: _Variant, local: LocalProblem, start: Entry, found: dict | 
                    theta_deg=None if best is None else finite_or_none(archive.theta_deg[best]),
                    objective_deg=None if best is None else finite_or_none(archive.objective[best]),
                    evaluations=archive.size, seconds=seconds, violation=float(archive.violation()[least]),
-                   least=archive.point(least))
+                   least=archive.point(least), least_theta_deg=finite_or_none(archive.theta_deg[least]),
+                   least_objective_deg=finite_or_none(archive.objective[least]))
 
 
 def resolve_all(base: SearchProblem, changes: list[tuple[dict, dict]], least_violation: bool = False,

@@ -36,13 +36,11 @@ VIOLATION_EVALUATIONS = 256
 #: Refinements of the violation: the least-violating grid designs of distinct cells, and the run's answer.
 VIOLATION_STARTS = 2
 #: Evaluations per variable of each refinement of the violation (it starts at the grid's least; on
-#: the 10-strut Case B 25 found no less than 12 (0.5840 against 0.5841) at twice the cost), and of each
+#: the 10-strut Case B 25 found no less than 12, 0.5840 against 0.5841, at twice the cost; 10 keeps the
+#: answer block within its budget, benchmarks/bench_answer.py), and of each
 #: hunt of a failing spec's ``feasible_without`` (it starts at the least violation found of the others).
-VIOLATION_PER_VARIABLE = 12
-HUNT_PER_VARIABLE = 8
-#: ``feasible_without``: the grid cells of least neutral-pose bound of the other specs, for each failing
-#: spec, whose every split is evaluated besides the walk's.
-HUNT_CELLS = 3
+VIOLATION_PER_VARIABLE = 10
+HUNT_PER_VARIABLE = 6
 
 
 @dataclass(frozen=True)
@@ -92,10 +90,6 @@ class _Walk:
     best: float = np.inf
     trimmed: bool = False
     closed: bool = False
-    cells: dict | None = None         # the grid's cells, their usable ones and neutral-pose margins
-    usable: np.ndarray | None = None
-    margins: dict | None = None
-    fractions: np.ndarray | None = None
 
 
 def _walk(problem: SearchProblem, archive: Archive, budget: int) -> tuple[_Walk, np.ndarray, np.ndarray, int]:
@@ -109,7 +103,7 @@ def _walk(problem: SearchProblem, archive: Archive, budget: int) -> tuple[_Walk,
     margins = space.neutral_margins(design)
     bound = np.where(usable, violation(margins) if margins else 0.0, np.inf)
     order = np.flatnonzero(usable)[np.argsort(bound[usable], kind="stable")]
-    walk, batch = _Walk(cells=cells, usable=usable, margins=margins, fractions=axes["f"]), FIRST_BATCH
+    walk, batch = _Walk(), FIRST_BATCH
     while walk.position < order.size and walk.evaluated < budget:
         if bound[order[walk.position]] >= walk.best:
             walk.closed = True
@@ -148,9 +142,10 @@ def _starts(archive: Archive, count: int) -> list[int]:
     return starts
 
 
-def ranked_without(archives: list[Archive], others: list[str]) -> tuple[bool, dict, float]:
+def ranked_without(archives: list[Archive], others: list[str]) -> tuple:
     """The designs of ``archives`` ranked with only the specs ``others``: (whether one meets them all,
-    the one of least objective among those, else the one violating them least, that violation)."""
+    the one of least objective among those, else the one violating them least, that violation, its
+    theta and objective)."""
     best: tuple | None = None
     for archive in archives:
         if not archive.size:
@@ -161,28 +156,11 @@ def ranked_without(archives: list[Archive], others: list[str]) -> tuple[bool, di
         index = int(np.argmin(value)) if np.isfinite(value).any() else int(np.lexsort((archive.objective, v))[0])
         key = (0 if np.isfinite(value[index]) else 1, float(value[index]), float(v[index]))
         if best is None or key < best[0]:
-            best = (key, archive.point(index))
+            best = (key, archive.point(index), finite_or_none(archive.theta_deg[index]),
+                    finite_or_none(archive.objective[index]))
     assert best is not None  # the run's archive holds its answer
-    (missing, _, least), point = best
-    return missing == 0, point, least
-
-
-def _hunt_cells(problem: SearchProblem, archive: Archive, walk: _Walk, hunts: dict) -> None:
-    """For each ``{name: required}`` of ``hunts``, every split of the :data:`HUNT_CELLS` grid cells of
-    least neutral-pose violation bound of those specs alone, evaluated into ``archive`` (one batch):
-    the walk took the cells in the bound of every spec, so a design that fails only the dropped spec
-    badly may not be among its designs."""
-    assert walk.cells is not None and walk.usable is not None and walk.margins is not None and walk.fractions is not None
-    chosen: list[np.ndarray] = []
-    for required in hunts.values():
-        names = [name for name in required if name in walk.margins]
-        bound = np.where(walk.usable, violation(walk.margins, names) if names else 0.0, np.inf)
-        chosen.append(np.argsort(bound, kind="stable")[:HUNT_CELLS])
-    cells = np.unique(np.concatenate(chosen)) if chosen else np.empty(0, dtype=int)
-    if cells.size:
-        points = split_points(walk.cells, cells, walk.fractions, problem.settings)
-        evaluate_into(archive, problem.space, take_points(points, np.arange(points["n"].size)),
-                      "least-violation grid, a spec dropped")
+    (missing, _, least), point, theta, objective = best
+    return missing == 0, point, least, theta, objective
 
 
 def least_violation(problem: SearchProblem, answer: dict, say, seen: tuple[Archive, ...] = (),
@@ -198,7 +176,6 @@ def least_violation(problem: SearchProblem, answer: dict, say, seen: tuple[Archi
         f"(at most {VIOLATION_EVALUATIONS:,} full evaluations)")
     walk, bound, order, cells = _walk(problem, archive, VIOLATION_EVALUATIONS)
     hunts = hunts or {}
-    _hunt_cells(problem, archive, walk, hunts)
     own = int(evaluate_into(archive, problem.space, {name: [answer[name]] for name in ORDER}, "answer")[0])
     starts = _starts(archive, VIOLATION_STARTS)
     starts = starts if own in starts else starts[:max(0, len(starts) - 1)] + [own]
