@@ -360,8 +360,9 @@ def workspace_about(run: OptimizeResult) -> str:
 def without_words(entry: FeasibleWithout) -> str:
     if entry.feasible:
         return f"without {entry.spec}: feasible, theta at most {_deg(entry.theta_deg)}"
-    return (f"without {entry.spec}: no design of the {entry.searched:,} evaluated meets the others (least "
-            f"violation of the others {entry.violation_of_others:.3g})")
+    return (f"without {entry.spec}: no design of the {entry.searched:,} evaluated ({entry.re_solved:,} by a local "
+            f"minimisation of the others' violation) meets the others (least violation of the others "
+            f"{entry.violation_of_others:.3g})")
 
 
 def least_violation_words(lowest: LeastViolation) -> str:
