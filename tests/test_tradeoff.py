@@ -2,8 +2,10 @@
 limit (+1 %), its YAML meets its specs when evaluated on its own, the fronts are monotone, an
 infeasible point says so with its least violation; the margins at a limit against a direct evaluation.
 
-The fronts and the separate runs are module fixtures on Case A with smaller maps and grid (the same
-settings for both): two fronts, four separate runs."""
+The fronts and the separate runs are module fixtures on Case A with smaller maps and grid and two
+refinement starts (the same settings for both; a front refines each point from one start of its own
+whatever the setting, and at these four limits the separate runs' third and fourth starts join the
+first): two fronts, four separate runs; the Dask front is held to the in-process front of the fixture."""
 
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ from sspm_cli.studies.optimize.space import DesignSpace, tie_break_name
 from sspm_cli.studies.tradeoff import limit_axis
 from sspm_cli.studies.tradeoff.limits import base_space, margins_at
 
-SMALL = {"optimize.resolution": 21, "optimize.grid_points": 11}
+SMALL = {"optimize.resolution": 21, "optimize.grid_points": 11, "optimize.refine_starts": 2}
 FRONTS = {"workspace_volume": [0.25, 0.35, 3.0], "strut_clearance": [0.03, 0.08]}
 SEPARATE = [("workspace_volume", 0.25), ("workspace_volume", 0.35), ("strut_clearance", 0.03),
             ("strut_clearance", 0.08)]
@@ -113,12 +115,16 @@ def test_infeasible_point_reports_its_least_violation(fronts):
     assert point.to_dict()["feasible"] is False
 
 
+#: The command line test's settings: the files and words of the command, not how good its answer is
+#: (the fixtures above hold that): no refinement, the grid's answers.
+CLI_SMALL = ["--set", "optimize.resolution=21", "--set", "optimize.grid_points=11", "--set", "optimize.refine_starts=0"]
+
+
 def test_cli_writes_the_front(tmp_path):
     """``sspm tradeoff --json`` on a two-point front: the files, one YAML a point, the report's words."""
     out = tmp_path / "front"
-    result = CliRunner().invoke(app, ["tradeoff", "case_a", "--spec", "strut_clearance=0.03,0.06", "--set",
-                                      "optimize.resolution=21", "--set", "optimize.grid_points=11", "--json",
-                                      "--out", str(out)])
+    result = CliRunner().invoke(app, ["tradeoff", "case_a", "--spec", "strut_clearance=0.03,0.06", *CLI_SMALL,
+                                      "--json", "--out", str(out)])
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert [p["limits"]["strut_clearance"] for p in report["points"]] == [0.03, 0.06]
@@ -127,8 +133,7 @@ def test_cli_writes_the_front(tmp_path):
     assert sorted(path.name for path in out.glob("point-*.yaml")) == ["point-01.yaml", "point-02.yaml"]
     assert (out / "tradeoff.csv").read_text().count("\n") == 3 and (out / "tradeoff.png").stat().st_size > 0
     # a second run into the same folder replaces the first one's files (one commit, points included)
-    again = CliRunner().invoke(app, ["tradeoff", "case_a", "--spec", "strut_clearance=0.03", "--set",
-                                     "optimize.resolution=21", "--set", "optimize.grid_points=11", "--json",
+    again = CliRunner().invoke(app, ["tradeoff", "case_a", "--spec", "strut_clearance=0.03", *CLI_SMALL, "--json",
                                      "--out", str(out)])
     assert again.exit_code == 0, again.output
     assert sorted(path.name for path in out.glob("point-*.yaml")) == ["point-01.yaml"]
@@ -142,16 +147,15 @@ def test_cli_bad_spec_is_one_line(spec, words):
     assert words in result.output and "Traceback" not in result.output
 
 
-def test_points_refined_on_dask_match_the_in_process_front():
+def test_points_refined_on_dask_match_the_in_process_front(config, fronts):
     """The refinements as Dask tasks (a local cluster in this process) give the in-process front's
-    answers to 1 %, monotone."""
+    answers (the fixture's, at the same limits) to 1 %, monotone."""
     from sspm_cli.studies.sweep_dask import dask_client
 
-    config = sspm.load_config("case_a", {"optimize.resolution": 21, "optimize.grid_points": 11})
-    here = sspm.tradeoff(config, spec="workspace_volume", values=[0.25, 0.35])
     with dask_client(workers=1, processes=False) as client:
         there = sspm.tradeoff(config, spec="workspace_volume", values=[0.25, 0.35], client=client)
-    assert there.monotone
-    for a, b in zip(here.points, there.points):
+    assert there.monotone and [b.limits["workspace_volume"] for b in there.points] == [0.25, 0.35]
+    for b in there.points:
+        a = _point(fronts["workspace_volume"], "workspace_volume", b.limits["workspace_volume"])
         assert a.feasible and b.feasible
         assert b.theta_deg == pytest.approx(a.theta_deg, rel=0.01)
