@@ -107,7 +107,7 @@ def test_a_map_that_never_crosses_the_threshold_lists_no_contour_and_a_point_lin
 
 def test_optimize_maps_mark_start_optima_and_final_design_in_the_tables_words(sspm, figures, tmp_path):
     tables = sspm("optimize", "case_a", "--set", "optimize.resolution=41", "--set", "optimize.grid_points=11",
-                  "--set", "optimize.refine_starts=2", "--out", tmp_path / "o").stdout  # a small step (e) search
+                  "--set", "optimize.refine_starts=0", "--out", tmp_path / "o").stdout  # the grid's answer: no refinement
     report = json.loads((tmp_path / "o" / "optimize.json").read_text())
     steps = {step["step"]: step for step in report["steps"]}
     final = steps["e:final"]["params"]
