@@ -3,7 +3,10 @@ check of a rejected command."""
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
+import pytest
 
 from sspm_cli.config.load import load_config
 from sspm_cli.config.resolve import design_from_config
@@ -16,6 +19,35 @@ from sspm_cli.model.design import make_design
 QUICK_OPTIMIZE = ["--set", "optimize.resolution=11", "--set", "optimize.grid_points=5", "--set",
                   "optimize.grid_splits=1", "--set", "optimize.full_evaluations=16", "--set",
                   "optimize.refine_starts=0"]
+
+
+@contextlib.contextmanager
+def recorded_optimize_runs():
+    """The typed result of every ``sspm_cli.api.optimize`` call in the block, in order (a list): what an
+    ``sspm optimize`` run in this process computed, for a module fixture whose tests read both the
+    command's output and the run's result (one run where the tests would otherwise make two)."""
+    from sspm_cli import api
+
+    runs = []
+    original = api.optimize
+
+    def record(*args, **kwargs):
+        runs.append(original(*args, **kwargs))
+        return runs[-1]
+
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        monkeypatch.setattr(api, "optimize", record)
+        yield runs
+
+
+def optimize_call(sspm, name, overrides, folder, *args):
+    """``sspm optimize NAME --set ... --json --out FOLDER ARGS`` in this process with its typed result
+    recorded (:func:`recorded_optimize_runs`): (the config, the run the command computed, the completed call)."""
+    sets = [part for item in overrides for part in ("--set", item)]
+    with recorded_optimize_runs() as runs:
+        result = sspm("optimize", name, *sets, "--json", "--out", str(folder), *args)
+    (run,) = runs
+    return load_config(name, list(overrides)), run, result
 
 
 def config_design(name, *overrides):

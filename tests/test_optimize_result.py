@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import sspm_cli as sspm
+from helpers import optimize_call
 from sspm_cli.config.load import ConfigError, load_config
 from sspm_cli.config.schema import OPTIMIZE_OBJECTIVES, Optimize
 from sspm_cli.model.objectives import OBJECTIVES, ObjectiveInputs
@@ -48,15 +49,21 @@ def _assert_within(part, whole, where="run"):
 
 
 @pytest.fixture(scope="module")
-def case_b():
-    config = load_config("case_b", SMALL)
-    return config, sspm.optimize(config)
+def case_b_call(sspm_module, tmp_path_factory):
+    """One ``sspm optimize case_b --json`` of the small search: (its config, the run it computed, the
+    completed call).  That the API computes the same run is test_a_run_is_the_same_again's (a run of
+    its own through ``run_optimize``)."""
+    return optimize_call(sspm_module, "case_b", SMALL, tmp_path_factory.mktemp("case_b") / "run")
 
 
-def test_to_dict_is_in_the_json_report_with_the_same_values(case_b, sspm_module, tmp_path):
-    config, run = case_b
-    result = sspm_module("optimize", "case_b", *sum((["--set", item] for item in SMALL), []), "--out",
-                         str(tmp_path / "run"), "--json")
+@pytest.fixture(scope="module")
+def case_b(case_b_call):
+    config, run, _ = case_b_call
+    return config, run
+
+
+def test_to_dict_is_in_the_json_report_with_the_same_values(case_b_call):
+    config, run, result = case_b_call
     assert result.returncode == 0, result.stderr
     report = _without_times(json.loads(result.stdout))
     data = _without_times(json.loads(dumps(run.to_dict())))
