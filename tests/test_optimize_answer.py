@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import sspm_cli as sspm
+from helpers import optimize_call
 from sspm_cli.cli.commands.optimize import exit_status
 from sspm_cli.config.load import load_config
 from sspm_cli.model.pose_coupling import pose_coupling
@@ -34,9 +35,16 @@ def _space(config):
 
 
 @pytest.fixture(scope="module")
-def case_a():
-    config = load_config("case_a", SMALL)
-    return config, sspm.optimize(config)
+def case_a_call(sspm_module, tmp_path_factory):
+    """One ``sspm optimize case_a --check --json`` of the small search: (its config, the run it
+    computed, the completed call), read by the tests of the answer and of the command alike."""
+    return optimize_call(sspm_module, "case_a", SMALL, tmp_path_factory.mktemp("case_a") / "a", "--check")
+
+
+@pytest.fixture(scope="module")
+def case_a(case_a_call):
+    config, run, _ = case_a_call
+    return config, run
 
 
 @pytest.fixture(scope="module")
@@ -177,12 +185,12 @@ def test_infeasible_case_least_violation_within_five_percent_of_brute_force(infe
         assert entry.feasible is (entry.violation_of_others == 0)
 
 
-def test_check_exits_3_when_not_decoupled_and_the_answer_comes_first(sspm_module, tmp_path):
-    args = ["optimize", "case_a", *sum((["--set", item] for item in SMALL), []), "--json"]
-    result = sspm_module(*args, "--check", "--out", str(tmp_path / "a"))
+def test_check_exits_3_when_not_decoupled_and_the_answer_comes_first(case_a_call):
+    _, run, result = case_a_call
     assert result.returncode == 3, result.stderr
     report = json.loads(result.stdout)
     assert next(iter(report)) == "answer" and report["specs_ok"]
+    assert report["answer"]["theta_deg"] == run.answer.theta_deg  # the run the other tests read
     assert report["answer"]["verdict"].startswith("not decoupled: theta 2")
     assert "limited by" in report["answer"]["verdict"]
     assert all("at most" in entry["words"] for entry in report["answer"]["binding"])
