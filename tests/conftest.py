@@ -312,14 +312,13 @@ def rng():
 #: The test files that take longest, run first: each pytest-xdist worker takes whole files
 #: (`--dist loadfile`) in collection order (`--no-loadscope-reorder`: xdist would otherwise order files
 #: by their number of tests), and a long file taken last leaves the other core idle while it runs.
-#: The order is the seconds per file of a whole run (junitxml, 2026-12-21, on two busy cores: 440, 310,
-#: 209, 148, 91, 86, 81, 70, 68, 62, 59, 58, 53, 53, 44, 42, 41, 34), the test_tradeoff and
-#: test_optimize_answer fixtures made cheaper since; the rest take under 30 s each.
-LONGEST_FIRST = ("test_tradeoff.py", "test_optimize_answer.py", "test_properties.py", "test_figures.py",
-                 "test_tolerance.py", "test_map.py", "test_readme.py", "test_optimize.py", "test_optimize_search.py",
-                 "test_bad_input.py", "test_sweep_interrupt.py", "test_process.py", "test_optimize_result.py",
-                 "test_output.py", "test_sweep.py", "test_finite_differences.py", "test_map_edges.py",
-                 "test_optimize_objective.py")
+#: The order is the CPU-seconds per file of a whole run (`-n 2`, 2026-12-21, on busy cores: 88, 61, 60,
+#: 52, 48, 47, 35, 30, 22, 17, 15, 14, 9, 9, 9, 8, 7, 7); the rest take under 4 s each.
+LONGEST_FIRST = ("test_tradeoff.py", "test_optimize_search.py", "test_optimize.py", "test_bad_input.py",
+                 "test_properties.py", "test_optimize_answer.py", "test_optimize_objective.py", "test_output.py",
+                 "test_figures.py", "test_tolerance.py", "test_map.py", "test_readme.py", "test_process.py",
+                 "test_sweep.py", "test_sweep_interrupt.py", "test_optimize_result.py", "test_finite_differences.py",
+                 "test_map_edges.py")
 
 
 def pytest_collection_modifyitems(session, config, items):
