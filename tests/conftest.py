@@ -313,10 +313,11 @@ def rng():
 #: (`--dist loadfile`) in collection order (`--no-loadscope-reorder`: xdist would otherwise order files
 #: by their number of tests), and a long file taken last leaves the other core idle while it runs.
 #: The order is the CPU-seconds per file of a whole run (`-n 2`, 2026-12-21, on busy cores: 88, 61, 60,
-#: 52, 48, 47, 35, 30, 22, 17, 15, 14, 9, 9, 9, 8, 7, 7); the rest take under 4 s each.
-LONGEST_FIRST = ("test_tradeoff.py", "test_optimize_search.py", "test_optimize.py", "test_bad_input.py",
+#: 52, 48, 47, 35, 30, 22, 17, 15, 14, 9, 9, 9, 8, 7, 7, without test_docs.py's ~45: every code block of
+#: the README and the site, second); the rest take under 4 s each.
+LONGEST_FIRST = ("test_tradeoff.py", "test_docs.py", "test_optimize_search.py", "test_optimize.py", "test_bad_input.py",
                  "test_properties.py", "test_optimize_answer.py", "test_optimize_objective.py", "test_output.py",
-                 "test_figures.py", "test_tolerance.py", "test_map.py", "test_readme.py", "test_process.py",
+                 "test_figures.py", "test_tolerance.py", "test_map.py", "test_process.py",
                  "test_sweep.py", "test_sweep_interrupt.py", "test_optimize_result.py", "test_finite_differences.py",
                  "test_map_edges.py")
 
