@@ -8,7 +8,7 @@ The Python API::
     m = sspm.coupling_map(cfg, params=("n", "h"), resolution=201)   # m.theta_deg, m.refined.theta_deg, ...
     run = sspm.optimize(cfg)
     t = sspm.tolerance(cfg, samples=1000)
-    sspm.export_mjcf(cfg, "case_a.xml")          # the mechanism as a MuJoCo model (docs/mujoco.md)
+    sspm.export_mjcf(cfg, "case_a.xml")          # the mechanism as a MuJoCo model (docs/commands/export.md)
     f = sspm.tradeoff(cfg, spec="workspace_volume", values=[0.2, 0.3])   # f.points[0].theta_deg, ...
 
 Subpackages, each importing only those above it: ``model`` (the physics, numpy and scipy only),

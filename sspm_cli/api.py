@@ -180,7 +180,7 @@ def export_mjcf(config: Config, path: str | Path, strut_mass: float | None = Non
     -------
     Path
         The file written: the base, the payload as a free body, each leg a chain of the limb type's joints
-        with the damping weights w1..w5 and the strut stiffness, welded to the payload (docs/mujoco.md).
+        with the damping weights w1..w5 and the strut stiffness, welded to the payload (docs/commands/export.md).
     """
     from .render.mjcf_files import mjcf_text
     from .render.output import write_text

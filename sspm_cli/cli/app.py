@@ -17,7 +17,7 @@ from .consoles import Consoles
 from .subcommand import EXIT_BAD_INPUT, GLOBAL_FLAGS, NO_COLOR_HELP, QUIET_HELP
 
 #: The order of ``sspm --help``'s command list: the main job first, the helpers last.
-COMMAND_ORDER = ("optimize", "tradeoff", "evaluate", "map", "tolerance", "simulate", "export", "init", "configs", "schema")
+COMMAND_ORDER = ("optimize", "tradeoff", "evaluate", "map", "tolerance", "sweep", "simulate", "export", "init", "configs", "schema")
 
 
 class _PlainHelp:

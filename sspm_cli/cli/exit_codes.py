@@ -1,4 +1,4 @@
-"""The exit statuses of ``sspm`` (README "Exit codes"), below every CLI module so that each can read them."""
+"""The exit statuses of ``sspm`` (docs/commands/configs.md, "Exit codes"), below every CLI module so that each can read them."""
 
 EXIT_BAD_INPUT = 2
 EXIT_SPECS_FAILED = 3   # ran, but the design fails its step (e) specifications

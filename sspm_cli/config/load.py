@@ -153,7 +153,7 @@ def load_config(name: "str | os.PathLike[str] | ConfigFile | None" = None,
     return config
 
 
-#: Optional sections shown commented out in a starter config (README: tolerance, optimize).
+#: Optional sections shown commented out in a starter config (docs/commands/configs.md: tolerance, optimize).
 _STARTER_EXTRAS = [
     "# tolerance:             # sspm tolerance: random build and payload tolerances, each uniform or normal",
     "#   weights: {distribution: uniform, range: [0, 1]}   # the joint weights' spread (also objective weights_p90)",

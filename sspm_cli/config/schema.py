@@ -28,7 +28,7 @@ _FIELD = ConfigDict(extra="forbid", strict=True, frozen=True)
 FiniteFloat = Field(allow_inf_nan=False)
 
 # Bounds no real machine reaches, so that every result stays finite and memory stays bounded
-# (README "Limits").  The model's matrices mix lengths, masses and inertias: their conditioning
+# (docs/input-rules.md, "Bounds").  The model's matrices mix lengths, masses and inertias: their conditioning
 # depends on dimensionless ratios, so those are bounded too.
 #: At most this many struts (2p <= 64): a study's memory grows with the square of the strut count.
 MAX_STRUTS = 64

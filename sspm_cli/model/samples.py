@@ -1,5 +1,5 @@
 """Workspace samples: the poses at which step (e) takes its workspace indices and the coupling over
-the workspace (README, "Step (e)").
+the workspace (docs/reference/specs.md).
 
 The neutral pose; Gauss-Jacobi radial nodes on the rays of a sphere rule (the volume quadrature of
 :mod:`sspm_cli.model.workspace`), the boundary point of each ray; and points along all twelve

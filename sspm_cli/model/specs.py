@@ -1,7 +1,7 @@
 """Step (e) of the paper's procedure: the technical specifications a design must also meet.
 
 The paper names "workspace volume, manipulability, dexterity, singularity, accuracy, actuator
-interference and dynamic isotropy" without defining them; sspm defines them here (README, "Step (e)"):
+interference and dynamic isotropy" without defining them; sspm defines them here (docs/reference/specs.md):
 
 - **Homogenised Jacobian** ``J_h = J diag(I, I / L_c)`` at a pose ``(c, R)``: ``J`` has the rows
   ``[n_i^T, ((R a_i) x n_i)^T]`` with ``n_i = unit(c + R a_i - b_i)`` (eq. 1 at a moved pose), and

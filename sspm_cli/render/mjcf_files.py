@@ -82,7 +82,7 @@ def mjcf_text(model: MjcfModel) -> str:
         "of the payload (the payload body has the rest), which keeps MuJoCo's soft welds stiff.",
         "Joint damping = the passive-joint weights w1..w5; slide stiffness = legs.stiffness at the neutral length.",
         "Check: python -c \"import mujoco; mujoco.MjModel.from_xml_path('FILE')\"; open it in mujoco.viewer "
-        "and drive it: docs/mujoco.md.",
+        "and drive it: docs/commands/export.md.",
     ]
     lines = [f'<mujoco model={quoteattr(model.name)}>']
     lines += ["  " + _comment(text) for text in header]

@@ -294,7 +294,7 @@ def _pareto_figure(path: Path, objectives, summary: dict, config_row: dict, titl
 def write_sweep_files(folder: SweepFolder, report: dict, objectives, summary: dict, config_row: dict) -> list[dict]:
     """Write ``pareto.csv`` and ``pareto.png`` (with objectives) and last ``sweep.json`` (the report,
     listing every file); returns one ``{"path", "kind"}`` entry per file."""
-    files = [{"path": str(folder.dataset), "kind": f"every design (Parquet dataset, {folder.plan.chunks} files)"}]
+    files = [{"path": str(folder.dataset), "kind": f"every design (Parquet dataset, {folder.plan.chunks} file{'' if folder.plan.chunks == 1 else 's'})"}]
     if objectives:
         path = write_text(folder.path("pareto.csv"), pareto_csv_text(folder.plan, summary["pareto"]))
         files.append({"path": str(path), "kind": "Pareto designs (CSV)"})

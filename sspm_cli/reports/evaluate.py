@@ -131,7 +131,7 @@ NEAR_SINGULAR_SPREAD = 100.0
 
 
 def near_singular_warning(report: dict) -> str | None:
-    """A warning for a design close to a singular stiffness (the README's criterion): the frequency
+    """A warning for a design close to a singular stiffness (docs/commands/evaluate.md's criterion): the frequency
     spread ``sqrt(lambda_max / lambda_min)`` above :data:`NEAR_SINGULAR_SPREAD`, or, with a leg
     stiffness, a mode whose exact damping ratio exceeds 1 (overdamped: the joint damping, not the
     struts, holds it).  None for a healthy design."""

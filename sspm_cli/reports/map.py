@@ -17,9 +17,9 @@ ALPHA_BETA_NOTE = ("theta depends on alpha and beta only through alpha + beta (d
                    "alpha + beta = s*, not a point")
 
 
-POSE_MAP_NOTE = ("theta on the model at a moved pose (README); points outside the stroke or joint limits are "
+POSE_MAP_NOTE = ("theta on the model at a moved pose (docs/model.md); points outside the stroke or joint limits are "
                  "masked; 'largest' is the largest theta inside them")
-POSE_MAP_NO_LIMITS_NOTE = ("theta on the model at a moved pose (README); the config gives no limits.stroke, so no "
+POSE_MAP_NO_LIMITS_NOTE = ("theta on the model at a moved pose (docs/model.md); the config gives no limits.stroke, so no "
                            "pose is masked")
 
 

@@ -13,7 +13,7 @@ def mujoco_check(path) -> str:
     command = f"python -c \"import mujoco; mujoco.MjModel.from_xml_path('{path}')\""
     if importlib.util.find_spec("mujoco") is None:
         return f"mujoco is not installed (pip install 'sspm[mujoco]'); then check the file with {command}"
-    return f"check it with {command}; to view and drive it in MuJoCo's viewer see docs/mujoco.md"
+    return f"check it with {command}; to view and drive it in MuJoCo's viewer see docs/commands/export.md"
 
 
 def mjcf_report(model: MjcfModel, paths) -> dict:

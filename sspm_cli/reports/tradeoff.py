@@ -58,7 +58,7 @@ def flat_statement(result: TradeoffResult) -> str | None:
         side = "below" if axis.at_least else "above"
         unit = f" {QUANTITY[axis.key].unit}" if QUANTITY[axis.key].unit else ""
         words.append(f"at and {side} {run[-1].limits[axis.key]:.6g}{unit}, {axis.key} does not bind: theta* stays "
-                     f"{run[0].theta_deg:.4g} deg ({', '.join(run[0].binding) or 'nothing'} bind)")
+                     f"{run[0].theta_deg:.4g} deg ({_binding_words(run[0].binding)})")
     infeasible = [p for p in ordered if not p.feasible]
     if infeasible:
         words.append(f"from {limit_text(axis.key, infeasible[0].limits[axis.key])} no design meets every spec")
@@ -95,3 +95,10 @@ def tradeoff_report(result: TradeoffResult) -> dict:
     report["summary"] = flat_statement(result)
     report["feasible_points"] = sum(1 for point in result.points if point.feasible)
     return report
+
+
+def _binding_words(binding) -> str:
+    """'nothing binds', 'strut_clearance binds', 'a and b bind'."""
+    if not binding:
+        return "nothing binds"
+    return f"{', '.join(binding)} {'binds' if len(binding) == 1 else 'bind'}"

@@ -41,7 +41,7 @@ class MatrixInfo:
     definition: str
 
 
-#: Every exported matrix: row and column meaning, unit and definition (README "Dynamics").
+#: Every exported matrix: row and column meaning, unit and definition (docs/commands/export.md).
 MATRICES = {
     "J": MatrixInfo("struts", "axes", "1 in the x, y, z columns; m/rad in the rx, ry, rz columns",
                     "strut extension rates from the platform twist: row i = [n_i^T, (a_i x n_i)^T] (eq. 1)"),

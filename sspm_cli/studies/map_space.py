@@ -175,7 +175,7 @@ def check_range(config: Config, name: str, low: float, high: float) -> tuple[flo
                                 "not overlap", value=given)
     elif name != "h" and name not in POSE_PARAMETERS and low <= 0:
         raise MapInputError("ranges", f"{name} must be > 0", value=given)
-    # as in a config (README "Limits"): a moment of inertia at most MAX_INERTIA_RATIO mass r_b^2
+    # as in a config (docs/input-rules.md, "Bounds"): a moment of inertia at most MAX_INERTIA_RATIO mass r_b^2
     inertia = MAX_INERTIA_RATIO * config.payload.mass * config.geometry.r_b**2
     bound = {"n": MAX_LENGTH_RATIO, "mass": MAX_MASS, "Ixx": inertia, "Iyy": inertia, "Izz": inertia}.get(
         name, MAX_LENGTH if PARAMETERS[name].unit == "m" else math.inf)

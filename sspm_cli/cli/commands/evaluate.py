@@ -40,7 +40,7 @@ def evaluate(
     the modes and the modal damping matrix D, and the step (e) specifications. A failing
     specification is reported (and named on stderr); the exit code is 0 unless --check is given.
     With --pose, theta, delta, the matrices and the modes at that pose (the model at a moved pose:
-    README).
+    docs/model.md).
 
     Example: sspm evaluate case_b --set geometry.alpha=0 --set geometry.beta=0
     """

@@ -34,10 +34,10 @@ def export(
     as_json: bool = JsonOption,
     out: Optional[Path] = out_option("export/"),
 ):
-    """The matrices a modal-space controller needs (README "Dynamics"): J and its (pseudo-)inverse,
+    """The matrices a modal-space controller needs (docs/commands/export.md): J and its (pseudo-)inverse,
     U and its inverse, Omega, M_d, D, and the transforms from strut length errors to modal coordinates
     and from modal forces to strut forces.  --format mjcf writes the mechanism itself as a MuJoCo model
-    instead, <name>.xml (docs/mujoco.md).  Needs legs.stiffness.
+    instead, <name>.xml (docs/commands/export.md).  Needs legs.stiffness.
 
     Example: sspm export case_a --format csv --out controller/
     """

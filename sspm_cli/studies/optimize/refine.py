@@ -40,7 +40,7 @@ class _Stopped(Exception):
 
 
 #: A refinement's objective at most this (deg) is zero: theta's own round-off is about 1e-14 deg, and
-#: the answers of the exact-zero families (README) are reached to this before any refinement stops.
+#: the answers of the exact-zero families (docs/optimizer.md) are reached to this before any refinement stops.
 SETTLED_DEG = 1e-12
 
 
