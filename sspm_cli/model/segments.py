@@ -8,6 +8,9 @@ or on an edge of the square, where the one-dimensional minimum is a clamped proj
 one segment closest to an endpoint of the other.  All five candidates are evaluated and the least
 kept, so (nearly) parallel segments, where the perpendicular is ill-defined, are exact too: their
 minimum is always on an edge.  Segments must have non-zero length.
+
+:func:`segment_minimum` gives the least of the five as :func:`segment_candidates` computes them, bit
+for bit, from one corner of the square wherever convexity proves it the least.
 """
 
 from __future__ import annotations
@@ -45,6 +48,51 @@ def segment_candidates(d1, d2, r):
     return np.sqrt(square), s, t
 
 
+#: A corner of the square is proven the least of the five candidates where the derivatives there point
+#: into the square by more than this times ``M^2 = |r|^2 + |d1|^2 + |d2|^2`` (and the perpendicular's
+#: numerator clears its clamp by this times ``M^4``): ~4500 eps, over 100 times the round-off of the
+#: computed squares, of the dot products and of the perpendicular's numerator (a few tens of eps each).
+CORNER_MARGIN = 1e-12
+
+
+def segment_minimum(d1, d2, r):
+    """``np.min(segment_candidates(d1, d2, r)[0], axis=0)``, bit for bit, with less arithmetic where the
+    closest points are both segments' start points (``s = t = 0``) or both end points (``s = t = 1``).
+
+    ``f(s, t) = |r + s d1 - t d2|^2`` is convex, so a corner where its gradient points into the square
+    (``c = d1 . r > 0`` and ``f = d2 . r < 0`` at ``(0, 0)``; ``d1 . g < 0 < d2 . g`` at ``(1, 1)``,
+    ``g = r + d1 - d2``) is its minimum over the square, and any candidate point ``z`` elsewhere on an
+    edge lies above it by at least ``2 |c|`` or ``2 |f|`` (their counterparts at ``(1, 1)``).  Where that
+    is more than the round-off of the computed squares (:data:`CORNER_MARGIN`) and the perpendicular
+    clamps to the corner, the clamps of :func:`segment_candidates` land exactly on the corner, the other
+    candidates compute larger, and the least of the five is the corner's ``|r|`` (``|g|``), computed here
+    with the same arithmetic; elsewhere all five are computed.  The strut clearance's tied candidates are
+    such corners: two struts' neighbouring lower joints, or upper joints.
+    """
+    a = _dot(d1, d1)
+    e = _dot(d2, d2)
+    b = _dot(d1, d2)
+    c = _dot(d1, r)
+    f = _dot(d2, r)
+    size = _dot(r, r) + a + e
+    scale = CORNER_MARGIN * size
+    with np.errstate(invalid="ignore", over="ignore"):
+        # the perpendicular's numerator b f - c e (against its denominator a e - b^2 at (1, 1)): ~M^4
+        low = (c > scale) & (f < -scale) & (b * f - c * e < -scale * size)
+        high = (c + a - b < -scale) & (f + b - e > scale) & (b * (b + f) - e * (a + c) > scale * size)
+    proven = np.atleast_1d(np.isfinite(scale) & (low | high))
+    square = 0.0
+    for k in range(3):
+        gap = np.where(high, (r[k] + d1[k]) - d2[k], r[k])  # r + s d1 - t d2 at s = t = 1 and at s = t = 0
+        square = square + gap * gap
+    distance = np.atleast_1d(np.sqrt(square))
+    rest = np.nonzero(~proven)
+    if rest[0].size:
+        subset = (tuple(x[k][rest] for k in range(3)) for x in (d1, d2, r))
+        distance[rest] = np.min(segment_candidates(*subset)[0], axis=0)
+    return distance
+
+
 def segment_distance(p1, q1, p2, q2):
     """Distance (...) between segments ``[p1, q1]`` and ``[p2, q2]`` (each (..., 3), broadcast together),
     and the parameters ``s``, ``t`` (...) of the closest points ``p1 + s (q1 - p1)``, ``p2 + t (q2 - p2)``.
@@ -64,7 +112,7 @@ def segment_distance_squared(d1, d2, r, a, e):
 
     The square of :func:`segment_distance` up to round-off (``~eps`` times the squared lengths); a third
     of its arithmetic, for screening many segment pairs (the strut clearance takes its minimum from
-    :func:`segment_candidates`).
+    :func:`segment_minimum`).
     """
     b = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]
     c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2]

@@ -48,7 +48,7 @@ from .modal import MODE_LABELS, modal_basis
 from .pose_coupling import workspace_coupling
 from .samples import PATH_FRACTIONS as PATH_FRACTIONS  # the studies read the sample resolution here
 from .samples import SAMPLE_POLAR, SAMPLE_RADIAL, WorkspaceSamples, workspace_samples
-from .segments import segment_candidates, segment_distance, segment_distance_squared
+from .segments import segment_distance, segment_distance_squared, segment_minimum
 from ..labels import AXES
 from .workspace import (LIMIT_KINDS, MAX_ROTATION, Excursions, MotionLimits, TranslationWorkspace,
                         binding_limit, excursions, neutral_within, pose_from_vector,
@@ -338,9 +338,9 @@ def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, stru
 
     def exact(flat, k):
         q, pairs = np.divmod(flat, P)
-        distance = segment_candidates(tuple(x[q, k, i[pairs]] for x in strut), tuple(x[q, k, j[pairs]] for x in strut),
-                                      tuple(x[k, pairs] for x in r))[0]
-        return np.min(distance, axis=0)
+        row = (q * N + k) * design.struts  # flat indices into the (Q, N, 2p) and (N, P) arrays
+        return segment_minimum(tuple(np.take(x, row + i[pairs]) for x in strut),
+                               tuple(np.take(x, row + j[pairs]) for x in strut), tuple(np.take(x, k * P + pairs) for x in r))
 
     flat, closest = _first_minimum(estimate.reshape(Q * P, N), exact, 0.0, absolute)
     where, pair = np.divmod(flat, P)
