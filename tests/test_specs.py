@@ -15,9 +15,9 @@ from rich.console import Console
 from sspm_cli.config.load import ConfigError, load_config
 from sspm_cli.config.schema import Specs
 from sspm_cli.model.geometry import joint_points
-from sspm_cli.model.kinematics import rotation_matrix, strut_lengths
+from sspm_cli.model.kinematics import pose_points, rotation_matrix, strut_lengths
 from sspm_cli.model.matrices import mass_matrix, stiffness_unit, strut_jacobian
-from sspm_cli.model.segments import segment_distance
+from sspm_cli.model.segments import segment_candidates, segment_distance, segment_minimum
 from sspm_cli.model.specs import (QUANTITIES, QUANTITY, evaluate_specs, frequency_spread, homogenised,
                                   pose_jacobian, singular_values, strut_distances, strut_pairs)
 from sspm_cli.model.workspace import motion_limits, pose_from_vector
@@ -150,6 +150,72 @@ def test_segment_distance_against_a_convex_solver(rng):
         points2 = p2[i] + grid[:, None] * (q2[i] - p2[i])
         dense = np.min(np.linalg.norm(points1[:, None] - points2[None], axis=-1))
         assert distance[i] <= dense + 1e-12
+
+
+def test_segment_minimum_is_the_least_of_the_five_candidates_bit_for_bit(rng):
+    """segment_minimum (one corner where convexity proves it least) equals the minimum of the five
+    candidates of segment_candidates exactly: random segments, segments diverging from two neighbouring
+    start points or converging to two neighbouring end points (the corner cases it shortcuts, with the
+    corner barely ahead), shared endpoints, (nearly) parallel and crossing ones, and NaN."""
+    count = 4000
+    p1, p2 = rng.normal(size=(count, 3)), rng.normal(size=(count, 3))
+    d1, d2 = rng.normal(size=(count, 3)), rng.normal(size=(count, 3))
+    kind = np.arange(count) % 8
+    near = p1 + rng.normal(size=(count, 3)) * 10.0 ** rng.uniform(-12, 0, (count, 1))
+    p2 = np.where((kind == 1)[:, None], near, p2)                                     # two start points close
+    p2 = np.where((kind == 2)[:, None], p1 + d1 - d2 + (near - p1), p2)                # two end points close
+    p2 = np.where((kind == 3)[:, None], p1, p2)                                       # a shared start point
+    d2 = np.where((kind == 4)[:, None], d1 * rng.uniform(-2, 2, (count, 1)) + 1e-9 * rng.normal(size=(count, 3)), d2)
+    d2 = np.where((kind == 5)[:, None], d1 * rng.uniform(0.5, 2, (count, 1)), d2)     # exactly parallel
+    p2 = np.where((kind == 6)[:, None], p1 + 0.5 * d1 - 0.5 * d2, p2)                  # crossing mid-way
+    d1[7::80, 1] = np.nan
+    parts = tuple(tuple(x[:, k] for k in range(3)) for x in (d1, d2, p1 - p2))
+    np.testing.assert_array_equal(segment_minimum(*parts), np.min(segment_candidates(*parts)[0], axis=0))
+    # the start points closest, but only just: the second segment along the first (scaled by t), the offset
+    # across both but for 1e-18..1e-14 of it, the first tilted by 1e-18..1e-13 (without the margin, about
+    # 1 in 1,500 of these would take the corner where another candidate computes a few eps below it)
+    d, w = rng.normal(size=(20000, 3)), rng.normal(size=(20000, 3))
+    across = w - np.sum(w * d, axis=1, keepdims=True) / np.sum(d * d, axis=1, keepdims=True) * d
+    tilt = 10.0 ** rng.uniform(-18, -13, (20000, 1)) * across / np.linalg.norm(across, axis=1, keepdims=True)
+    offset = across - 10.0 ** rng.uniform(-18, -14, (20000, 1)) * d
+    close = tuple(tuple(x[:, k] for k in range(3)) for x in (rng.uniform(0.2, 1.0, (20000, 1)) * d + tilt, d, offset))
+    np.testing.assert_array_equal(segment_minimum(*close), np.min(segment_candidates(*close)[0], axis=0))
+    # the shortcut's cases are in the draw: two start points closest, the distance theirs
+    c, f = np.sum(d1 * (p1 - p2), axis=1), np.sum(d2 * (p1 - p2), axis=1)
+    corner = (segment_minimum(*parts) == np.linalg.norm(p1 - p2, axis=1)) & (c > 0) & (f < 0)
+    assert np.sum(corner & (kind == 1)) > 100
+
+
+def strut_clearance_by_brute_force(design, pose):
+    """Every pair at every sample pose (Q, N, 6) by segment_distance: per design the smallest distance,
+    the first sample (then pair) where it occurs, that pair and how many (sample, pair) entries equal it."""
+    c, R = pose_from_vector(pose)
+    a, b = joint_points(design)
+    upper = pose_points(a, c[..., None, :], R[..., None, :, :])                          # (Q, N, 2p, 3)
+    b = np.broadcast_to(b, upper.shape)
+    i, j = strut_pairs(design.struts)
+    distance = segment_distance(b[..., i, :], upper[..., i, :], b[..., j, :], upper[..., j, :])[0]  # (Q, N, P)
+    flat = np.moveaxis(distance, 1, 0).reshape(design.size, -1)                                # sample-major
+    best = np.argmin(flat, axis=1)
+    value = flat[np.arange(design.size), best]
+    where, pair = np.divmod(best, i.size)
+    return value, where, np.stack([i[pair], j[pair]], axis=-1), np.sum(flat == value[:, None], axis=1)
+
+
+def test_strut_clearance_is_the_brute_force_minimum_and_its_first_pose(rng):
+    """32 random symmetric designs (p = 3 and 4; many with the minimum at two neighbouring lower joints,
+    the same distance at every sample, or at two upper joints): the clearance, its pose and its pair
+    are those of every pair at every sample by segment_distance, the pose the first sample in order
+    among equal minima."""
+    for p in (3, 4):
+        design = random_designs(rng, 16, p=p)
+        result = evaluate_specs(design, motion_limits(design, 0.17 * design.L, 0.6), strut_diameter=0.05)
+        value, where, pair, ties = strut_clearance_by_brute_force(design, result.samples.pose)
+        np.testing.assert_array_equal(result.values["strut_clearance"], value - 0.05)
+        columns = np.arange(design.size)
+        np.testing.assert_array_equal(result.poses["strut_clearance"], result.samples.pose[where, columns])
+        np.testing.assert_array_equal(result.causes["strut_clearance"]["pair"], pair)
+        assert np.sum(ties > 50) >= 2 and np.any(where > 0), ties   # exact ties over many samples are covered
 
 
 def test_neutral_strut_distances_of_mirror_pairs(rng):

@@ -339,8 +339,8 @@ def _closest_struts(design: Design, samples: WorkspaceSamples, a, b, upper, stru
     def exact(flat, k):
         q, pairs = np.divmod(flat, P)
         row = (q * N + k) * design.struts  # flat indices into the (Q, N, 2p) and (N, P) arrays
-        return segment_minimum(tuple(np.take(x, row + i[pairs]) for x in strut),
-                               tuple(np.take(x, row + j[pairs]) for x in strut), tuple(np.take(x, k * P + pairs) for x in r))
+        first, second = (tuple(np.take(x, row + m[pairs]) for x in strut) for m in (i, j))
+        return segment_minimum(first, second, tuple(np.take(x, k * P + pairs) for x in r))
 
     flat, closest = _first_minimum(estimate.reshape(Q * P, N), exact, 0.0, absolute)
     where, pair = np.divmod(flat, P)
