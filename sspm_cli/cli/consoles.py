@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import textwrap
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
@@ -19,6 +20,15 @@ from rich.console import Console
 
 from ..render.output import RunFolder, dumps
 from ..render.text import literal, visible
+
+
+def wrapped(text: str, width: int) -> str:
+    """``text`` wrapped at spaces to lines of at most ``width`` characters (at least 40; a word longer
+    than a line, such as a path, is kept whole), each line of it on its own, continuations indented by
+    two spaces."""
+    width = max(int(width), 40)
+    return "\n".join("\n".join(textwrap.wrap(line, width, subsequent_indent="  ", break_long_words=False,
+                                             break_on_hyphens=False)) or line for line in text.split("\n"))
 
 
 @dataclass(frozen=True)
@@ -53,10 +63,14 @@ class Consoles:
         return Consoles.build(quiet=quiet, no_color=no_color)
 
     def say(self, text: str) -> None:
-        """A progress line or message on stderr (silenced by --quiet), never hard-wrapped (a terminal
-        wraps it for the eye, and a log file keeps one line per message), shown literally (names and
-        paths in it are not markup)."""
-        self.stderr.print(visible(text), highlight=False, markup=False, emoji=False, soft_wrap=True)
+        """A progress line or message on stderr (silenced by --quiet), shown literally (names and paths in
+        it are not markup).  On a terminal it is wrapped at spaces to the terminal's width (``COLUMNS``,
+        else the terminal's size), the lines after the first indented by two spaces; anywhere else (a
+        log file, a pipe) it stays one line per message."""
+        text = visible(text)
+        if self.stderr.is_terminal:
+            text = wrapped(text, self.stderr.width)
+        self.stderr.print(text, highlight=False, markup=False, emoji=False, soft_wrap=True)
 
     def say_run(self, run: RunFolder, text: str) -> None:
         """The notes of a committed run (a file written beside the input config), then ``text``."""

@@ -348,6 +348,12 @@ class OptimizeBounds(BaseModel):
             raise ValueError(f"n = r_a / r_b must be > 0: give lo > 0, got {value!r}")
         if info.field_name in ("alpha", "beta") and value[0] < 0:
             raise ValueError(f"{info.field_name} >= 0: give lo >= 0, got {value!r}")
+        # within the values a config's geometry may take (n from 1/MAX_LENGTH_RATIO to MAX_LENGTH_RATIO)
+        if info.field_name == "n" and not 1 / MAX_LENGTH_RATIO <= value[0] < value[1] <= MAX_LENGTH_RATIO:
+            raise ValueError(f"n = r_a / r_b must lie from {1 / MAX_LENGTH_RATIO:g} to {MAX_LENGTH_RATIO:g}, "
+                             f"as a config's geometry.n, got {shown(value, 60)}")
+        if info.field_name == "h" and max(abs(v) for v in value) > MAX_LENGTH:
+            raise ValueError(f"h must lie within +-{MAX_LENGTH:g} m, as a config's geometry.h, got {shown(value, 60)}")
         return [float(v) for v in value]
 
 

@@ -18,13 +18,13 @@ def optimize(
     consoles: Consoles,
     config: ConfigInput = CONFIG,
     as_json: bool = JsonOption,
-    out: Optional[Path] = out_option(""),
+    out: Optional[Path] = out_option("optimize/"),
     check: bool = typer.Option(False, "--check", help="exit 3 unless the answer is decoupled (theta <= "
                                                       "optimize.threshold) and meets every spec"),
 ):
     """The paper's design procedure (section 5.2), steps (a)-(e): (c) theta over (n, h) at alpha = beta = 0,
     h free and h held, refined; (d) the optimal line alpha + beta = s*, split by a step (e) criterion;
-    (e) the specifications, and while one fails, theta minimised with the failing ones as constraints.
+    (e) the specifications, and while one fails, theta minimised with every required spec as a constraint.
     Settings in the config's optimize: section (README). Writes the optimised design as a config that
     sspm evaluate loads, the two maps, a drawing of the start and final designs and a JSON summary.
     Exit code 3 when no design meets every specification, and with --check also when the answer is not
