@@ -10,9 +10,10 @@ upper joints.  Before: every candidate took all five candidates (``segment_candi
 three-index gathers.  After: ``segments.segment_minimum`` takes one corner where convexity proves it the
 least (bit for bit the same minimum), and the coordinates come by flat ``np.take``.
 
-Prints the candidate counts, then per block the clearance time per design by the old and the new exact
-stage, interleaved in one run (median of the repeats), and checks that both give the same sample, pair
-and distance (exactly).  The old stage is a copy kept here, not in the package.
+Prints the candidate counts, then the clearance time per design and that of its exact stage alone, by
+the old and the new exact stage, interleaved in one run (median of the repeats, which goes first
+alternating), and checks that both give the same sample, pair and distance (exactly).  The old stage
+is a copy kept here, not in the package.
 """
 
 from __future__ import annotations
@@ -49,14 +50,15 @@ def captured_calls(design, limits, diameter, characteristic_length=None) -> list
     return calls
 
 
-def run_old(args):
-    """``_closest_struts(*args)`` with the exact stage as before issue 30 item 3: every candidate through
-    all five candidates of :func:`segment_candidates`, its coordinates by three-index gathers."""
+def clearance(args, old: bool):
+    """``_closest_struts(*args)`` and the seconds its exact stage took; with ``old`` the exact stage as
+    before issue 30 item 3: every candidate through all five candidates of :func:`segment_candidates`,
+    its coordinates by three-index gathers."""
     design, samples, a, b, upper, strut, length_sq = args
     i, j = specs.strut_pairs(design.struts)
     r = tuple(b[..., k][:, i] - b[..., k][:, j] for k in range(3))
     P = i.size
-    original = specs._first_minimum
+    original, spent = specs._first_minimum, [0.0]
 
     def old_exact(flat, k):
         q, pairs = np.divmod(flat, P)
@@ -64,9 +66,17 @@ def run_old(args):
                                       tuple(x[k, pairs] for x in r))[0]
         return np.min(distance, axis=0)
 
-    specs._first_minimum = lambda estimate, exact, margin, absolute=0.0: original(estimate, old_exact, margin, absolute)
+    def first_minimum(estimate, exact, margin, absolute=0.0):
+        def timed(flat, k):
+            start = time.perf_counter()
+            value = (old_exact if old else exact)(flat, k)
+            spent[0] += time.perf_counter() - start
+            return value
+        return original(estimate, timed, margin, absolute)
+
+    specs._first_minimum = first_minimum
     try:
-        return specs._closest_struts(*args)
+        return specs._closest_struts(*args), spent[0]
     finally:
         specs._first_minimum = original
 
@@ -93,39 +103,37 @@ def candidate_counts(args) -> np.ndarray:
 
 
 def compare(label: str, calls: list, size: int, repeats: int) -> float:
-    """Interleaved old/new timing of the clearance over ``calls``; checks the results agree exactly."""
+    """Interleaved old/new timing of the clearance over ``calls`` (alternating which goes first); checks
+    that the results agree exactly."""
     counts = np.concatenate([candidate_counts(args) for args in calls])
     for args in calls:
-        new = specs._closest_struts(*args)
-        old = run_old(args)
-        for x, y in zip(old, new):
+        for x, y in zip(clearance(args, old=True)[0], clearance(args, old=False)[0]):
             np.testing.assert_array_equal(x, y)
-    old_times, new_times = [], []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for args in calls:
-            run_old(args)
-        old_times.append(time.perf_counter() - start)
-        start = time.perf_counter()
-        for args in calls:
-            specs._closest_struts(*args)
-        new_times.append(time.perf_counter() - start)
-    old, new = statistics.median(old_times) * 1e3 / size, statistics.median(new_times) * 1e3 / size
+    times: dict[bool, list] = {True: [], False: []}
+    for repeat in range(repeats):
+        for old in ((True, False) if repeat % 2 == 0 else (False, True)):
+            start, exact = time.perf_counter(), 0.0
+            for args in calls:
+                exact += clearance(args, old)[1]
+            times[old].append((time.perf_counter() - start, exact))
+    old, old_exact, new, new_exact = [statistics.median(t[m] for t in times[key]) * 1e3 / size
+                                      for key in (True, False) for m in (0, 1)]
     print(f"{label:<18} {counts.sum():>9,d} {counts.mean():>7.1f} {np.median(counts):>6.0f} {counts.max():>6d}"
-          f"   {old:8.3f} {new:8.3f} {old / new:7.2f}x")
+          f"   {old:8.3f} {new:8.3f} {old / new:7.2f}x   {old_exact:8.3f} {new_exact:8.3f} {old_exact / new_exact:7.2f}x")
     return old / new
 
 
 def main() -> None:
     size = int(sys.argv[1]) if len(sys.argv) > 1 else 256
-    print(f"{'':<18} {'candidates: total':>17} {'mean':>6} {'median':>6} {'max':>5}"
-          f"   {'clearance ms per design':>20}\n{'':<18} {'':>17} {'':>6} {'':>6} {'':>5}   {'old':>8} {'new':>8} {'speed-up':>8}")
+    print(f"{'':<18} {'candidates: total':>17} {'mean':>6} {'median':>6} {'max':>5}   {'clearance ms per design':<27}"
+          f"  {'its exact stage':<27}")
+    print(f"{'':<18} {'':>17} {'':>6} {'':>6} {'':>5}" + f"   {'old':>8} {'new':>8} {'speed-up':>8}" * 2)
     for name in ("case_a", "case_b", "simona"):
         config = load_config(name)
         design = design_from_config(config)
         calls = captured_calls(design, config_limits(config, design), config.limits.strut_diameter,
                                config.limits.characteristic_length)
-        compare(f"{name} (one)", calls, 1, repeats=21)
+        compare(f"{name} (one)", calls, 1, repeats=41)
     compare(f"batch of {size}", captured_calls(*random_batch(size)), size, repeats=7)
 
 

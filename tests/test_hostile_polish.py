@@ -33,7 +33,7 @@ def test_optimize_help_says_every_spec_is_a_constraint_and_where_the_files_go():
                                          "config's geometry.n, got [1e-300, 1e+300]"),
     ("optimize.bounds.n=[0.2,2000]", "optimize.bounds.n: n = r_a / r_b must lie from 0.001 to 1000"),
     ("optimize.bounds.n=[1e-300,1]", "optimize.bounds.n: n = r_a / r_b must lie from 0.001 to 1000"),
-    ("optimize.bounds.h=[-1e5,1]", "optimize.bounds.h: h must lie within +-10000 m, as a config's geometry.h"),
+    ("optimize.bounds.h=[-1e5,1]", "optimize.bounds.h: h must lie from -10000 to 10000 m, as a config's geometry.h"),
 ])
 def test_optimize_bounds_beyond_a_configs_values_are_refused_by_their_key(override, message):
     """The key the user gave, when the config is read (API and CLI alike): not ``--range n=...`` from

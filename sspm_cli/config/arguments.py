@@ -67,6 +67,22 @@ def check_pair(value: Any, argument: str) -> tuple[float, float]:
     return pair[0], pair[1]
 
 
+def check_search_range(value: list, name: str, spans: Mapping[str, tuple[float, float, str]]) -> list[float]:
+    """A search range ``[lo, hi]`` of ``optimize.bounds`` (its field ``name``): finite with lo < hi, n > 0,
+    alpha and beta >= 0, and within ``spans[name]`` (low, high, unit) where given."""
+    if len(value) != 2 or not all(math.isfinite(v) for v in value) or not value[0] < value[1]:
+        raise ValueError(f"give [lo, hi] with finite lo < hi, got {value!r}")
+    if name == "n" and value[0] <= 0:
+        raise ValueError(f"n = r_a / r_b must be > 0: give lo > 0, got {value!r}")
+    if name in ("alpha", "beta") and value[0] < 0:
+        raise ValueError(f"{name} >= 0: give lo >= 0, got {value!r}")
+    low, high, unit = spans.get(name, (-math.inf, math.inf, ""))
+    if not low <= value[0] < value[1] <= high:
+        raise ValueError(f"{'n = r_a / r_b' if name == 'n' else name} must lie from {low:g} to {high:g}{unit}, as a "
+                         f"config's geometry.{name}, got {shown(value, 60)}")
+    return [float(v) for v in value]
+
+
 def check_ranges(ranges: Any) -> dict[str, tuple[float, float]] | None:
     """``{name: (low, high)}`` or None."""
     if ranges is None:

@@ -21,6 +21,7 @@ from .overrides import apply_overrides, override_items
 from .text import shorten, shown
 from .frozen import FrozenModel
 from .validation import KeyedError, validate_model
+from .arguments import check_search_range
 
 #: Every section: unknown keys refused, no type coercion, and frozen (a validated config is never changed in
 #: place: ``cfg.struts = 7`` raises; :meth:`Config.replace` gives a changed, validated copy).
@@ -339,22 +340,9 @@ class OptimizeBounds(BaseModel):
 
     @field_validator("n", "h", "alpha", "beta")
     @classmethod
-    def _range(cls, value, info):
-        if value is None:
-            return value
-        if len(value) != 2 or not all(math.isfinite(v) for v in value) or not value[0] < value[1]:
-            raise ValueError(f"give [lo, hi] with finite lo < hi, got {value!r}")
-        if info.field_name == "n" and value[0] <= 0:
-            raise ValueError(f"n = r_a / r_b must be > 0: give lo > 0, got {value!r}")
-        if info.field_name in ("alpha", "beta") and value[0] < 0:
-            raise ValueError(f"{info.field_name} >= 0: give lo >= 0, got {value!r}")
-        # within the values a config's geometry may take (n from 1/MAX_LENGTH_RATIO to MAX_LENGTH_RATIO)
-        if info.field_name == "n" and not 1 / MAX_LENGTH_RATIO <= value[0] < value[1] <= MAX_LENGTH_RATIO:
-            raise ValueError(f"n = r_a / r_b must lie from {1 / MAX_LENGTH_RATIO:g} to {MAX_LENGTH_RATIO:g}, "
-                             f"as a config's geometry.n, got {shown(value, 60)}")
-        if info.field_name == "h" and max(abs(v) for v in value) > MAX_LENGTH:
-            raise ValueError(f"h must lie within +-{MAX_LENGTH:g} m, as a config's geometry.h, got {shown(value, 60)}")
-        return [float(v) for v in value]
+    def _range(cls, value, info):  # n and h within the values a config's geometry.n and geometry.h may take
+        spans = {"n": (1 / MAX_LENGTH_RATIO, MAX_LENGTH_RATIO, ""), "h": (-MAX_LENGTH, MAX_LENGTH, " m")}
+        return None if value is None else check_search_range(value, info.field_name, spans)
 
 
 class Optimize(BaseModel):
