@@ -171,6 +171,8 @@ def test_segment_minimum_is_the_least_of_the_five_candidates_bit_for_bit(rng):
     d1[7::80, 1] = np.nan
     parts = tuple(tuple(x[:, k] for k in range(3)) for x in (d1, d2, p1 - p2))
     np.testing.assert_array_equal(segment_minimum(*parts), np.min(segment_candidates(*parts)[0], axis=0))
+    few = tuple(tuple(x[:5] for x in part) for part in parts)
+    np.testing.assert_array_equal(segment_minimum(*few), np.min(segment_candidates(*few)[0], axis=0))
     # the start points closest, but only just: the second segment along the first (scaled by t), the offset
     # across both but for 1e-18..1e-14 of it, the first tilted by 1e-18..1e-13 (without the margin, about
     # 1 in 1,500 of these would take the corner where another candidate computes a few eps below it)

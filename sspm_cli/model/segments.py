@@ -53,6 +53,8 @@ def segment_candidates(d1, d2, r):
 #: numerator clears its clamp by this times ``M^4``): ~4500 eps, over 100 times the round-off of the
 #: computed squares, of the dot products and of the perpendicular's numerator (a few tens of eps each).
 CORNER_MARGIN = 1e-12
+#: Fewer segment pairs than this take the five candidates directly in :func:`segment_minimum`.
+FEW_PAIRS = 64
 
 
 def segment_minimum(d1, d2, r):
@@ -67,8 +69,11 @@ def segment_minimum(d1, d2, r):
     clamps to the corner, the clamps of :func:`segment_candidates` land exactly on the corner, the other
     candidates compute larger, and the least of the five is the corner's ``|r|`` (``|g|``), computed here
     with the same arithmetic; elsewhere all five are computed.  The strut clearance's tied candidates are
-    such corners: two struts' neighbouring lower joints, or upper joints.
+    such corners: two struts' neighbouring lower joints, or upper joints.  Below :data:`FEW_PAIRS` pairs
+    the five are computed at once (fewer numpy calls than the proof).
     """
+    if np.size(d1[0]) < FEW_PAIRS:
+        return np.atleast_1d(np.min(segment_candidates(d1, d2, r)[0], axis=0))
     a = _dot(d1, d1)
     e = _dot(d2, d2)
     b = _dot(d1, d2)
