@@ -23,7 +23,7 @@ LONG = ("step (e): best of the 8,649 grid designs meeting every spec (grid steps
 def test_optimize_help_says_every_spec_is_a_constraint_and_where_the_files_go():
     result = CliRunner().invoke(app, ["optimize", "--help"], env={"COLUMNS": "300", "TERMINAL_WIDTH": "300"})
     assert result.exit_code == 0, result.output
-    text = " ".join(result.output.split())
+    text = " ".join(result.output.replace("│", " ").split())  # the options' box, wrapped or not
     assert "failing ones" not in text and "with every required spec as a constraint" in text
     assert "Default: sspm-out/<config name>/optimize/ here." in text
 
