@@ -25,7 +25,7 @@ def optimize(
     """The paper's design procedure (section 5.2), steps (a)-(e): (c) theta over (n, h) at alpha = beta = 0,
     h free and h held, refined; (d) the optimal line alpha + beta = s*, split by a step (e) criterion;
     (e) the specifications, and while one fails, theta minimised with every required spec as a constraint.
-    Settings in the config's optimize: section (README). Writes the optimised design as a config that
+    Settings in the config's optimize: section (docs/optimizer.md). Writes the optimised design as a config that
     sspm evaluate loads, the two maps, a drawing of the start and final designs and a JSON summary.
     Exit code 3 when no design meets every specification, and with --check also when the answer is not
     decoupled (theta > optimize.threshold).
