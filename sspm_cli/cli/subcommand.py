@@ -135,19 +135,3 @@ def _raised_by_an_interrupt(error: BaseException) -> bool:
         seen.add(id(cause))
         cause = cause.__cause__ or (None if cause.__suppress_context__ else cause.__context__)
     return False
-
-
-def prefetch(*modules: str) -> None:
-    """Import ``modules`` in a background thread: a command that needs them only after its numpy work
-    (SciPy's optimiser, matplotlib) overlaps their import with that work on a second core."""
-    import importlib
-    import threading
-
-    def load():
-        for name in modules:
-            try:
-                importlib.import_module(name)
-            except Exception:  # noqa: BLE001  the command's own import reports any problem
-                return
-
-    threading.Thread(target=load, name="sspm-prefetch", daemon=True).start()
