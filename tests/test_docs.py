@@ -10,7 +10,8 @@ The rules of the code blocks (the plan of issue 28; a page's writer keeps to the
 - ```python: the blocks of a page run in order in one namespace, in that page's folder.
 - ```yaml: parsed; one that starts with ``name:`` is a full config and must pass ``load_config``.
 - ```text and other languages: samples, not run. README's worked-run sample: its numbers are those of
-  the real run of the same command.
+  the real run of the same command. A line there that shows an example command (``sspm COMMAND ...``,
+  too costly to run in the suite) is parsed as the CLI parses it: options, types, config, --set.
 
 Also: README's length and links, the generated reference pages are current (each test prints the
 command that regenerates them), CITATION.cff's version, the public API's names.
@@ -43,6 +44,10 @@ MAX_README_CHARACTERS = 12_000
 FENCE = re.compile(r"^(?P<indent>[ \t]*)```(?P<lang>[\w-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ \t]*$", re.M | re.S)
 EXITS = re.compile(r"#\s*exits\s+(\d+)\s*$")
 NOT_ONE_COMMAND = {"|", "||", "&&", ";", ">", ">>", "<", "&"}
+#: A line that shows an sspm command (sspm and a command name first), in a block not run.
+SHOWN_COMMAND = re.compile(r"sspm [a-z]+(?:\s|$)")
+#: A usage line, not an example: [OPTIONS], NAME-like placeholders, "...".
+SYNOPSIS = re.compile(r"\[[A-Z]+\]|\.\.\.|<[\w ]+>")
 EXTRAS = set(tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"])
 
 
@@ -182,6 +187,55 @@ def test_the_shell_rules_refuse_what_they_say(pages, tmp_path):
         run_shell_line("sspm configs  # exits 3", pages, tmp_path, tmp_path, "self-test")
     assert [lang for lang, _ in blocks("text\n  ```bash\n  ls\n  ```\n```text\nx\n```\n")] == ["bash", "text"]
 
+
+
+def shown_commands() -> list[tuple[str, str]]:
+    """The ``sspm`` lines of the blocks that are shown, not run (```text): (where, line)."""
+    found = []
+    for page in PAGES:
+        for number, (lang, body) in enumerate(blocks(page.read_text(encoding="utf-8")), 1):
+            if lang in ("bash", "sh", "shell", "python"):
+                continue
+            found += [(f"{page.relative_to(ROOT)}, block {number}", line.strip())
+                      for line in body.splitlines() if SHOWN_COMMAND.match(line.strip()) and not SYNOPSIS.search(line)]
+    return found
+
+
+def parse_command_line(words: list[str]):
+    """``sspm WORDS`` parsed as the CLI parses it (options, their types, the config and its --set
+    overrides loaded and validated), without running the command; returns the command's context."""
+    import typer.main
+
+    from sspm_cli.cli.app import app
+    from sspm_cli.cli.options import ConfigInput
+
+    group = typer.main.get_command(app)
+    top = group.context_class(group, info_name="sspm")
+    name, command, rest = group.resolve_command(top, list(words))
+    context = command.make_context(name, rest, parent=top)
+    if "set_" in context.params:
+        ConfigInput(context.params["config_argument"], context.params["config_option"],
+                    context.params["set_"]).load()
+    return context
+
+
+@pytest.mark.parametrize("where, line", shown_commands())
+def test_a_command_shown_but_not_run_is_a_valid_command_line(where, line):
+    """The examples too costly for the suite (an 8-point front, four optimize runs, a parts map) are
+    shown in text blocks: each still parses as the CLI parses it, its config and overrides valid."""
+    parse_command_line(shlex.split(line, comments=True)[1:])
+
+
+def test_the_command_line_check_refuses_what_the_cli_refuses():
+    from sspm_cli.config.load import ConfigError
+
+    for words in (["optimize", "case_a", "--no-such-option"], ["map", "--resolution", "many"], ["nosuch"]):
+        with pytest.raises(Exception) as caught:  # typer's own copy of click's UsageError and subclasses
+            parse_command_line(words)
+        assert "UsageError" in [kind.__name__ for kind in type(caught.value).__mro__], words
+    with pytest.raises(ConfigError, match="optimize.objective"):
+        parse_command_line(["optimize", "case_a", "--set", "optimize.objective=nosuch"])
+    assert parse_command_line(["tradeoff", "case_a", "--spec", "workspace_volume=0.15:0.5:8"]).info_name == "tradeoff"
 
 NUMBER = re.compile(r"(?<![\w.])[-+]?\d[\d,]*(?:\.\d+)?(?:e[-+]?\d+)?")
 
