@@ -14,7 +14,7 @@ import pytest
 from helpers import QUICK_OPTIMIZE, assert_bad_input
 from sspm_cli.config.load import bundled_configs, load_config, parse_yaml
 from sspm_cli.studies.optimize.problem import Entry
-from sspm_cli.studies.optimize.refine import MERGE_DISTANCE, SETTLED_DEG, _Stopped, _Stops
+from sspm_cli.studies.optimize.refine import MERGE_DISTANCE, SETTLED_DEG, Stops, _Stopped
 from sspm_cli.studies.optimize.settings import line_splits
 from sspm_cli.studies.optimize.space import NAN_MARGIN, violation
 from sspm_cli.studies.optimize.steps import best_split
@@ -255,7 +255,7 @@ def _entry(theta_deg, margins):
 
 
 def test_refinements_stop_when_they_meet_or_reach_zero():
-    stops = _Stops()
+    stops = Stops()
     u = [np.array([0.2, 0.5, 0.5]), np.array([0.7, 0.1, 0.3]), np.array([0.2, 0.5, 0.5 + 0.5 * MERGE_DISTANCE])]
     stops.after([0, 1, 2], u, [_entry(3.0, [0.1]), _entry(2.0, [0.2]), _entry(3.0, [0.1])])
     stops.check(0)

@@ -78,10 +78,6 @@ class Stops:
                     break
 
 
-#: The former name of :class:`Stops` (tests/test_optimize.py's).
-_Stops = Stops
-
-
 class Lockstep:
     """The refinements from several starts in lockstep, one batch per round.
 
