@@ -125,6 +125,8 @@ def margin_value(name: str, margin, required: float):
         return (margin + 1.0) * required if at_least else (1.0 - margin) * required
     scale = abs(required) if required != 0 else QUANTITY[name].relax_step
     return required + margin * scale if at_least else required - margin * scale
+
+
 #: The quantities a config can require (``specs``): every one with a sense.
 SPEC_QUANTITIES = tuple(q for q in QUANTITIES if q.sense is not None)
 #: The quantities that can split an alpha + beta line in ``sspm optimize`` (``optimize.tie_break``), the

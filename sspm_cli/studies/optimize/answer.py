@@ -155,17 +155,16 @@ def _shortfalls(specs: dict) -> tuple[Shortfall, ...]:
                  for name, entry in specs.items() if not entry["ok"])
 
 
-def _feasible_without(problem: SearchProblem, archives: list[Archive], failing, hunted: dict,
+def _feasible_without(problem: SearchProblem, archives: list[Archive], others: dict, hunted: dict,
                       ranked: dict) -> tuple[FeasibleWithout, ...]:
-    """For each failing spec, whether dropping it alone makes the problem feasible.  The grid's full
+    """For each failing spec (``others``: its name -> the other specs' limits), whether dropping it
+    alone makes the problem feasible.  The grid's full
     spec evaluation does not depend on which specs are constraints, so the run's designs are re-ranked
     without it (``ranked``: :func:`~.violation.ranked_without`); where none meets the others, their
     total violation was minimised from the least violating one (``hunted``, in the least-violation
     stage's lockstep, each stopping once it meets them); where a design meets them, the objective is
     minimised from the best such design with the others as constraints (warm started, one lockstep):
     the theta reached is an upper bound of the optimum without that spec."""
-    required = problem.space.required
-    others = {f.spec: {name: limit for name, limit in required.items() if name != f.spec} for f in failing}
     starts = {spec: found[1] for spec, found in ranked.items() if found[0]}
     starts |= {spec: found.point for spec, found in hunted.items() if found.point is not None}
     solved = dict(zip(starts, resolve_all(problem, [(others[spec], point) for spec, point in starts.items()])))
@@ -207,7 +206,7 @@ def make_answer(config: Config, problem: SearchProblem, archive: Archive, start:
                   for f in failing}
         lowest, extra, hunted = least_violation(problem, final, say, (archive,), others)
         ranked = {spec: ranked_without([archive, extra], list(rest)) for spec, rest in others.items()}
-        without = _feasible_without(problem, [archive, extra], failing, hunted, ranked)
+        without = _feasible_without(problem, [archive, extra], others, hunted, ranked)
     return Answer(theta_deg=theta, threshold_deg=float(settings.threshold),
                   decoupled=theta is not None and theta <= settings.threshold, feasible=feasible,
                   objective=problem.space.objective.name, objective_deg=finite_or_none(archive.objective[final_index]),

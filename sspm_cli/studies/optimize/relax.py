@@ -42,7 +42,7 @@ def relaxed_limit(name: str, limit: float, fraction: float) -> float | None:
         return None
     at_least = QUANTITY[name].sense == AT_LEAST
     if limit == 0:
-        step = QUANTITY[name].relax_step
+        step = relax_step(name, limit)
         return None if step is None else (-step if at_least else step)
     if limit < 0:
         return limit * (1.0 + fraction) if at_least else limit * (1.0 - fraction)
